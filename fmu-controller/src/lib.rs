@@ -1,0 +1,1 @@
+//! RolloverController (skeleton; being written).

@@ -1,0 +1,1 @@
+//! TruckPlant (skeleton; being written).
