@@ -1,1 +1,187 @@
-//! RolloverController (skeleton; being written).
+//! RolloverController: disturbance observer (DOB), disturbance-rejection compensation (DRC) with
+//! Q-filters, LQC or MPC, as an FMI 2.0 co-simulation model (`fmi2::Model`).
+//!
+//! Module map: [`variables`] (the variable table), [`vehicle`] (parameters), [`linear_model`]
+//! (lateral-yaw-roll single-track model, eqs. 20-24 re-derived), [`c2d`] (zero-order-hold
+//! discretization), [`place`] (multi-output pole placement), [`observer`] (DOB, eqs. 25-30),
+//! [`qfilter`] (eq. 43), [`drc`] (eqs. 38/40), [`dare`] + [`lqc`] (eqs. 31-37), [`mpc`]
+//! (eqs. 39-42, Clarabel), [`controller`] (the sampled loop tying them together).
+
+pub mod c2d;
+pub mod controller;
+pub mod cosim;
+pub mod dare;
+pub mod drc;
+pub mod linear_model;
+pub mod lqc;
+pub mod mpc;
+pub mod observer;
+pub mod place;
+pub mod qfilter;
+pub mod settings;
+pub mod variables;
+pub mod vehicle;
+
+fmi2::export_fmu!(RolloverController);
+
+use controller::{Controller, Measurements};
+use fmi2::{InstanceInfo, LogLevel, Logger, Model, ModelResult};
+use model_description::ModelDescription;
+use serde::{Deserialize, Serialize};
+use settings::Settings;
+use variables::{BOOL_BASE, I, INT_BASE, N_BOOL, N_INT, N_REAL, R};
+
+/// The RolloverController FMU model: the variable storage and, after initialization, the
+/// running [`controller::Controller`].
+#[derive(Clone, Serialize, Deserialize)]
+pub struct RolloverController {
+    reals: Vec<f64>,
+    ints: Vec<i32>,
+    bools: Vec<bool>,
+    ctrl: Option<Controller>,
+}
+
+impl RolloverController {
+    fn r(&self, id: R) -> f64 {
+        self.reals[id as usize]
+    }
+    fn set_r(&mut self, id: R, v: f64) {
+        self.reals[id as usize] = v;
+    }
+
+    /// The running controller (after initialization).
+    pub fn controller(&self) -> Option<&Controller> {
+        self.ctrl.as_ref()
+    }
+
+    fn measurements(&self) -> Measurements {
+        Measurements {
+            roll_rate: self.r(R::RollRateMeas),
+            roll_angle: self.r(R::RollAngleMeas),
+            yaw_rate: self.r(R::YawRateMeas),
+            lat_acc: self.r(R::LatAccMeas),
+            y_pos: self.r(R::YMeas),
+            heading: self.r(R::HeadingMeas),
+            vx: self.r(R::Vx),
+            delta_f_driver: self.r(R::DeltaFDriver),
+            y_ref: self.r(R::YRef),
+        }
+    }
+
+    /// Copy the controller's outputs into the variable storage.
+    fn publish(&mut self) {
+        let Some(o) = self.ctrl.as_ref().map(|c| *c.outputs()) else {
+            return;
+        };
+        self.set_r(R::DeltaFCmd, o.delta_f);
+        self.set_r(R::DeltaRCmd, o.delta_r);
+        self.set_r(R::BrakeRlCmd, o.t_rl);
+        self.set_r(R::BrakeRrCmd, o.t_rr);
+        self.set_r(R::WindForceEst, o.w_hat[0]);
+        self.set_r(R::BankAngleEst, o.w_hat[1]);
+        self.set_r(R::BankAccelEst, o.w_hat[2]);
+        self.set_r(R::LtrEst, o.ltr_est);
+        self.set_r(R::SolveTime, o.solve_time);
+        self.ints[I::SolverStatus as usize] = o.solver_status;
+        self.ints[I::SolverIterations as usize] = o.solver_iterations;
+    }
+}
+
+impl Model for RolloverController {
+    fn model_description() -> ModelDescription {
+        variables::model_description()
+    }
+
+    fn new(_info: &InstanceInfo) -> Self {
+        RolloverController {
+            reals: variables::real_starts(),
+            ints: variables::int_starts(),
+            bools: variables::bool_starts(),
+            ctrl: None,
+        }
+    }
+
+    fn get_real(&self, vr: u32) -> Option<f64> {
+        self.reals.get(vr as usize).copied()
+    }
+
+    fn set_real(&mut self, vr: u32, value: f64) -> ModelResult {
+        match self.reals.get_mut(vr as usize) {
+            Some(x) => {
+                *x = value;
+                Ok(())
+            }
+            None => Err(format!("value reference {vr} is not a Real")),
+        }
+    }
+
+    fn get_integer(&self, vr: u32) -> Option<i32> {
+        let i = vr.checked_sub(INT_BASE)? as usize;
+        (i < N_INT).then(|| self.ints[i])
+    }
+
+    fn set_integer(&mut self, vr: u32, value: i32) -> ModelResult {
+        match vr.checked_sub(INT_BASE).map(|i| i as usize) {
+            Some(i) if i < N_INT => {
+                self.ints[i] = value;
+                Ok(())
+            }
+            _ => Err(format!("value reference {vr} is not an Integer")),
+        }
+    }
+
+    fn get_boolean(&self, vr: u32) -> Option<bool> {
+        let i = vr.checked_sub(BOOL_BASE)? as usize;
+        (i < N_BOOL).then(|| self.bools[i])
+    }
+
+    fn set_boolean(&mut self, vr: u32, value: bool) -> ModelResult {
+        match vr.checked_sub(BOOL_BASE).map(|i| i as usize) {
+            Some(i) if i < N_BOOL => {
+                self.bools[i] = value;
+                Ok(())
+            }
+            _ => Err(format!("value reference {vr} is not a Boolean")),
+        }
+    }
+
+    fn exit_initialization(&mut self, start_time: f64, log: &mut dyn Logger) -> ModelResult {
+        debug_assert_eq!(self.reals.len(), N_REAL);
+        let settings = Settings::from_storage(&self.reals, &self.ints, &self.bools)?;
+        let vx = self.r(R::Vx);
+        if vx < settings.vx_min {
+            log.log(
+                LogLevel::Warning,
+                &format!(
+                    "vx = {vx} m/s is below vx_min = {} m/s: the models are built for vx_min",
+                    settings.vx_min
+                ),
+            );
+        }
+        let c = Controller::new(settings, start_time, vx)?;
+        log.log(
+            LogLevel::Info,
+            &format!(
+                "RolloverController initialized: models built for vx = {:.3} m/s",
+                c.design_speed()
+            ),
+        );
+        self.ctrl = Some(c);
+        self.publish();
+        Ok(())
+    }
+
+    fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Logger) -> ModelResult {
+        let m = self.measurements();
+        let ctrl = self
+            .ctrl
+            .as_mut()
+            .ok_or("do_step before exit_initialization")?;
+        let events = ctrl.step(t, h, &m)?;
+        for e in events {
+            log.log(LogLevel::Info, &e);
+        }
+        self.publish();
+        Ok(())
+    }
+}

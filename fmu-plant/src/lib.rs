@@ -1,1 +1,311 @@
-//! TruckPlant (skeleton; being written).
+//! TruckPlant: a nonlinear 8-DoF single-unit truck (longitudinal, lateral, yaw, roll and
+//! four wheel spins) with Pacejka tyres, crosswind, road bank, brakes, wheel lift-off and
+//! noisy sensors, as an FMI 2.0 co-simulation model (design.md sec. 4-7).
+//!
+//! Plain Rust: the FMI C ABI lives in the `fmi2` crate; this crate implements
+//! [`fmi2::Model`] for [`TruckPlant`]. Physics modules:
+//! [`params`], [`tyre`], [`loads`], [`wind`], [`profiles`], [`sensors`], [`dynamics`],
+//! [`integrator`]; the FMI variable table is [`variables`].
+//!
+//! Sign convention (NAMES.md, reference prototype): x forward, y left, z up; phi right-hand
+//! about x, so phi > 0 moves the sprung CG to -y. F_w > 0 pushes +y; theta > 0 gives
+//! gravity a +g sin(theta) component along road +y. LTR = (Fz_right - Fz_left)/sum Fz.
+
+pub mod dynamics;
+pub mod integrator;
+pub mod loads;
+pub mod params;
+pub mod profiles;
+pub mod sensors;
+pub mod tyre;
+pub mod variables;
+pub mod wind;
+
+fmi2::export_fmu!(TruckPlant);
+
+use dynamics::State;
+use fmi2::{InstanceInfo, Logger, Model, ModelResult};
+use model_description::ModelDescription;
+use params::Params;
+use sensors::{Channel, NoiseSpec};
+use serde::{Deserialize, Serialize};
+
+/// The inputs of the plant (held constant over a communication step).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Inputs {
+    /// Front road-wheel steer command [rad].
+    pub delta_f: f64,
+    /// Rear road-wheel steer command [rad].
+    pub delta_r: f64,
+    /// Brake torque rear-left [N m] (>= 0).
+    pub brake_torque_rl: f64,
+    /// Brake torque rear-right [N m] (>= 0).
+    pub brake_torque_rr: f64,
+    /// Lateral wind speed [m/s] (added to the profile).
+    pub wind_speed: f64,
+    /// Road bank [rad] (added to the profile).
+    pub road_bank: f64,
+}
+
+/// The outputs of the plant at the last communication point.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Outputs {
+    pub ltr: f64,
+    pub roll_angle: f64,
+    pub roll_rate: f64,
+    pub yaw_rate: f64,
+    pub heading: f64,
+    pub lateral_velocity: f64,
+    pub lateral_acceleration: f64,
+    pub x_pos: f64,
+    pub y_pos: f64,
+    pub longitudinal_velocity: f64,
+    /// Unclamped vertical loads (fl, fr, rl, rr) [N].
+    pub fz: (f64, f64, f64, f64),
+    pub wheel_lift: bool,
+    pub wind_force: f64,
+    pub bank_angle: f64,
+    pub bank_accel: f64,
+    pub delta_f_driver: f64,
+    pub delta_f_actual: f64,
+    pub delta_r_actual: f64,
+    pub wind_speed_total: f64,
+    pub drive_torque: f64,
+    pub roll_rate_meas: f64,
+    pub roll_angle_meas: f64,
+    pub yaw_rate_meas: f64,
+    pub lateral_acceleration_meas: f64,
+}
+
+/// The TruckPlant model instance.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct TruckPlant {
+    /// Parameters.
+    pub p: Params,
+    /// Inputs (held over a communication step).
+    pub u: Inputs,
+    /// Continuous state (indices in [`dynamics::ix`]).
+    pub x: State,
+    /// Current time [s].
+    pub t: f64,
+    /// Outputs at `t`.
+    pub y: Outputs,
+}
+
+impl TruckPlant {
+    /// A plant with the given parameters, not yet initialised.
+    pub fn with_params(p: Params) -> Self {
+        TruckPlant {
+            p,
+            u: Inputs::default(),
+            x: [0.0; dynamics::NX],
+            t: 0.0,
+            y: Outputs::default(),
+        }
+    }
+
+    /// Parameters are final: validate them, set the initial state (straight running at
+    /// vx0) and compute the outputs at `start_time`.
+    pub fn initialize(&mut self, start_time: f64) -> Result<(), String> {
+        self.p.validate()?;
+        if !start_time.is_finite() {
+            return Err(format!("start time must be finite (got {start_time})"));
+        }
+        self.t = start_time;
+        self.x = dynamics::initial_state(&self.p);
+        self.update_outputs()
+    }
+
+    /// Advance by h (> 0) with the inputs held; outputs at the new time.
+    pub fn step(&mut self, h: f64) -> Result<(), String> {
+        let u = self.u;
+        for (name, v) in [
+            ("delta_f", u.delta_f),
+            ("delta_r", u.delta_r),
+            ("brake_torque_rl", u.brake_torque_rl),
+            ("brake_torque_rr", u.brake_torque_rr),
+            ("wind_speed", u.wind_speed),
+            ("road_bank", u.road_bank),
+        ] {
+            if !v.is_finite() {
+                return Err(format!("input {name} is not finite ({v})"));
+            }
+        }
+        let mut x = self.x;
+        integrator::advance(&self.p, &u, self.t, h, &mut x)?;
+        let t_new = self.t + h;
+        let old = (self.x, self.t, self.y);
+        self.x = x;
+        self.t = t_new;
+        if let Err(e) = self.update_outputs() {
+            (self.x, self.t, self.y) = old;
+            return Err(e);
+        }
+        Ok(())
+    }
+
+    fn noise(&self, power: f64, mean: f64) -> NoiseSpec {
+        NoiseSpec {
+            power,
+            mean,
+            sample_time: self.p.noise_sample_time,
+            seed: self.p.seed,
+        }
+    }
+
+    /// Outputs at (t, x): true values from one evaluation of the equations of motion,
+    /// sensors with their noise.
+    fn update_outputs(&mut self) -> Result<(), String> {
+        let p = &self.p;
+        let x = &self.x;
+        let t = self.t;
+        let ev = dynamics::evaluate(p, &self.u, t, x)?;
+        use dynamics::ix;
+        let fz = ev.loads.fz;
+        let mut y = Outputs {
+            ltr: ev.loads.ltr,
+            roll_angle: x[ix::PHI],
+            roll_rate: x[ix::P],
+            yaw_rate: x[ix::R],
+            heading: x[ix::PSI],
+            lateral_velocity: x[ix::VY],
+            lateral_acceleration: ev.a_y,
+            x_pos: x[ix::X],
+            y_pos: x[ix::Y],
+            longitudinal_velocity: x[ix::VX],
+            fz: (fz[0], fz[1], fz[2], fz[3]),
+            wheel_lift: ev.loads.wheel_lift(),
+            wind_force: ev.f_w,
+            bank_angle: ev.theta.0,
+            bank_accel: ev.theta.2,
+            delta_f_driver: ev.delta_driver,
+            delta_f_actual: x[ix::DF],
+            delta_r_actual: x[ix::DR],
+            wind_speed_total: ev.v_w,
+            drive_torque: ev.drive_torque,
+            ..Default::default()
+        };
+        y.roll_rate_meas = self
+            .noise(p.noise_power_roll_rate, p.noise_mean_roll_rate)
+            .measure(Channel::RollRate, t, y.roll_rate);
+        y.roll_angle_meas = self
+            .noise(p.noise_power_roll_angle, p.noise_mean_roll_angle)
+            .measure(Channel::RollAngle, t, y.roll_angle);
+        y.yaw_rate_meas = self
+            .noise(p.noise_power_yaw_rate, p.noise_mean_yaw_rate)
+            .measure(Channel::YawRate, t, y.yaw_rate);
+        y.lateral_acceleration_meas = self
+            .noise(
+                p.noise_power_lateral_acceleration,
+                p.noise_mean_lateral_acceleration,
+            )
+            .measure(Channel::LateralAcceleration, t, y.lateral_acceleration);
+        let finite = [
+            y.ltr,
+            y.lateral_acceleration,
+            y.wind_force,
+            y.bank_angle,
+            y.bank_accel,
+            y.roll_rate_meas,
+            y.roll_angle_meas,
+            y.yaw_rate_meas,
+            y.lateral_acceleration_meas,
+            fz[0],
+            fz[1],
+            fz[2],
+            fz[3],
+        ];
+        if finite.iter().chain(x.iter()).any(|v| !v.is_finite()) {
+            return Err(format!("outputs are not finite at t = {t}"));
+        }
+        self.y = y;
+        Ok(())
+    }
+}
+
+impl Model for TruckPlant {
+    fn model_description() -> ModelDescription {
+        variables::model_description()
+    }
+
+    fn new(_info: &InstanceInfo) -> Self {
+        Self::with_params(Params::DEFAULT)
+    }
+
+    fn get_real(&self, vr: u32) -> Option<f64> {
+        variables::real(vr).map(|v| (v.get)(self))
+    }
+
+    fn set_real(&mut self, vr: u32, value: f64) -> ModelResult {
+        match variables::real(vr) {
+            Some(v) => match v.set {
+                Some(set) => {
+                    set(self, value);
+                    Ok(())
+                }
+                None => Err(format!(
+                    "variable {} (vr {vr}) is an output and cannot be set",
+                    v.name
+                )),
+            },
+            None => Err(format!("value reference {vr} is not a Real of TruckPlant")),
+        }
+    }
+
+    fn get_integer(&self, vr: u32) -> Option<i32> {
+        variables::integer(vr).map(|v| (v.get)(self))
+    }
+
+    fn set_integer(&mut self, vr: u32, value: i32) -> ModelResult {
+        match variables::integer(vr) {
+            Some(v) if value < v.min || value > v.max => Err(format!(
+                "{} = {value} is outside [{}, {}]",
+                v.name, v.min, v.max
+            )),
+            Some(v) => {
+                (v.set)(self, value);
+                Ok(())
+            }
+            None => Err(format!(
+                "value reference {vr} is not an Integer of TruckPlant"
+            )),
+        }
+    }
+
+    fn get_boolean(&self, vr: u32) -> Option<bool> {
+        variables::boolean(vr).map(|v| (v.get)(self))
+    }
+
+    fn set_boolean(&mut self, vr: u32, value: bool) -> ModelResult {
+        match variables::boolean(vr) {
+            Some(v) => match v.set {
+                Some(set) => {
+                    set(self, value);
+                    Ok(())
+                }
+                None => Err(format!(
+                    "variable {} (vr {vr}) is an output and cannot be set",
+                    v.name
+                )),
+            },
+            None => Err(format!(
+                "value reference {vr} is not a Boolean of TruckPlant"
+            )),
+        }
+    }
+
+    fn exit_initialization(&mut self, start_time: f64, _log: &mut dyn Logger) -> ModelResult {
+        self.initialize(start_time)
+    }
+
+    fn do_step(&mut self, t: f64, h: f64, _log: &mut dyn Logger) -> ModelResult {
+        if (t - self.t).abs() > 1e-9 * (1.0 + t.abs()) {
+            return Err(format!(
+                "communication point {t} differs from the model time {}",
+                self.t
+            ));
+        }
+        self.t = t;
+        self.step(h)
+    }
+}

@@ -3,18 +3,32 @@
 //! Public API (stable; other crates depend on these names):
 //! - [`to_xml`]: the complete `modelDescription.xml` text, GUID included.
 //! - [`guid`]: the GUID, a hash of the document generated without it.
-//! - [`parse`]: read a `modelDescription.xml` back into a [`ModelDescriptionDoc`].
+//! - [`validate`]: the FMI 2.0 consistency rules a table must satisfy before packaging.
+//! - [`parse`]: read a `modelDescription.xml` back into a [`ModelDescriptionDoc`], and
+//!   [`ModelDescriptionDoc::matches`] to compare it with a table.
+//! - [`check_schema`]: an independent check of a document against the FMI 2.0 XSD
+//!   structure and fmpy's validation rules.
+//! - [`to_html`]: the `documentation/index.html` page.
+pub mod capabilities;
+pub mod doc;
+pub mod example;
+mod guid;
+mod html;
+mod matches;
+pub mod number;
+mod read;
+pub mod rules;
+mod schema;
 pub mod table;
+mod validate;
+mod write;
+
+pub use capabilities::{CoSimulationCapabilities, CAPABILITIES};
+pub use doc::ModelDescriptionDoc;
+pub use guid::{guid, to_xml};
+pub use html::to_html;
+pub use read::parse;
+pub use schema::check_schema;
 pub use table::*;
-
-/// The complete `modelDescription.xml` document for `md` (GUID included).
-/// PLACEHOLDER: replaced by the quick-xml writer.
-pub fn to_xml(md: &ModelDescription) -> String {
-    format!("<fmiModelDescription modelName=\"{}\"/>", md.model_name)
-}
-
-/// The GUID of `md`: derived from the generated document, so any change of the table
-/// changes it. PLACEHOLDER: replaced by the real hash.
-pub fn guid(md: &ModelDescription) -> String {
-    format!("{{{}}}", md.model_identifier)
-}
+pub use validate::validate;
+pub use write::{initial_unknown_indices, output_indices, to_xml_with_guid};

@@ -1,0 +1,102 @@
+# Build, package, test and reproduce the two FMI 2.0 co-simulation FMUs.
+#
+#   make reproduce   build both FMUs and run the paper's scenarios (results/)
+#   make test        every check: rustfmt, clippy, cargo tests, the FMUs, pytest
+#
+# Needs: a Rust toolchain (cargo), python3 with venv, and libclang (Debian: libclang-dev) for the
+# second importer's bindgen. `.ci/run` installs the system packages on a fresh machine.
+
+SHELL := /bin/bash
+.SHELLFLAGS := -eu -o pipefail -c
+
+CARGO  ?= cargo
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.requirements-installed
+FMU_DIR := target/fmu
+FMUS   := $(FMU_DIR)/TruckPlant.fmu $(FMU_DIR)/RolloverController.fmu
+PYTEST_ARGS ?= -q
+
+export PIP_DISABLE_PIP_VERSION_CHECK := 1
+export PIP_NO_INPUT := 1
+
+.PHONY: all venv build fmus test fmt-check clippy cargo-test pytest reproduce bench clean distclean help
+
+all: fmus
+
+help:
+	@sed -n '2,6p' Makefile
+
+## Python virtual environment with the pinned requirements (idempotent: a stamp file).
+venv: $(STAMP)
+
+$(STAMP): requirements.txt
+	@echo "== venv: $(VENV) from requirements.txt"
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet -r requirements.txt
+	touch $@
+
+## Every crate of the workspace, release profile.
+build:
+	$(CARGO) build --release --workspace
+
+## target/fmu/TruckPlant.fmu and target/fmu/RolloverController.fmu
+fmus:
+	$(CARGO) run --release -p packaging
+
+## rustfmt check (skipped with a message when the rustfmt component is missing).
+fmt-check:
+	@if $(CARGO) fmt --version >/dev/null 2>&1; then \
+	  echo "== cargo fmt --check"; \
+	  $(CARGO) fmt --all -- --check; \
+	  $(CARGO) fmt --manifest-path tests/rust-import/Cargo.toml -- --check; \
+	else \
+	  echo "== SKIPPED cargo fmt: the rustfmt component is not installed (rustup component add rustfmt)"; \
+	fi
+
+## clippy, warnings are errors (skipped with a message when the clippy component is missing).
+clippy:
+	@if $(CARGO) clippy --version >/dev/null 2>&1; then \
+	  echo "== cargo clippy -D warnings"; \
+	  $(CARGO) clippy --workspace --all-targets -- -D warnings; \
+	else \
+	  echo "== SKIPPED cargo clippy: the clippy component is not installed (rustup component add clippy)"; \
+	fi
+
+## Rust unit and integration tests (release: the physics tests integrate seconds of driving).
+cargo-test:
+	@echo "== cargo test --workspace --release"
+	$(CARGO) test --workspace --release
+
+## The Python harness against the packaged FMUs.
+pytest: venv
+	@echo "== pytest"
+	$(PY) -m pytest $(PYTEST_ARGS)
+
+## Everything, in order; stops at the first failing step.
+test: fmt-check clippy cargo-test
+	@echo "== packaging the FMUs"
+	$(MAKE) --no-print-directory fmus
+	$(MAKE) --no-print-directory pytest
+
+## The main job: build the FMUs, run the paper's scenarios, write results/ and print the table.
+reproduce: venv fmus
+	$(PY) tests/reproduce.py --out results
+
+## Every bench_* binary of the workspace (bench_plant, bench_mpc, bench_controller, ...).
+bench:
+	@benches=$$($(CARGO) metadata --no-deps --format-version 1 | $(PYTHON) -c \
+	  'import json,sys; m=json.load(sys.stdin); print(" ".join(p["name"]+":"+t["name"] for p in m["packages"] for t in p["targets"] if "bin" in t["kind"] and t["name"].startswith("bench_")))'); \
+	if [ -z "$$benches" ]; then echo "no bench_* binaries in the workspace"; exit 0; fi; \
+	for pb in $$benches; do \
+	  echo "== bench $${pb#*:} (package $${pb%%:*})"; \
+	  $(CARGO) run --release -p "$${pb%%:*}" --bin "$${pb#*:}"; \
+	done
+
+clean:
+	$(CARGO) clean
+	rm -rf results tests/rust-import/target .pytest_cache tests/__pycache__
+
+distclean: clean
+	rm -rf $(VENV)

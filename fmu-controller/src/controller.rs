@@ -1,0 +1,493 @@
+//! The sampled control loop: observer and Q-filters at every communication step, LQC or MPC at
+//! the sample time Ts with zero-order hold, actuator limits on the total command, gain scheduling
+//! on the measured speed.
+//!
+//! Timing (co-simulation): `step(t, h, meas)` gets the measurements at t; the command it returns
+//! is applied by the plant over [t + h, t + 2h]. The observer first advances its estimate to
+//! t + h (predictor form, with the command in effect over [t, t + h]); the controller then uses
+//! that estimate, i.e. the state at the instant its command takes effect. The controller runs at
+//! the first communication point at or after each sample instant t0 + k Ts, so any step h works
+//! (if h does not divide Ts the samples jitter by less than h; if h > Ts it runs once per step).
+//!
+//! Command composition (eqs. 38/40): total = controller output + DRC (when used), then limited
+//! in magnitude and rate (the rate limit applies per communication step, so the command is one
+//! the steering hardware can follow and the observer's input is the real one).
+
+use crate::c2d::c2d;
+use crate::drc::{drc_gains, Drc};
+use crate::linear_model::{input, LinearModel, NU, NX};
+use crate::lqc::{Lqc, LqcDesign};
+use crate::mpc::{Mpc, MpcInput, MpcSettings, PredictionModel, SolveStatus};
+use crate::observer::{Dob, ObserverDesign};
+use crate::qfilter::QFilter;
+use crate::settings::{Actuation, ControllerKind, Settings};
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+/// The controller's inputs at one communication point (SI).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Measurements {
+    pub roll_rate: f64,
+    pub roll_angle: f64,
+    pub yaw_rate: f64,
+    pub lat_acc: f64,
+    pub y_pos: f64,
+    pub heading: f64,
+    pub vx: f64,
+    pub delta_f_driver: f64,
+    pub y_ref: f64,
+}
+
+/// The controller's outputs.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Outputs {
+    pub delta_f: f64,
+    pub delta_r: f64,
+    pub t_rl: f64,
+    pub t_rr: f64,
+    pub w_hat: [f64; 3],
+    pub ltr_est: f64,
+    pub solver_status: i32,
+    pub solver_iterations: i32,
+    pub solve_time: f64,
+}
+
+/// Everything derived from the model at one speed (rebuilt by gain scheduling).
+#[derive(Clone, Serialize, Deserialize)]
+struct Designs {
+    vx: f64,
+    lm: LinearModel,
+    drc_gains: [f64; 3],
+    lqc: Option<LqcDesign>,
+    mpc: Option<Mpc>,
+}
+
+/// The running controller.
+#[derive(Clone, Serialize, Deserialize)]
+pub struct Controller {
+    pub settings: Settings,
+    designs: Designs,
+    dob: Dob,
+    drc: Drc,
+    lqc: Option<Lqc>,
+    t0: f64,
+    next_sample: u64,
+    /// Controller part of the command, held between samples ([delta_f] or [delta_r, dT]).
+    u_ctrl: DVector<f64>,
+    /// The four actuator values in effect over the current / previous communication step.
+    u_act: DVector<f64>,
+    u_act_prev: DVector<f64>,
+    /// Last total command per controlled input (for the rate limit).
+    cmd: DVector<f64>,
+    out: Outputs,
+}
+
+fn nu_ctrl(a: Actuation) -> usize {
+    match a {
+        Actuation::Afs => 1,
+        Actuation::ArsDbc => 2,
+    }
+}
+
+impl Settings {
+    fn limits(&self) -> (Vec<f64>, Vec<f64>) {
+        match self.actuation {
+            Actuation::Afs => (vec![self.steer_max], vec![self.steer_rate_max]),
+            Actuation::ArsDbc => (
+                vec![self.rear_steer_max, self.brake_max],
+                vec![self.rear_steer_rate_max, self.brake_rate_max],
+            ),
+        }
+    }
+    /// The input of the linear model the DRC acts through.
+    fn drc_input(&self) -> usize {
+        match self.actuation {
+            Actuation::Afs => input::DELTA_F,
+            Actuation::ArsDbc => input::DELTA_R,
+        }
+    }
+    /// Additive DRC in use: LQC, or MPC in the paper's form.
+    fn additive_drc(&self) -> bool {
+        self.drc
+            && match self.controller {
+                ControllerKind::Off => false,
+                ControllerKind::Lqc => true,
+                ControllerKind::Mpc => !self.mpc_offset_free,
+            }
+    }
+}
+
+/// MPC prediction model at Ts (eq. 39 / 44-45): AFS: states [beta, r, phi, p], input delta_f,
+/// outputs [LTR, phi]; ARS+DBC: states [beta, r, phi, p, Y, psi], inputs [delta_r, T_rl - T_rr]
+/// (the differential acts as +T on the left wheel or -T on the right one: same yaw moment
+/// t_w/(2 R_w) dT), outputs [Y, LTR]. Disturbances w = [F_w, theta, delta_f,driver] (the
+/// driver's steer is measured, so it stays in the prediction in both MPC forms).
+pub fn prediction_model(lm: &LinearModel, act: Actuation, ts: f64) -> PredictionModel {
+    let (a, b, bw, n) = match act {
+        Actuation::Afs => (lm.a.clone(), lm.b.clone(), lm.bw.clone(), NX),
+        Actuation::ArsDbc => {
+            let (a, b, bw) = lm.extended();
+            (a, b, bw, NX + 2)
+        }
+    };
+    let ucols: Vec<usize> = match act {
+        Actuation::Afs => vec![input::DELTA_F],
+        Actuation::ArsDbc => vec![input::DELTA_R, input::T_RL],
+    };
+    let mut bin = DMatrix::zeros(n, ucols.len() + 3);
+    for (k, &c) in ucols.iter().enumerate() {
+        bin.column_mut(k).copy_from(&b.column(c));
+    }
+    let nu = ucols.len();
+    bin.column_mut(nu).copy_from(&bw.column(0));
+    bin.column_mut(nu + 1).copy_from(&bw.column(1));
+    bin.column_mut(nu + 2).copy_from(&b.column(input::DELTA_F));
+    let (ad, bd) = c2d(&a, &bin, ts);
+    let mut cl = DMatrix::zeros(1, n);
+    cl.view_mut((0, 0), (1, NX)).copy_from(&lm.c_ltr);
+    let dl: Vec<f64> = ucols.iter().map(|&c| lm.d_ltr[(0, c)]).collect();
+    let fl = [
+        lm.dw_ltr[(0, 0)],
+        lm.dw_ltr[(0, 1)],
+        lm.d_ltr[(0, input::DELTA_F)],
+    ];
+    let mut c = DMatrix::zeros(2, n);
+    let mut d = DMatrix::zeros(2, nu);
+    let mut f = DMatrix::zeros(2, 3);
+    let ltr_row = match act {
+        Actuation::Afs => {
+            c[(1, 2)] = 1.0; // phi
+            0
+        }
+        Actuation::ArsDbc => {
+            c[(0, NX)] = 1.0; // Y
+            1
+        }
+    };
+    c.row_mut(ltr_row).copy_from(&cl.row(0));
+    for k in 0..nu {
+        d[(ltr_row, k)] = dl[k];
+    }
+    for k in 0..3 {
+        f[(ltr_row, k)] = fl[k];
+    }
+    PredictionModel {
+        a: ad,
+        b: bd.columns(0, nu).into_owned(),
+        e: bd.columns(nu, 3).into_owned(),
+        c,
+        d,
+        f,
+    }
+}
+
+/// MPC settings from the parameters (Tables 2-3). Weights: LTR dimensionless, roll per rad^2,
+/// moves per rad^2 (steer) and per (kN m)^2 (brake differential, converted to N m here).
+pub fn mpc_settings(s: &Settings) -> MpcSettings {
+    let (umax, rate) = s.limits();
+    let (q_y, r_du, soft) = match s.actuation {
+        Actuation::Afs => (
+            vec![s.mpc_weight_ltr, s.mpc_weight_roll],
+            vec![s.mpc_weight_du],
+            vec![(0usize, s.ltr_limit)],
+        ),
+        Actuation::ArsDbc => (
+            vec![s.ars_weight_y, s.ars_weight_ltr],
+            vec![s.ars_weight_du_steer, s.ars_weight_du_brake * 1e-6],
+            vec![(1usize, s.ltr_limit)],
+        ),
+    };
+    MpcSettings {
+        hp: s.hp,
+        hc: s.hc,
+        ts: s.ts,
+        q_y,
+        r_du,
+        u_min: umax.iter().map(|x| -x).collect(),
+        u_max: umax,
+        du_max: rate,
+        soft_limits: soft,
+        slack_quadratic: s.slack_quadratic,
+        slack_linear: s.slack_linear,
+    }
+}
+
+impl Designs {
+    fn build(s: &Settings, vx: f64) -> Result<(Designs, ObserverDesign), String> {
+        let lm = LinearModel::new(&s.vehicle, vx)?;
+        let obs = ObserverDesign::new(&lm, &ObserverDesign::pole_list(&s.poles))?;
+        let drc_gains = drc_gains(&lm, s.drc_input())?;
+        let lqc =
+            match (s.controller, s.actuation) {
+                (ControllerKind::Lqc, Actuation::Afs) => Some(LqcDesign::new(
+                    &lm,
+                    input::DELTA_F,
+                    s.ts,
+                    s.lqc_q1,
+                    s.lqc_q2,
+                    s.lqc_r,
+                )?),
+                (ControllerKind::Lqc, Actuation::ArsDbc) => return Err(
+                    "LQC with ARS+DBC (actuation = 2) is not implemented; use controller = 2 (MPC)"
+                        .into(),
+                ),
+                _ => None,
+            };
+        let mpc = match s.controller {
+            ControllerKind::Mpc => Some(Mpc::new(
+                prediction_model(&lm, s.actuation, s.ts),
+                mpc_settings(s),
+            )?),
+            _ => None,
+        };
+        Ok((
+            Designs {
+                vx,
+                lm,
+                drc_gains,
+                lqc,
+                mpc,
+            },
+            obs,
+        ))
+    }
+}
+
+fn clamp(x: f64, lim: f64) -> f64 {
+    x.clamp(-lim, lim)
+}
+
+impl Controller {
+    /// Build every design at the speed `vx` (clamped to vx_min) and start at `t0`.
+    pub fn new(settings: Settings, t0: f64, vx: f64) -> Result<Controller, String> {
+        let v = vx.max(settings.vx_min);
+        let (designs, obs) = Designs::build(&settings, v)?;
+        let q = settings.qf;
+        let drc = Drc::new(
+            designs.drc_gains,
+            [
+                QFilter::new(q[0].0, q[0].1),
+                QFilter::new(q[1].0, q[1].1),
+                QFilter::new(q[2].0, q[2].1),
+            ],
+        );
+        let lqc = designs.lqc.clone().map(Lqc::new);
+        let nuc = nu_ctrl(settings.actuation);
+        let dob = Dob::new(obs, settings.pb_tau);
+        Ok(Controller {
+            settings,
+            designs,
+            dob,
+            drc,
+            lqc,
+            t0,
+            next_sample: 0,
+            u_ctrl: DVector::zeros(nuc),
+            u_act: DVector::zeros(NU),
+            u_act_prev: DVector::zeros(NU),
+            cmd: DVector::zeros(nuc),
+            out: Outputs::default(),
+        })
+    }
+
+    pub fn outputs(&self) -> &Outputs {
+        &self.out
+    }
+
+    /// Speed the current designs were made for.
+    pub fn design_speed(&self) -> f64 {
+        self.designs.vx
+    }
+
+    pub fn linear_model(&self) -> &LinearModel {
+        &self.designs.lm
+    }
+
+    pub fn lqc_design(&self) -> Option<&LqcDesign> {
+        self.designs.lqc.as_ref()
+    }
+
+    pub fn drc_gains(&self) -> [f64; 3] {
+        self.designs.drc_gains
+    }
+
+    pub fn observer(&self) -> &Dob {
+        &self.dob
+    }
+
+    /// Gain scheduling: rebuild the designs when the speed left the tolerance band.
+    fn schedule(&mut self, vx: f64, events: &mut Vec<String>) {
+        let v = vx.max(self.settings.vx_min);
+        if (v - self.designs.vx).abs() <= self.settings.vx_tolerance {
+            return;
+        }
+        match Designs::build(&self.settings, v) {
+            Ok((d, obs)) => {
+                events.push(format!(
+                    "gain scheduling: models rebuilt for vx = {v:.3} m/s (were {:.3})",
+                    self.designs.vx
+                ));
+                self.drc.gains = d.drc_gains;
+                if let (Some(l), Some(ld)) = (self.lqc.as_mut(), d.lqc.clone()) {
+                    l.design = ld;
+                }
+                self.dob.redesign(obs);
+                self.designs = d;
+            }
+            Err(e) => events.push(format!(
+                "gain scheduling to vx = {v:.3} m/s failed ({e}); keeping the models for {:.3} m/s",
+                self.designs.vx
+            )),
+        }
+    }
+
+    /// One communication step from t to t + h with the measurements taken at t.
+    /// Returns messages worth logging (rebuilds, solver failures).
+    pub fn step(&mut self, t: f64, h: f64, m: &Measurements) -> Result<Vec<String>, String> {
+        let mut events = Vec::new();
+        self.schedule(m.vx, &mut events);
+        let s = self.settings.clone();
+        // actuator values over [t, t + h]: our last command plus the driver's front steer
+        self.u_act[input::DELTA_F] = self.out.delta_f + m.delta_f_driver;
+        self.u_act[input::DELTA_R] = self.out.delta_r;
+        self.u_act[input::T_RL] = self.out.t_rl;
+        self.u_act[input::T_RR] = self.out.t_rr;
+        let y = DVector::from_column_slice(&[m.roll_rate, m.roll_angle, m.yaw_rate, m.lat_acc]);
+        self.dob.step(&self.u_act, &self.u_act_prev, &y, h)?;
+        self.u_act_prev = self.u_act.clone();
+        let x_hat = self.dob.x_hat();
+        let w_hat = self.dob.w_hat();
+        let u_d = if s.additive_drc() {
+            self.drc.step(&w_hat, h)
+        } else {
+            0.0
+        };
+        let nuc = nu_ctrl(s.actuation);
+        let mut offset = DVector::zeros(nuc);
+        offset[0] = u_d;
+        let (umax, rate) = s.limits();
+        // sample instant reached?
+        let t_end = t + h;
+        let t_next = self.t0 + self.next_sample as f64 * s.ts;
+        if s.controller != ControllerKind::Off && t_end >= t_next - 1e-9 * s.ts {
+            self.next_sample = ((t_end - self.t0) / s.ts + 1e-9).floor() as u64 + 1;
+            self.sample(&s, &x_hat, &w_hat, &offset, m, &umax, &mut events);
+        }
+        // total command, limited in magnitude and rate
+        if s.controller == ControllerKind::Off {
+            self.cmd.fill(0.0);
+        } else {
+            for k in 0..nuc {
+                let want = clamp(self.u_ctrl[k] + offset[k], umax[k]);
+                let step = rate[k] * h;
+                let prev = self.cmd[k];
+                let v = prev + (want - prev).clamp(-step, step);
+                self.cmd[k] = if v.is_finite() { v } else { prev };
+            }
+        }
+        match s.actuation {
+            Actuation::Afs => {
+                self.out.delta_f = self.cmd[0];
+                self.out.delta_r = 0.0;
+                self.out.t_rl = 0.0;
+                self.out.t_rr = 0.0;
+            }
+            Actuation::ArsDbc => {
+                self.out.delta_f = 0.0;
+                self.out.delta_r = self.cmd[0];
+                // brake torques >= 0 from the signed differential T_rl - T_rr
+                self.out.t_rl = self.cmd[1].max(0.0);
+                self.out.t_rr = (-self.cmd[1]).max(0.0);
+            }
+        }
+        // estimates at t + h, with the command that takes effect then
+        let mut u_next = DVector::zeros(NU);
+        u_next[input::DELTA_F] = self.out.delta_f + m.delta_f_driver;
+        u_next[input::DELTA_R] = self.out.delta_r;
+        u_next[input::T_RL] = self.out.t_rl;
+        u_next[input::T_RR] = self.out.t_rr;
+        let ltr = self.designs.lm.ltr(&x_hat, &u_next, &w_hat);
+        self.out.w_hat = [w_hat[0], w_hat[1], w_hat[2]];
+        self.out.ltr_est = if ltr.is_finite() { ltr } else { 0.0 };
+        Ok(events)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn sample(
+        &mut self,
+        s: &Settings,
+        x_hat: &DVector<f64>,
+        w_hat: &DVector<f64>,
+        offset: &DVector<f64>,
+        m: &Measurements,
+        umax: &[f64],
+        events: &mut Vec<String>,
+    ) {
+        match s.controller {
+            ControllerKind::Off => {}
+            ControllerKind::Lqc => {
+                if let Some(lqc) = self.lqc.as_mut() {
+                    let u = lqc.feedback(x_hat);
+                    let total = u + offset[0];
+                    let saturated = total.abs() > umax[0];
+                    let mut u4 = self.u_act.clone();
+                    u4[input::DELTA_F] = clamp(total, umax[0]) + m.delta_f_driver;
+                    let ltr = self.designs.lm.ltr(x_hat, &u4, w_hat);
+                    lqc.integrate(ltr, saturated);
+                    self.u_ctrl[0] = if u.is_finite() { u } else { 0.0 };
+                }
+                self.out.solver_status = 0;
+                self.out.solver_iterations = 0;
+                self.out.solve_time = 0.0;
+            }
+            ControllerKind::Mpc => {
+                let Some(mpc) = self.designs.mpc.as_mut() else {
+                    return;
+                };
+                let x0 = match s.actuation {
+                    Actuation::Afs => x_hat.clone(),
+                    Actuation::ArsDbc => {
+                        let mut x = DVector::zeros(NX + 2);
+                        x.rows_mut(0, NX).copy_from(x_hat);
+                        x[NX] = m.y_pos;
+                        x[NX + 1] = m.heading;
+                        x
+                    }
+                };
+                let w = if s.mpc_offset_free {
+                    DVector::from_column_slice(&[w_hat[0], w_hat[1], m.delta_f_driver])
+                } else {
+                    DVector::from_column_slice(&[0.0, 0.0, m.delta_f_driver])
+                };
+                let y_ref = match s.actuation {
+                    Actuation::Afs => DVector::zeros(2),
+                    Actuation::ArsDbc => DVector::from_column_slice(&[m.y_ref, 0.0]),
+                };
+                let out = mpc.solve(&MpcInput {
+                    x0: &x0,
+                    w: &w,
+                    u_prev: &self.u_ctrl,
+                    y_ref: &y_ref,
+                    u_offset: offset,
+                });
+                self.out.solver_status = match out.status {
+                    SolveStatus::Solved => 1,
+                    SolveStatus::AlmostSolved => 2,
+                    SolveStatus::Failed => -1,
+                };
+                if out.status == SolveStatus::Failed {
+                    events.push("MPC solve failed: previous input held".into());
+                }
+                self.out.solver_iterations = out.iterations as i32;
+                self.out.solve_time = if out.solve_time_s.is_finite() {
+                    out.solve_time_s
+                } else {
+                    0.0
+                };
+                if out.u.len() == self.u_ctrl.len() && out.u.iter().all(|v| v.is_finite()) {
+                    self.u_ctrl = out.u;
+                }
+            }
+        }
+    }
+}

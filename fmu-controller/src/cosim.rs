@@ -1,0 +1,279 @@
+//! A small co-simulation driver for Rust tests and tools: couples any plant model `P`
+//! (`fmi2::Model`, e.g. `fmu_plant::TruckPlant`) with the [`RolloverController`] through their
+//! variable tables, by name, exactly as the fmpy harness and NAMES.md "Coupling" do: Jacobi at
+//! a fixed communication step, each model's inputs set from the other's outputs at t_k, then
+//! both step to t_k + h. No FFI: the models are driven through the `fmi2::Model` trait.
+//!
+//! (Generic over the plant type so that this library never references the plant crate: the
+//! FMU shared library must not contain the plant.)
+
+use crate::RolloverController;
+use fmi2::{InstanceInfo, LogLevel, Logger, Model};
+use model_description::{ModelDescription, VarType};
+use std::time::Instant;
+
+/// A logger that keeps the messages.
+#[derive(Default)]
+pub struct VecLogger(pub Vec<(LogLevel, String)>);
+
+impl Logger for VecLogger {
+    fn log(&mut self, level: LogLevel, msg: &str) {
+        self.0.push((level, msg.to_string()));
+    }
+}
+
+/// A parameter or start value by name.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Value {
+    Real(f64),
+    Int(i32),
+    Bool(bool),
+}
+
+fn vr(md: &ModelDescription, name: &str) -> Result<(u32, VarType), String> {
+    md.by_name(name)
+        .map(|v| (v.value_reference, v.var_type.clone()))
+        .ok_or_else(|| format!("{}: no variable named {name}", md.model_name))
+}
+
+fn set<M: Model>(m: &mut M, md: &ModelDescription, name: &str, v: Value) -> Result<(), String> {
+    let (r, ty) = vr(md, name)?;
+    match (ty, v) {
+        (VarType::Real { .. }, Value::Real(x)) => m.set_real(r, x),
+        (VarType::Integer { .. }, Value::Int(x)) => m.set_integer(r, x),
+        (VarType::Boolean { .. }, Value::Bool(x)) => m.set_boolean(r, x),
+        (t, v) => Err(format!("{name}: {v:?} does not fit the type {t:?}")),
+    }
+}
+
+/// The plant -> controller and controller -> plant couplings of NAMES.md.
+pub const PLANT_TO_CTRL: [(&str, &str); 8] = [
+    ("roll_rate_meas", "roll_rate_meas"),
+    ("roll_angle_meas", "roll_angle_meas"),
+    ("yaw_rate_meas", "yaw_rate_meas"),
+    ("lateral_acceleration_meas", "lateral_acceleration_meas"),
+    ("Y", "Y_meas"),
+    ("heading", "heading_meas"),
+    ("longitudinal_velocity", "vx"),
+    ("delta_f_driver", "delta_f_driver"),
+];
+pub const CTRL_TO_PLANT: [(&str, &str); 4] = [
+    ("delta_f_cmd", "delta_f"),
+    ("delta_r_cmd", "delta_r"),
+    ("brake_torque_rl_cmd", "brake_torque_rl"),
+    ("brake_torque_rr_cmd", "brake_torque_rr"),
+];
+
+/// A run's configuration.
+#[derive(Debug, Clone)]
+pub struct Setup {
+    pub plant: Vec<(&'static str, Value)>,
+    pub ctrl: Vec<(&'static str, Value)>,
+    pub h: f64,
+    pub t_end: f64,
+    /// Lateral reference for the controller's Y_ref input.
+    pub y_ref: fn(f64) -> f64,
+}
+
+/// Time series of a run, sampled at every communication point (after the step).
+#[derive(Debug, Clone, Default)]
+pub struct Trace {
+    pub t: Vec<f64>,
+    /// (name, values) of the recorded plant outputs.
+    pub plant: Vec<(&'static str, Vec<f64>)>,
+    /// (name, values) of the recorded controller outputs.
+    pub ctrl: Vec<(&'static str, Vec<f64>)>,
+    /// Wall-clock time of each controller do_step [s].
+    pub ctrl_step_s: Vec<f64>,
+    /// Solver status per step.
+    pub solver_status: Vec<i32>,
+    pub log: Vec<String>,
+}
+
+impl Trace {
+    pub fn plant(&self, name: &str) -> &[f64] {
+        self.plant
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, v)| v.as_slice())
+            .unwrap_or(&[])
+    }
+    pub fn ctrl(&self, name: &str) -> &[f64] {
+        self.ctrl
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, v)| v.as_slice())
+            .unwrap_or(&[])
+    }
+}
+
+/// Plant outputs recorded in a [`Trace`].
+pub const PLANT_RECORD: [&str; 10] = [
+    "LTR", "roll_angle", "yaw_rate", "heading", "Y", "wind_force", "bank_angle",
+    "longitudinal_velocity", "delta_f_actual", "lateral_acceleration",
+];
+/// Controller outputs recorded in a [`Trace`].
+pub const CTRL_RECORD: [&str; 9] = [
+    "delta_f_cmd", "delta_r_cmd", "brake_torque_rl_cmd", "brake_torque_rr_cmd", "wind_force_est",
+    "bank_angle_est", "bank_accel_est", "LTR_est", "solve_time",
+];
+
+/// The two coupled models, stepped one communication step at a time.
+pub struct Coupled<P: Model> {
+    pub plant: P,
+    pub ctrl: RolloverController,
+    pub t: f64,
+    pub h: f64,
+    pub log: VecLogger,
+    y_ref: fn(f64) -> f64,
+    p2c: Vec<(u32, u32)>,
+    c2p: Vec<(u32, u32)>,
+    yref_vr: u32,
+}
+
+impl<P: Model> Coupled<P> {
+    /// Instantiate, set the parameters, initialize both models at t = 0.
+    pub fn new(s: &Setup) -> Result<Coupled<P>, String> {
+        let info = InstanceInfo {
+            instance_name: "cosim".into(),
+            resource_location: String::new(),
+        };
+        let pmd = P::model_description();
+        let cmd = RolloverController::model_description();
+        let mut plant = P::new(&info);
+        let mut ctrl = RolloverController::new(&info);
+        for (n, v) in &s.plant {
+            set(&mut plant, &pmd, n, *v)?;
+        }
+        for (n, v) in &s.ctrl {
+            set(&mut ctrl, &cmd, n, *v)?;
+        }
+        let p2c: Vec<(u32, u32)> = PLANT_TO_CTRL
+            .iter()
+            .map(|(a, b)| Ok((vr(&pmd, a)?.0, vr(&cmd, b)?.0)))
+            .collect::<Result<_, String>>()?;
+        let c2p: Vec<(u32, u32)> = CTRL_TO_PLANT
+            .iter()
+            .map(|(a, b)| Ok((vr(&cmd, a)?.0, vr(&pmd, b)?.0)))
+            .collect::<Result<_, String>>()?;
+        let mut c = Coupled {
+            plant,
+            ctrl,
+            t: 0.0,
+            h: s.h,
+            log: VecLogger::default(),
+            y_ref: s.y_ref,
+            p2c,
+            c2p,
+            yref_vr: vr(&cmd, "Y_ref")?.0,
+        };
+        c.plant.exit_initialization(0.0, &mut c.log)?;
+        // the controller's inputs at t0 come from the initialized plant
+        c.plant_to_ctrl()?;
+        c.ctrl.exit_initialization(0.0, &mut c.log)?;
+        Ok(c)
+    }
+
+    fn plant_to_ctrl(&mut self) -> Result<(), String> {
+        for &(a, b) in &self.p2c {
+            let v = self.plant.get_real(a).ok_or("plant output missing")?;
+            self.ctrl.set_real(b, v)?;
+        }
+        self.ctrl.set_real(self.yref_vr, (self.y_ref)(self.t))
+    }
+
+    /// One Jacobi communication step; returns the controller's do_step wall time [s].
+    pub fn step(&mut self) -> Result<f64, String> {
+        self.plant_to_ctrl()?;
+        for &(a, b) in &self.c2p {
+            let v = self.ctrl.get_real(a).ok_or("controller output missing")?;
+            self.plant.set_real(b, v)?;
+        }
+        self.plant.do_step(self.t, self.h, &mut self.log)?;
+        let t0 = Instant::now();
+        self.ctrl.do_step(self.t, self.h, &mut self.log)?;
+        let dt = t0.elapsed().as_secs_f64();
+        self.t += self.h;
+        Ok(dt)
+    }
+}
+
+/// Run the coupled models from t = 0 to `t_end`.
+pub fn run<P: Model>(s: &Setup) -> Result<Trace, String> {
+    let pmd = P::model_description();
+    let cmd = RolloverController::model_description();
+    let mut c = Coupled::<P>::new(s)?;
+    let rec_p: Vec<(&'static str, u32)> = PLANT_RECORD
+        .iter()
+        .map(|n| Ok((*n, vr(&pmd, n)?.0)))
+        .collect::<Result<_, String>>()?;
+    let rec_c: Vec<(&'static str, u32)> = CTRL_RECORD
+        .iter()
+        .map(|n| Ok((*n, vr(&cmd, n)?.0)))
+        .collect::<Result<_, String>>()?;
+    let status_vr = vr(&cmd, "solver_status")?.0;
+    let mut tr = Trace {
+        plant: rec_p.iter().map(|(n, _)| (*n, Vec::new())).collect(),
+        ctrl: rec_c.iter().map(|(n, _)| (*n, Vec::new())).collect(),
+        ..Default::default()
+    };
+    let n = (s.t_end / s.h).round() as usize;
+    for _ in 0..n {
+        let dt = c.step()?;
+        tr.ctrl_step_s.push(dt);
+        tr.t.push(c.t);
+        for (i, (_, r)) in rec_p.iter().enumerate() {
+            tr.plant[i].1.push(c.plant.get_real(*r).unwrap_or(f64::NAN));
+        }
+        for (i, (_, r)) in rec_c.iter().enumerate() {
+            tr.ctrl[i].1.push(c.ctrl.get_real(*r).unwrap_or(f64::NAN));
+        }
+        tr.solver_status.push(c.ctrl.get_integer(status_vr).unwrap_or(0));
+    }
+    tr.log = c.log.0.into_iter().map(|(_, m)| m).collect();
+    Ok(tr)
+}
+
+/// Summary figures of an S1-type run (disturbance from `t_on`).
+#[derive(Debug, Clone, Copy)]
+pub struct Metrics {
+    pub peak_abs_ltr: f64,
+    pub mean_abs_ltr: f64,
+    /// Time from t_on until |LTR| stays below 0.05 (None if it never does).
+    pub settling_s: Option<f64>,
+    pub peak_abs_steer_deg: f64,
+    pub final_ltr: f64,
+    /// Largest LTR of the sign opposite to the disturbance's (overshoot past zero).
+    pub overshoot: f64,
+    pub wind_force_rel_err: f64,
+}
+
+pub fn metrics(tr: &Trace, t_on: f64) -> Metrics {
+    let ltr = tr.plant("LTR");
+    let on: Vec<usize> = (0..tr.t.len()).filter(|&i| tr.t[i] >= t_on).collect();
+    let peak = on.iter().map(|&i| ltr[i].abs()).fold(0.0, f64::max);
+    let mean = on.iter().map(|&i| ltr[i].abs()).sum::<f64>() / on.len().max(1) as f64;
+    let last_bad = on.iter().rev().find(|&&i| ltr[i].abs() >= 0.05);
+    let settling_s = match last_bad {
+        None => Some(0.0),
+        Some(&i) if i + 1 < tr.t.len() => Some(tr.t[i + 1] - t_on),
+        _ => None,
+    };
+    let steer = tr.ctrl("delta_f_cmd");
+    let peak_steer = steer.iter().map(|x| x.abs()).fold(0.0, f64::max).to_degrees();
+    let overshoot = on.iter().map(|&i| ltr[i]).fold(0.0, f64::max);
+    let fw = tr.plant("wind_force");
+    let fwh = tr.ctrl("wind_force_est");
+    let late: Vec<usize> = on.iter().cloned().filter(|&i| tr.t[i] >= t_on + 3.0).collect();
+    let num: f64 = late.iter().map(|&i| (fwh[i] - fw[i]).abs()).sum();
+    let den: f64 = late.iter().map(|&i| fw[i].abs()).sum();
+    Metrics {
+        peak_abs_ltr: peak,
+        mean_abs_ltr: mean,
+        settling_s,
+        peak_abs_steer_deg: peak_steer,
+        final_ltr: *ltr.last().unwrap_or(&0.0),
+        overshoot,
+        wind_force_rel_err: if den > 0.0 { num / den } else { 0.0 },
+    }
+}

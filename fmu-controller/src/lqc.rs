@@ -1,0 +1,187 @@
+//! LQ control with integral action on the LTR error (paper eqs. 31-37, discretized at Ts).
+//!
+//! The paper's continuous form (eq. 32: J = int eps' Q1 eps + w~' Q2 w~ + u~' R u~, with the
+//! integral state w' = eps = r - y, r = 0) is posed here directly in discrete time, as design.md
+//! sec. 8 asks: with x_k the model state at the sample, u_k the held input (ZOH over Ts) and
+//! LTR_k = C x_k + D u_k,
+//!
+//!   x_{k+1} = A_d x_k + B_d u_k,   z_{k+1} = z_k + Ts LTR_k            (integral of the error)
+//!   J = sum_k Q1 LTR_k^2 + Q2 z_k^2 + R u_k^2
+//!     = sum_k xa' Q xa + 2 xa' S u + u' (R + Q1 D'D) u,   xa = [x; z],
+//!   Q = [[Q1 C'C, 0], [0, Q2]],  S = [Q1 C' D; 0],
+//!
+//! whose optimum u_k = -K xa_k comes from the discrete Riccati equation ([`crate::dare`]); K
+//! replaces eq. 33's K_opt (state and integral parts together) and the observer supplies x_hat
+//! (eqs. 35-37 merge into u = -K [x_hat; z]). Units: LTR dimensionless, z in s, u in rad, so
+//! Q1 (Table 2: 10) is per LTR^2, Q2 (5) per (LTR s)^2 and R (2) per rad^2.
+//!
+//! Anti-windup: conditional integration, the integral is frozen while the total command (LQC
+//! plus DRC) is at its limit.
+
+use crate::c2d::c2d;
+use crate::dare::{solve_dare, DareSolution};
+use crate::linear_model::LinearModel;
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+/// The discrete LQ design (matrices of the DARE and its solution).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LqcDesign {
+    pub ts: f64,
+    pub a: DMatrix<f64>,
+    pub b: DMatrix<f64>,
+    pub q: DMatrix<f64>,
+    pub r: DMatrix<f64>,
+    pub s: DMatrix<f64>,
+    pub p: DMatrix<f64>,
+    /// u = -K [x; z] (1 x 5).
+    pub k: DMatrix<f64>,
+    /// LTR row used by the integrator: C (1 x 4), D (scalar, of the controlled input).
+    pub c: DMatrix<f64>,
+    pub d: f64,
+}
+
+impl LqcDesign {
+    /// Design for the single input `input` of `lm` (front steer for AFS).
+    pub fn new(
+        lm: &LinearModel,
+        input: usize,
+        ts: f64,
+        q1: f64,
+        q2: f64,
+        r: f64,
+    ) -> Result<LqcDesign, String> {
+        if !(q1 >= 0.0 && q2 >= 0.0 && r > 0.0 && ts > 0.0) {
+            return Err(format!(
+                "LQC: need Q1, Q2 >= 0, R > 0, Ts > 0 (got {q1}, {q2}, {r}, {ts})"
+            ));
+        }
+        let n = lm.a.nrows();
+        let bu = lm.b.columns(input, 1).into_owned();
+        let (ad, bd) = c2d(&lm.a, &bu, ts);
+        let c = lm.c_ltr.clone();
+        let d = lm.d_ltr[(0, input)];
+        let mut a = DMatrix::zeros(n + 1, n + 1);
+        a.view_mut((0, 0), (n, n)).copy_from(&ad);
+        a.view_mut((n, 0), (1, n)).copy_from(&(&c * ts));
+        a[(n, n)] = 1.0;
+        let mut b = DMatrix::zeros(n + 1, 1);
+        b.view_mut((0, 0), (n, 1)).copy_from(&bd);
+        b[(n, 0)] = ts * d;
+        let mut cz = DMatrix::zeros(1, n + 1);
+        cz.view_mut((0, 0), (1, n)).copy_from(&c);
+        let mut q = cz.transpose() * &cz * q1;
+        q[(n, n)] += q2;
+        let s = cz.transpose() * (q1 * d);
+        let rm = DMatrix::from_element(1, 1, r + q1 * d * d);
+        let DareSolution { p, k, .. } =
+            solve_dare(&a, &b, &q, &rm, &s).map_err(|e| format!("LQC: {e}"))?;
+        Ok(LqcDesign {
+            ts,
+            a,
+            b,
+            q,
+            r: rm,
+            s,
+            p,
+            k,
+            c,
+            d,
+        })
+    }
+}
+
+/// The running LQC: design and integral state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Lqc {
+    pub design: LqcDesign,
+    pub z: f64,
+}
+
+impl Lqc {
+    pub fn new(design: LqcDesign) -> Lqc {
+        Lqc { design, z: 0.0 }
+    }
+
+    /// The feedback u = -K [x_hat; z] at a sample.
+    pub fn feedback(&self, x_hat: &DVector<f64>) -> f64 {
+        let n = x_hat.len();
+        let mut xa = DVector::zeros(n + 1);
+        xa.rows_mut(0, n).copy_from(x_hat);
+        xa[n] = self.z;
+        -(&self.design.k * xa)[0]
+    }
+
+    /// Integrate the LTR error over one sample unless the command is saturated (anti-windup).
+    pub fn integrate(&mut self, ltr: f64, saturated: bool) {
+        if !saturated && ltr.is_finite() {
+            self.z += self.design.ts * ltr;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dare::residual;
+    use crate::linear_model::input;
+    use crate::place::eigenvalues;
+    use crate::vehicle::Vehicle;
+
+    fn design() -> LqcDesign {
+        let lm = LinearModel::new(&Vehicle::default_truck(), 55.0 / 3.6).unwrap();
+        LqcDesign::new(&lm, input::DELTA_F, 0.05, 10.0, 5.0, 2.0).unwrap()
+    }
+
+    #[test]
+    fn riccati_residual_is_zero_and_closed_loop_stable() {
+        let d = design();
+        let res = residual(&d.a, &d.b, &d.q, &d.r, &d.s, &d.p).unwrap();
+        assert!(res.norm() < 1e-9 * d.p.norm(), "{}", res.norm());
+        let rho = eigenvalues(&(&d.a - &d.b * &d.k))
+            .iter()
+            .map(|z| z.norm())
+            .fold(0.0, f64::max);
+        assert!(rho < 1.0, "{rho}");
+        // P symmetric positive definite
+        assert!((&d.p - d.p.transpose()).norm() < 1e-12 * d.p.norm());
+        assert!(d.p.clone().cholesky().is_some());
+    }
+
+    /// The Python prototype (scipy solve_discrete_are on the same problem) printed
+    /// K = [-2.33963141, 0.01119498, 2.38306956, 0.45120494, 0.19908234].
+    #[test]
+    fn gain_matches_the_python_prototype() {
+        let d = design();
+        let want = [-2.33963141, 0.01119498, 2.38306956, 0.45120494, 0.19908234];
+        for (k, w) in want.iter().enumerate() {
+            assert!(
+                (d.k[k] - w).abs() < 1e-6 * w.abs().max(0.1),
+                "K[{k}] = {} vs {w}",
+                d.k[k]
+            );
+        }
+    }
+
+    /// Integral action: on the linear model with a constant wind (state known, no DRC) the
+    /// LQC drives LTR to zero.
+    #[test]
+    fn integral_action_removes_a_constant_disturbance_offset() {
+        let lm = LinearModel::new(&Vehicle::default_truck(), 55.0 / 3.6).unwrap();
+        let d = design();
+        let mut lqc = Lqc::new(d.clone());
+        let (ad, bu) = c2d(&lm.a, &lm.b.columns(0, 1).into_owned(), 0.05);
+        let (_, bw) = c2d(&lm.a, &lm.bw, 0.05);
+        let w = DVector::from_column_slice(&[40_000.0, 0.0, 0.0]);
+        let mut x = DVector::zeros(4);
+        let mut ltr = 0.0;
+        for _ in 0..400 {
+            let u = lqc.feedback(&x);
+            let uv = DVector::from_element(1, u);
+            ltr = (&lm.c_ltr * &x)[0] + lm.d_ltr[0] * u + (&lm.dw_ltr * &w)[0];
+            lqc.integrate(ltr, false);
+            x = &ad * &x + &bu * uv + &bw * &w;
+        }
+        assert!(ltr.abs() < 1e-6, "{ltr}");
+    }
+}

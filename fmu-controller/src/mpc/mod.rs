@@ -1,0 +1,413 @@
+//! Linear MPC of the paper's sec. 3.4 / 3.6 (eqs. 39-42, 44-47), solved by Clarabel.
+//!
+//! - [`condense`]: output prediction over `Hp` with the input held from `Hc` on.
+//! - [`qp`]: the condensed QP (decision variable: the inputs over `Hc` plus one slack) and its constraints.
+//! - [`solver`]: the Clarabel solver, built once, data updated per step.
+//! - [`fixture`]: small linear truck models used by the tests and the `mpc_dump` / `bench_mpc` bins.
+//!
+//! Input convention: `u` (the output of [`Mpc::solve`] and `MpcInput::u_prev`) is the MPC part of the
+//! command; the applied command is `u + u_offset` (the additive DRC of eq. 40, zero in the offset-free
+//! form). The prediction uses `u` only; the bounds `u_min <= u + u_offset <= u_max` apply to the total
+//! and the move bounds `|du| <= du_max ts` to `u`.
+//!
+//! Failure handling: a non-finite or mis-sized input, a failed solver setup, any Clarabel status other than
+//! `Solved`/`AlmostSolved`, or a non-finite solution gives [`SolveStatus::Failed`] with
+//! `u = clamp(u_prev)` into the input bounds (0 replaces a non-finite `u_prev`, 0 a non-finite offset):
+//! never NaN.
+
+pub mod condense;
+pub mod fixture;
+pub mod qp;
+pub mod solver;
+#[cfg(test)]
+mod tests;
+
+use std::time::Instant;
+
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+use qp::Qp;
+pub use solver::SolverTuning;
+use solver::{canonical_q, ClarabelQp};
+
+/// Discrete prediction model at Ts: x+ = a x + b u + e w ;  y = c x + d u + f w.
+/// w (measured or estimated disturbances) is held constant over the horizon.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct PredictionModel {
+    pub a: DMatrix<f64>,
+    pub b: DMatrix<f64>,
+    pub e: DMatrix<f64>,
+    pub c: DMatrix<f64>,
+    pub d: DMatrix<f64>,
+    pub f: DMatrix<f64>,
+}
+
+/// MPC weights, horizons and limits (eqs. 41-42, Tables 2-3).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct MpcSettings {
+    /// prediction horizon Hp (steps)
+    pub hp: usize,
+    /// control horizon Hc (steps, 1 <= Hc <= Hp)
+    pub hc: usize,
+    /// sample time [s]
+    pub ts: f64,
+    /// weight per output (tracking y - y_ref), eq. 41 S_q
+    pub q_y: Vec<f64>,
+    /// weight per input move, eq. 41 S_r
+    pub r_du: Vec<f64>,
+    /// bounds on the TOTAL input u + u_offset
+    pub u_min: Vec<f64>,
+    pub u_max: Vec<f64>,
+    /// max |u(k) - u(k-1)| per second (multiplied by ts inside)
+    pub du_max: Vec<f64>,
+    /// (output index, |y_i| <= limit) softened by one slack >= 0
+    pub soft_limits: Vec<(usize, f64)>,
+    /// slack cost `slack_quadratic eps^2 + slack_linear eps`
+    pub slack_quadratic: f64,
+    pub slack_linear: f64,
+}
+
+/// Per-step data of one solve.
+pub struct MpcInput<'a> {
+    pub x0: &'a DVector<f64>,
+    pub w: &'a DVector<f64>,
+    /// the previous MPC input `u` (without `u_offset`)
+    pub u_prev: &'a DVector<f64>,
+    /// constant over the horizon
+    pub y_ref: &'a DVector<f64>,
+    /// additive DRC (paper form); bounds apply to u + u_offset
+    pub u_offset: &'a DVector<f64>,
+}
+
+/// Outcome of a solve (mapped from Clarabel's status).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum SolveStatus {
+    Solved,
+    AlmostSolved,
+    Failed,
+}
+
+/// Result of one solve: the first move `u` (MPC part, add `u_offset` to apply it).
+#[derive(Clone, Debug)]
+pub struct MpcOutput {
+    pub u: DVector<f64>,
+    pub status: SolveStatus,
+    pub iterations: u32,
+    pub solve_time_s: f64,
+    /// the slack of the soft output limits (0 when they hold)
+    pub slack: f64,
+}
+
+/// Everything derived from the model and settings; rebuilt lazily, never serialized or cloned.
+struct Built {
+    qp: Qp,
+    solver: ClarabelQp,
+}
+
+/// The derived cache: `Clone` gives an empty cache, `Default` too (serde skip).
+#[derive(Default)]
+struct Cache(Option<Box<Built>>);
+
+impl Clone for Cache {
+    fn clone(&self) -> Self {
+        Cache(None)
+    }
+}
+
+/// Clone + Serialize: the Clarabel solver is a cache (#[serde(skip)], dropped on clone, rebuilt lazily),
+/// so the controller's FMU state can be saved, restored and serialized; results are identical.
+#[derive(Clone, Serialize, Deserialize)]
+pub struct Mpc {
+    model: PredictionModel,
+    settings: MpcSettings,
+    tuning: SolverTuning,
+    #[serde(skip)]
+    cache: Cache,
+}
+
+impl std::fmt::Debug for Mpc {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Mpc")
+            .field("model", &self.model)
+            .field("settings", &self.settings)
+            .field("tuning", &self.tuning)
+            .field("solver_built", &self.cache.0.is_some())
+            .finish()
+    }
+}
+
+fn all_finite(m: &DMatrix<f64>) -> bool {
+    m.iter().all(|v| v.is_finite())
+}
+
+fn check_model(m: &PredictionModel) -> Result<(), String> {
+    let nx = m.a.nrows();
+    let nu = m.b.ncols();
+    let nw = m.e.ncols();
+    let ny = m.c.nrows();
+    if nx == 0 || nu == 0 || ny == 0 {
+        return Err("prediction model: need at least one state, input and output".into());
+    }
+    let shapes = [
+        ("a", m.a.shape(), (nx, nx)),
+        ("b", m.b.shape(), (nx, nu)),
+        ("e", m.e.shape(), (nx, nw)),
+        ("c", m.c.shape(), (ny, nx)),
+        ("d", m.d.shape(), (ny, nu)),
+        ("f", m.f.shape(), (ny, nw)),
+    ];
+    for (name, got, want) in shapes {
+        if got != want {
+            return Err(format!(
+                "prediction model: {name} is {got:?}, expected {want:?}"
+            ));
+        }
+    }
+    for (name, mat) in [
+        ("a", &m.a),
+        ("b", &m.b),
+        ("e", &m.e),
+        ("c", &m.c),
+        ("d", &m.d),
+        ("f", &m.f),
+    ] {
+        if !all_finite(mat) {
+            return Err(format!("prediction model: {name} has a non-finite entry"));
+        }
+    }
+    Ok(())
+}
+
+fn check_vec(name: &str, v: &[f64], n: usize, min: f64) -> Result<(), String> {
+    if v.len() != n {
+        return Err(format!(
+            "MPC settings: {name} has {} entries, expected {n}",
+            v.len()
+        ));
+    }
+    if let Some(x) = v.iter().find(|x| !x.is_finite() || **x < min) {
+        return Err(format!(
+            "MPC settings: {name} entry {x} must be finite and >= {min}"
+        ));
+    }
+    Ok(())
+}
+
+fn check_settings(s: &MpcSettings, nu: usize, ny: usize) -> Result<(), String> {
+    if s.hc == 0 || s.hc > s.hp {
+        return Err(format!(
+            "MPC settings: need 1 <= Hc <= Hp, got Hc {} Hp {}",
+            s.hc, s.hp
+        ));
+    }
+    if !(s.ts.is_finite() && s.ts > 0.0) {
+        return Err(format!("MPC settings: ts {} must be positive", s.ts));
+    }
+    check_vec("q_y", &s.q_y, ny, 0.0)?;
+    check_vec("r_du", &s.r_du, nu, 0.0)?;
+    check_vec("u_min", &s.u_min, nu, f64::NEG_INFINITY)?;
+    check_vec("u_max", &s.u_max, nu, f64::NEG_INFINITY)?;
+    check_vec("du_max", &s.du_max, nu, 0.0)?;
+    if s.du_max.iter().any(|d| *d <= 0.0) {
+        return Err("MPC settings: du_max must be positive".into());
+    }
+    if s.u_min.iter().zip(&s.u_max).any(|(lo, hi)| lo > hi) {
+        return Err("MPC settings: u_min > u_max".into());
+    }
+    for &(idx, lim) in &s.soft_limits {
+        if idx >= ny || !lim.is_finite() || lim < 0.0 {
+            return Err(format!(
+                "MPC settings: soft limit ({idx}, {lim}) needs an output index < {ny} and a finite limit >= 0"
+            ));
+        }
+    }
+    let slack_ok = |v: f64| v.is_finite() && v >= 0.0;
+    if !slack_ok(s.slack_quadratic)
+        || !slack_ok(s.slack_linear)
+        || s.slack_quadratic + s.slack_linear <= 0.0
+    {
+        return Err("MPC settings: slack weights must be >= 0 and not both zero".into());
+    }
+    Ok(())
+}
+
+impl Mpc {
+    /// Validates the model and settings and builds the QP and the Clarabel solver (tuned defaults).
+    pub fn new(model: PredictionModel, settings: MpcSettings) -> Result<Mpc, String> {
+        Mpc::with_tuning(model, settings, SolverTuning::default())
+    }
+
+    /// As [`Mpc::new`] with explicit Clarabel settings (used by the benchmark).
+    pub fn with_tuning(
+        model: PredictionModel,
+        settings: MpcSettings,
+        tuning: SolverTuning,
+    ) -> Result<Mpc, String> {
+        check_model(&model)?;
+        check_settings(&settings, model.b.ncols(), model.c.nrows())?;
+        let mut mpc = Mpc {
+            model,
+            settings,
+            tuning,
+            cache: Cache(None),
+        };
+        mpc.cache.0 = Some(Box::new(mpc.build()?));
+        Ok(mpc)
+    }
+
+    pub fn settings(&self) -> &MpcSettings {
+        &self.settings
+    }
+
+    pub fn model(&self) -> &PredictionModel {
+        &self.model
+    }
+
+    pub fn tuning(&self) -> &SolverTuning {
+        &self.tuning
+    }
+
+    /// Condenses the QP and builds the solver from the canonical data (see [`solver`]).
+    fn build(&self) -> Result<Built, String> {
+        let qp = Qp::new(&self.model, &self.settings);
+        let nz = qp.n_u + 1;
+        let q0 = canonical_q(nz, self.settings.slack_linear);
+        let mut b0 = vec![0.0; qp.m()];
+        let nu = qp.nu;
+        let zeros_x = DVector::zeros(self.model.a.nrows());
+        let zeros_w = DVector::zeros(self.model.e.ncols());
+        let zeros_u = DVector::zeros(nu);
+        let u_ref = DVector::from_fn(nu, |j, _| qp.rate_reference(j, 0.0, 0.0));
+        qp.fill_b(&zeros_x, &zeros_w, &u_ref, &zeros_u, &mut b0);
+        let solver = ClarabelQp::new(&qp.p, &qp.a, &q0, &b0, &self.tuning)?;
+        Ok(Built { qp, solver })
+    }
+
+    /// Time (s) to condense the QP and set up Clarabel (what a rebuild after a clone costs).
+    pub fn setup_time(&self) -> Result<f64, String> {
+        let t = Instant::now();
+        self.build()?;
+        Ok(t.elapsed().as_secs_f64())
+    }
+
+    /// Prints Clarabel's timer tree of the last solve (setup, IP iterations, KKT update/solve) to stdout;
+    /// a diagnostic for `bench_mpc`.
+    #[doc(hidden)]
+    pub fn print_last_solve_timers(&self) {
+        if let Some(b) = self.cache.0.as_deref() {
+            b.solver.print_timers();
+        }
+    }
+
+    /// One MPC step: the first input `u(k)` of the optimal sequence (MPC part, without `u_offset`).
+    pub fn solve(&mut self, input: &MpcInput) -> MpcOutput {
+        self.solve_sequence(input).0
+    }
+
+    /// As [`Mpc::solve`], also returning the whole optimal input sequence `[u(k); ..; u(k+Hc-1)]`
+    /// (on failure: the fallback input repeated).
+    pub fn solve_sequence(&mut self, input: &MpcInput) -> (MpcOutput, DVector<f64>) {
+        let t0 = Instant::now();
+        let nu = self.model.b.ncols();
+        let hc = self.settings.hc;
+        let fallback = self.fallback(input);
+        let fail = |iterations: u32| {
+            let out = MpcOutput {
+                u: fallback.clone(),
+                status: SolveStatus::Failed,
+                iterations,
+                solve_time_s: t0.elapsed().as_secs_f64(),
+                slack: 0.0,
+            };
+            let seq = DVector::from_fn(hc * nu, |k, _| fallback[k % nu]);
+            (out, seq)
+        };
+        if !self.input_ok(input) {
+            return fail(0);
+        }
+        if self.cache.0.is_none() {
+            match self.build() {
+                Ok(b) => self.cache.0 = Some(Box::new(b)),
+                Err(_) => return fail(0),
+            }
+        }
+        let Some(built) = self.cache.0.as_deref_mut() else {
+            return fail(0);
+        };
+        let qp = &built.qp;
+        let u_ref = DVector::from_fn(nu, |j, _| {
+            qp.rate_reference(j, input.u_prev[j], input.u_offset[j])
+        });
+        let zc = {
+            let (q, b) = built.solver.data_mut();
+            qp.fill(
+                input.x0,
+                input.w,
+                input.y_ref,
+                input.u_prev,
+                &u_ref,
+                input.u_offset,
+                q,
+                b,
+            )
+        };
+        let raw = match built.solver.solve() {
+            Ok(r) => r,
+            Err(_) => return fail(0),
+        };
+        use clarabel::solver::SolverStatus as S;
+        let status = match raw.status {
+            S::Solved => SolveStatus::Solved,
+            S::AlmostSolved => SolveStatus::AlmostSolved,
+            _ => SolveStatus::Failed,
+        };
+        let iterations = raw.iterations;
+        if status == SolveStatus::Failed || raw.x.iter().any(|v| !v.is_finite()) {
+            return fail(iterations);
+        }
+        // clamp the (interior-point, tolerance-level) solution onto the hard input bounds
+        let seq = DVector::from_fn(hc * nu, |k, _| {
+            let j = k % nu;
+            let (lo, hi) = qp.bounds(j, input.u_offset[j]);
+            (zc[k] + raw.x[k]).clamp(lo, hi)
+        });
+        let slack = raw.x[qp.n_u].max(0.0);
+        let out = MpcOutput {
+            u: seq.rows(0, nu).into_owned(),
+            status,
+            iterations,
+            solve_time_s: t0.elapsed().as_secs_f64(),
+            slack,
+        };
+        (out, seq)
+    }
+
+    /// All per-step data present with the right sizes and finite.
+    fn input_ok(&self, i: &MpcInput) -> bool {
+        let m = &self.model;
+        let sized = [
+            (i.x0, m.a.nrows()),
+            (i.w, m.e.ncols()),
+            (i.u_prev, m.b.ncols()),
+            (i.y_ref, m.c.nrows()),
+            (i.u_offset, m.b.ncols()),
+        ];
+        sized
+            .iter()
+            .all(|(v, n)| v.len() == *n && v.iter().all(|x| x.is_finite()))
+    }
+
+    /// `u_prev` clamped into the input bounds (non-finite or missing entries read as 0).
+    fn fallback(&self, i: &MpcInput) -> DVector<f64> {
+        let s = &self.settings;
+        let get = |v: &DVector<f64>, j: usize| match v.get(j) {
+            Some(x) if x.is_finite() => *x,
+            _ => 0.0,
+        };
+        DVector::from_fn(s.u_min.len(), |j, _| {
+            let off = get(i.u_offset, j);
+            get(i.u_prev, j).clamp(s.u_min[j] - off, s.u_max[j] - off)
+        })
+    }
+}

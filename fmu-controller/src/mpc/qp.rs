@@ -1,0 +1,265 @@
+//! The MPC problem of the paper's eqs. 41-42 written as one convex QP in Clarabel's form
+//!
+//! ```text
+//! minimize 1/2 z' P z + q' z   subject to   A z + s = b,  s >= 0   (i.e. A z <= b row by row)
+//! ```
+//!
+//! Decision variable `z = [u(k); ..; u(k+Hc-1); eps]`: the inputs themselves (not their moves; the design
+//! notes measured the `u` form 10-15 % faster in Clarabel) and one slack `eps >= 0` shared by every soft
+//! output limit.
+//!
+//! Cost (eq. 41 plus the slack penalty), with `Y = Phi x0 + G U + Psi w` from [`super::condense`],
+//! `Qb = I_Hp (x) diag(S_q)`, `Rb = I_Hc (x) diag(S_r)` and the move operator `dU = Dl U - E0 u_prev`
+//! (`Dl`: identity blocks on the diagonal, `-I` blocks below it; `E0 = [I; 0; ..]`):
+//!
+//! ```text
+//! J = (G U + f)' Qb (G U + f) + (Dl U - E0 u_prev)' Rb (Dl U - E0 u_prev) + rho2 eps^2 + rho1 eps,
+//! f = Phi x0 + Psi w - 1 (x) y_ref
+//! ```
+//!
+//! so, dropping the constant, `P_uu = 2 (G' Qb G + Dl' Rb Dl)`, `P_ee = 2 rho2`,
+//! `q_u = 2 G' Qb f - 2 Dl' Rb E0 u_prev`, `q_e = rho1`.
+//!
+//! Constraints (every row finite, so Clarabel's data update is never refused; eq. 42):
+//!
+//! ```text
+//!  U            <= 1 (x) (u_max - u_off)          input upper bound on the total u + u_off
+//! -U            <= -1 (x) (u_min - u_off)         input lower bound
+//!  Dl U         <= 1 (x) du_max ts + E0 u_ref     move bound (first move relative to u_ref)
+//! -Dl U         <= 1 (x) du_max ts - E0 u_ref
+//!  G_s U - eps  <= lim - f_s                      soft output limits, y_s = G_s U + f_s, f_s = Phi_s x0 + Psi_s w
+//! -G_s U - eps  <= lim + f_s
+//!  -eps         <= 0
+//! ```
+//!
+//! `u_ref` is `u_prev` unless the input bounds moved so far (through `u_off`) that no first move within the
+//! rate limit reaches them; then it is pulled to the nearest point that keeps the QP feasible (see
+//! `rate_reference`): the input bound wins over the rate bound. The soft rows are always feasible through
+//! `eps`, so the QP is always feasible.
+//!
+//! Shift to the unconstrained optimum: the per-step linear term `q_u` is large when the disturbance is
+//! (it carries `f' Qb G`), and so is the optimal objective `1/2 z'Pz + q'z`, which has no constant term;
+//! Clarabel's relative duality-gap test (`gap / |objective| < tol`) then stops with a first move off by
+//! up to 2e-3 rad at tol 1e-6 (measured by `bench_mpc`). So the QP is solved in `d = z - z_c` with
+//! `z_c = [-P_uu^-1 q_u; 0]` (the unconstrained minimizer, `P_uu` positive definite whenever every
+//! `S_r > 0`, via a fixed Cholesky factor): `1/2 d'Pd + q_c'd` with `q_c = [0; rho1]` (exactly, since
+//! `q_u + P_uu z_c,u = 0`) and `A d <= b - A z_c`. The objective now only measures what the constraints
+//! cost, both gap tests become meaningful, the per-step `q` equals the canonical one the solver was built
+//! with (see [`super::solver`]), and `z = z_c + d`. If `P_uu` is singular the shift is zero.
+
+use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
+
+use super::condense::Prediction;
+use super::{MpcSettings, PredictionModel};
+
+/// The fixed QP matrices and the affine maps that give `q` and `b` from the per-step data.
+#[derive(Clone, Debug)]
+pub(crate) struct Qp {
+    /// number of inputs per move
+    pub nu: usize,
+    /// `Hc * nu` (input part of `z`)
+    pub n_u: usize,
+    /// full symmetric `P`, `(n_u + 1)^2`
+    pub p: DMatrix<f64>,
+    /// constraint matrix, `m x (n_u + 1)`
+    pub a: DMatrix<f64>,
+    /// `q_u = q_x x0 + q_w w + q_r y_ref + q_up u_prev`
+    q_x: DMatrix<f64>,
+    q_w: DMatrix<f64>,
+    q_r: DMatrix<f64>,
+    q_up: DMatrix<f64>,
+    q_eps: f64,
+    /// Cholesky factor of `P_uu` for the shift (None if `P_uu` is not positive definite)
+    p_uu_chol: Option<Cholesky<f64, Dyn>>,
+    /// soft rows: `f_s = phi_s x0 + psi_s w`, limit per row
+    phi_s: DMatrix<f64>,
+    psi_s: DMatrix<f64>,
+    lim_s: Vec<f64>,
+    /// per-input move bound `du_max * ts`
+    du_step: Vec<f64>,
+    u_min: Vec<f64>,
+    u_max: Vec<f64>,
+}
+
+impl Qp {
+    /// Builds the QP for `model` and `settings` (both validated by the caller).
+    pub fn new(model: &PredictionModel, s: &MpcSettings) -> Qp {
+        let nu = model.b.ncols();
+        let ny = model.c.nrows();
+        let (hp, hc) = (s.hp, s.hc);
+        let n_u = hc * nu;
+        let nz = n_u + 1;
+        let pred = Prediction::new(model, hp, hc);
+
+        // gtq = G' Qb (rows of G scaled by the output weight)
+        let mut gq = pred.g.clone();
+        for (r, mut row) in gq.row_iter_mut().enumerate() {
+            row *= s.q_y[r % ny];
+        }
+        let gtq = gq.transpose();
+
+        // move operator Dl and Dl' Rb
+        let mut dl = DMatrix::<f64>::identity(n_u, n_u);
+        for k in nu..n_u {
+            dl[(k, k - nu)] = -1.0;
+        }
+        let mut rb_dl = dl.clone();
+        for (r, mut row) in rb_dl.row_iter_mut().enumerate() {
+            row *= s.r_du[r % nu];
+        }
+        let dlt_rb_dl = dl.transpose() * &rb_dl;
+
+        let mut p = DMatrix::zeros(nz, nz);
+        let puu = (&gtq * &pred.g + &dlt_rb_dl) * 2.0;
+        p.view_mut((0, 0), (n_u, n_u)).copy_from(&puu);
+        // exact symmetry (Clarabel reads the upper triangle only; keep the full matrix symmetric for tests)
+        let pt = p.transpose();
+        p = (p + pt) * 0.5;
+        p[(n_u, n_u)] = 2.0 * s.slack_quadratic;
+
+        let q_x = &gtq * &pred.phi * 2.0;
+        let q_w = &gtq * &pred.psi * 2.0;
+        let mut q_r = DMatrix::zeros(n_u, ny);
+        for i in 0..hp {
+            q_r -= gtq.columns(i * ny, ny) * 2.0;
+        }
+        // Dl' Rb E0 = the first nu columns of Dl' Rb
+        let dlt_rb =
+            dl.transpose() * DMatrix::from_diagonal(&DVector::from_fn(n_u, |r, _| s.r_du[r % nu]));
+        let q_up = dlt_rb.columns(0, nu) * -2.0;
+
+        // soft rows in horizon order: for i = 1..Hp, for each soft limit
+        let ns = s.soft_limits.len();
+        let nsh = ns * hp;
+        let nx = model.a.nrows();
+        let nw = model.e.ncols();
+        let mut g_s = DMatrix::zeros(nsh, n_u);
+        let mut phi_s = DMatrix::zeros(nsh, nx);
+        let mut psi_s = DMatrix::zeros(nsh, nw);
+        let mut lim_s = Vec::with_capacity(nsh);
+        for i in 0..hp {
+            for (k, &(idx, lim)) in s.soft_limits.iter().enumerate() {
+                let r = i * ns + k;
+                let src = i * ny + idx;
+                g_s.row_mut(r).copy_from(&pred.g.row(src));
+                phi_s.row_mut(r).copy_from(&pred.phi.row(src));
+                psi_s.row_mut(r).copy_from(&pred.psi.row(src));
+                lim_s.push(lim);
+            }
+        }
+
+        let m = 4 * n_u + 2 * nsh + 1;
+        let mut a = DMatrix::zeros(m, nz);
+        let eye = DMatrix::<f64>::identity(n_u, n_u);
+        a.view_mut((0, 0), (n_u, n_u)).copy_from(&eye);
+        a.view_mut((n_u, 0), (n_u, n_u)).copy_from(&(-&eye));
+        a.view_mut((2 * n_u, 0), (n_u, n_u)).copy_from(&dl);
+        a.view_mut((3 * n_u, 0), (n_u, n_u)).copy_from(&(-&dl));
+        let r0 = 4 * n_u;
+        a.view_mut((r0, 0), (nsh, n_u)).copy_from(&g_s);
+        a.view_mut((r0 + nsh, 0), (nsh, n_u)).copy_from(&(-&g_s));
+        for r in 0..2 * nsh {
+            a[(r0 + r, n_u)] = -1.0;
+        }
+        a[(m - 1, n_u)] = -1.0;
+
+        let p_uu_chol = Cholesky::new(p.view((0, 0), (n_u, n_u)).into_owned());
+        Qp {
+            p_uu_chol,
+            nu,
+            n_u,
+            p,
+            a,
+            q_x,
+            q_w,
+            q_r,
+            q_up,
+            q_eps: s.slack_linear,
+            phi_s,
+            psi_s,
+            lim_s,
+            du_step: s.du_max.iter().map(|d| d * s.ts).collect(),
+            u_min: s.u_min.clone(),
+            u_max: s.u_max.clone(),
+        }
+    }
+
+    /// Number of constraint rows.
+    pub fn m(&self) -> usize {
+        self.a.nrows()
+    }
+
+    /// Lower and upper bound on the MPC part `u` of input `j`: `u_min - u_off <= u <= u_max - u_off`.
+    pub fn bounds(&self, j: usize, u_off: f64) -> (f64, f64) {
+        (self.u_min[j] - u_off, self.u_max[j] - u_off)
+    }
+
+    /// The reference of the first move: `u_prev`, pulled into `[lo - du, hi + du]` so that a first move
+    /// within the rate limit can always reach the input bounds (else the QP would be infeasible).
+    pub fn rate_reference(&self, j: usize, u_prev: f64, u_off: f64) -> f64 {
+        let (lo, hi) = self.bounds(j, u_off);
+        let du = self.du_step[j];
+        u_prev.clamp(lo - du, hi + du)
+    }
+
+    /// Fills `q` (length `n_u + 1`) and `b` (length `m`) of the shifted QP from the per-step data and
+    /// returns the shift `z_c` (the solution is `z = z_c + d`); `u_ref` from [`Qp::rate_reference`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn fill(
+        &self,
+        x0: &DVector<f64>,
+        w: &DVector<f64>,
+        y_ref: &DVector<f64>,
+        u_prev: &DVector<f64>,
+        u_ref: &DVector<f64>,
+        u_off: &DVector<f64>,
+        q: &mut [f64],
+        b: &mut [f64],
+    ) -> DVector<f64> {
+        let qu = &self.q_x * x0 + &self.q_w * w + &self.q_r * y_ref + &self.q_up * u_prev;
+        self.fill_b(x0, w, u_ref, u_off, b);
+        let mut zc = DVector::zeros(self.n_u + 1);
+        match &self.p_uu_chol {
+            Some(ch) => {
+                zc.rows_mut(0, self.n_u).copy_from(&(-ch.solve(&qu)));
+                q[..self.n_u].fill(0.0);
+                let az = &self.a * &zc;
+                for (bi, ai) in b.iter_mut().zip(az.iter()) {
+                    *bi -= ai;
+                }
+            }
+            None => q[..self.n_u].copy_from_slice(qu.as_slice()),
+        }
+        q[self.n_u] = self.q_eps;
+        zc
+    }
+
+    /// Fills `b` (length `m`) from the per-step data; `u_ref` from [`Qp::rate_reference`].
+    pub fn fill_b(
+        &self,
+        x0: &DVector<f64>,
+        w: &DVector<f64>,
+        u_ref: &DVector<f64>,
+        u_off: &DVector<f64>,
+        b: &mut [f64],
+    ) {
+        let (nu, n_u) = (self.nu, self.n_u);
+        for k in 0..n_u {
+            let j = k % nu;
+            let (lo, hi) = self.bounds(j, u_off[j]);
+            b[k] = hi;
+            b[n_u + k] = -lo;
+            let first = if k < nu { u_ref[j] } else { 0.0 };
+            b[2 * n_u + k] = self.du_step[j] + first;
+            b[3 * n_u + k] = self.du_step[j] - first;
+        }
+        let fs = &self.phi_s * x0 + &self.psi_s * w;
+        let nsh = self.lim_s.len();
+        let r0 = 4 * n_u;
+        for r in 0..nsh {
+            b[r0 + r] = self.lim_s[r] - fs[r];
+            b[r0 + nsh + r] = self.lim_s[r] + fs[r];
+        }
+        b[r0 + 2 * nsh] = 0.0;
+    }
+}

@@ -1,0 +1,376 @@
+//! Unit tests of the MPC against independent oracles: a direct simulation of the model (for the
+//! predictions) and the normal equations of the unconstrained least-squares problem.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::fixture::{afs_model, afs_settings, ars_dbc_model, ars_dbc_settings, step, TruckParams};
+use super::*;
+
+/// Predicted outputs `[y(k+1); ..; y(k+Hp)]` by simulating the model with the input sequence held
+/// from Hc on (independent of `condense`).
+fn simulate(
+    m: &PredictionModel,
+    s: &MpcSettings,
+    x0: &DVector<f64>,
+    w: &DVector<f64>,
+    useq: &DVector<f64>,
+) -> DVector<f64> {
+    let nu = m.b.ncols();
+    let ny = m.c.nrows();
+    let u_at = |j: usize| useq.rows(j.min(s.hc - 1) * nu, nu).into_owned();
+    let mut x = x0.clone();
+    let mut out = DVector::zeros(s.hp * ny);
+    for i in 0..s.hp {
+        let (xn, _) = step(m, &x, &u_at(i), w);
+        x = xn;
+        let y = &m.c * &x + &m.d * u_at(i + 1) + &m.f * w;
+        out.rows_mut(i * ny, ny).copy_from(&y);
+    }
+    out
+}
+
+fn input<'a>(
+    x0: &'a DVector<f64>,
+    w: &'a DVector<f64>,
+    u_prev: &'a DVector<f64>,
+    y_ref: &'a DVector<f64>,
+    u_offset: &'a DVector<f64>,
+) -> MpcInput<'a> {
+    MpcInput {
+        x0,
+        w,
+        u_prev,
+        y_ref,
+        u_offset,
+    }
+}
+
+fn wind_state(p: &TruckParams, v_w: f64) -> (DVector<f64>, DVector<f64>) {
+    (
+        DVector::zeros(4),
+        DVector::from_vec(vec![p.wind_force(v_w), 0.0]),
+    )
+}
+
+#[test]
+fn condensed_prediction_matches_simulation() {
+    let p = TruckParams::default();
+    let m = ars_dbc_model(&p, 0.05);
+    let s = ars_dbc_settings();
+    let pred = condense::Prediction::new(&m, s.hp, s.hc);
+    let x0 = DVector::from_fn(6, |i, _| 0.01 * (i as f64 + 1.0));
+    let w = DVector::from_vec(vec![0.02, 3e4, 0.05]);
+    let useq = DVector::from_fn(s.hc * 3, |k, _| ((k as f64) * 0.7).sin() * 0.3);
+    let y = &pred.phi * &x0 + &pred.g * &useq + &pred.psi * &w;
+    let y_sim = simulate(&m, &s, &x0, &w, &useq);
+    let err = (&y - &y_sim).amax();
+    assert!(
+        err < 1e-9 * (1.0 + y_sim.amax()),
+        "condense vs simulation: {err}"
+    );
+}
+
+#[test]
+fn unconstrained_equals_normal_equations() {
+    let p = TruckParams::default();
+    let m = afs_model(&p, 0.05);
+    let mut s = afs_settings();
+    s.u_min = vec![-100.0];
+    s.u_max = vec![100.0];
+    s.du_max = vec![1e4];
+    s.soft_limits.clear();
+    let (x0, w) = wind_state(&p, 40.0);
+    let u_prev = DVector::from_vec(vec![0.01]);
+    let y_ref = DVector::from_vec(vec![0.05, 0.0]);
+    let off = DVector::zeros(1);
+
+    // least squares: stack sqrt-weighted residuals r(U) = M U + c, built column by column from simulation
+    let n = s.hc;
+    let ny = 2;
+    let resid = |useq: &DVector<f64>| {
+        let y = simulate(&m, &s, &x0, &w, useq);
+        let mut r = DVector::zeros(s.hp * ny + n);
+        for i in 0..s.hp * ny {
+            r[i] = s.q_y[i % ny].sqrt() * (y[i] - y_ref[i % ny]);
+        }
+        for k in 0..n {
+            let prev = if k == 0 { u_prev[0] } else { useq[k - 1] };
+            r[s.hp * ny + k] = s.r_du[0].sqrt() * (useq[k] - prev);
+        }
+        r
+    };
+    let c = resid(&DVector::zeros(n));
+    let mut mm = DMatrix::zeros(c.len(), n);
+    for k in 0..n {
+        let mut e = DVector::zeros(n);
+        e[k] = 1.0;
+        mm.column_mut(k).copy_from(&(resid(&e) - &c));
+    }
+    let normal = mm.transpose() * &mm;
+    let rhs = -(mm.transpose() * &c);
+    let u_ls = normal.cholesky().unwrap().solve(&rhs);
+
+    let mut mpc = Mpc::new(m.clone(), s.clone()).unwrap();
+    let (out, seq) = mpc.solve_sequence(&input(&x0, &w, &u_prev, &y_ref, &off));
+    assert_eq!(out.status, SolveStatus::Solved);
+    let err = (&seq - &u_ls).amax();
+    assert!(
+        err < 1e-6 * (1.0 + u_ls.amax()),
+        "QP {seq} vs LS {u_ls}: {err}"
+    );
+    assert!(out.slack < 1e-8);
+}
+
+#[test]
+fn input_and_rate_bounds_hold_and_bind() {
+    let p = TruckParams::default();
+    let m = afs_model(&p, 0.05);
+    let s = afs_settings();
+    let mut mpc = Mpc::new(m, s.clone()).unwrap();
+    // a 220 km/h crosswind from rest: the steer wants to move fast and far
+    let (x0, w) = wind_state(&p, 220.0 / 3.6);
+    let y_ref = DVector::zeros(2);
+    let du = s.du_max[0] * s.ts;
+    let u_prev = DVector::zeros(1);
+    let off = DVector::zeros(1);
+    let (out, seq) = mpc.solve_sequence(&input(&x0, &w, &u_prev, &y_ref, &off));
+    assert_ne!(out.status, SolveStatus::Failed);
+    let mut prev = 0.0;
+    let mut rate_active = false;
+    for k in 0..s.hc {
+        let mv = seq[k] - prev;
+        assert!(mv.abs() <= du + 1e-7, "move {k}: {mv} > {du}");
+        rate_active |= mv.abs() > du - 1e-6;
+        prev = seq[k];
+    }
+    assert!(
+        rate_active,
+        "the rate bound should bind in this case: {seq}"
+    );
+
+    // the input bound on the total u + u_offset: an offset of 19 deg towards the side the steer wants to
+    // go leaves 1 deg of room
+    let x1 = DVector::from_vec(vec![0.0, 0.0, -0.02, 0.0]);
+    let w1 = DVector::from_vec(vec![-p.wind_force(220.0 / 3.6), 0.0]);
+    let (_, seq0) = mpc.solve_sequence(&input(&x1, &w1, &u_prev, &y_ref, &off));
+    let side = seq0[s.hc - 1].signum();
+    let off = DVector::from_vec(vec![side * 19f64.to_radians()]);
+    let (out, seq) = mpc.solve_sequence(&input(&x1, &w1, &u_prev, &y_ref, &off));
+    assert_ne!(out.status, SolveStatus::Failed);
+    let hi = s.u_max[0] - off[0];
+    let lo = s.u_min[0] - off[0];
+    assert!(seq.iter().all(|u| *u <= hi + 1e-9 && *u >= lo - 1e-9));
+    let bound = if side > 0.0 { hi } else { lo };
+    assert!(
+        (seq0[s.hc - 1] - bound).abs() > 1e-3,
+        "the case must need more room: {seq0}"
+    );
+    assert!(
+        (seq[s.hc - 1] - bound).abs() < 1e-6,
+        "input bound not active: {seq}"
+    );
+}
+
+#[test]
+fn bounds_moved_beyond_reach_stay_feasible() {
+    // u_prev far outside the shifted bounds: the input bound wins over the rate bound, no failure
+    let p = TruckParams::default();
+    let s = afs_settings();
+    let mut mpc = Mpc::new(afs_model(&p, 0.05), s.clone()).unwrap();
+    let (x0, w) = wind_state(&p, 20.0);
+    let u_prev = DVector::from_vec(vec![0.3]);
+    let off = DVector::from_vec(vec![0.2]);
+    let y_ref = DVector::zeros(2);
+    let out = mpc.solve(&input(&x0, &w, &u_prev, &y_ref, &off));
+    assert_ne!(out.status, SolveStatus::Failed);
+    assert!(out.u[0] <= s.u_max[0] - off[0] + 1e-9);
+}
+
+/// Max |LTR| over the horizon for the returned sequence (simulated).
+fn max_abs_ltr(
+    m: &PredictionModel,
+    s: &MpcSettings,
+    x0: &DVector<f64>,
+    w: &DVector<f64>,
+    seq: &DVector<f64>,
+) -> f64 {
+    let y = simulate(m, s, x0, w, seq);
+    (0..s.hp).map(|i| y[2 * i].abs()).fold(0.0, f64::max)
+}
+
+#[test]
+fn soft_limit_slack_only_when_needed() {
+    let p = TruckParams::default();
+    let m = afs_model(&p, 0.05);
+    let y_ref = DVector::zeros(2);
+    let u_prev = DVector::zeros(1);
+    let off = DVector::zeros(1);
+
+    // feasible, active: a 220 km/h wind from rest with a fast steer (2 rad/s, so the rate bound does not
+    // dominate); the limit, 0.8 of the unconstrained optimum's peak |LTR|, binds but can be met, so the
+    // slack stays zero
+    let x0 = DVector::zeros(4);
+    let w = DVector::from_vec(vec![p.wind_force(220.0 / 3.6), 0.0]);
+    let mut free = afs_settings();
+    free.du_max = vec![2.0];
+    free.soft_limits.clear();
+    let (_, seq_free) = Mpc::new(m.clone(), free.clone())
+        .unwrap()
+        .solve_sequence(&input(&x0, &w, &u_prev, &y_ref, &off));
+    let ltr_free = max_abs_ltr(&m, &free, &x0, &w, &seq_free);
+    let lim = 0.8 * ltr_free;
+    let mut s = free.clone();
+    s.soft_limits = vec![(0, lim)];
+    let mut mpc = Mpc::new(m.clone(), s.clone()).unwrap();
+    let (out, seq) = mpc.solve_sequence(&input(&x0, &w, &u_prev, &y_ref, &off));
+    let ltr = max_abs_ltr(&m, &s, &x0, &w, &seq);
+    assert_ne!(out.status, SolveStatus::Failed);
+    assert!(
+        out.slack < 1e-6,
+        "slack {} although the limit {lim} can be met",
+        out.slack
+    );
+    assert!(ltr <= lim + 1e-6, "soft limit {lim} violated: {ltr}");
+    assert!(ltr > lim - 1e-5, "the limit {lim} should be active: {ltr}");
+
+    // infeasible: a rolled-over state the steer cannot recover within one step -> slack > 0, and the
+    // slack covers the worst violation
+    let x0 = DVector::from_vec(vec![0.0, 0.0, -0.2, -0.5]);
+    let w = DVector::from_vec(vec![p.wind_force(220.0 / 3.6), 0.0]);
+    let s = afs_settings();
+    let mut mpc = Mpc::new(m.clone(), s.clone()).unwrap();
+    let (out, seq) = mpc.solve_sequence(&input(&x0, &w, &u_prev, &y_ref, &off));
+    assert_ne!(out.status, SolveStatus::Failed);
+    let ltr = max_abs_ltr(&m, &s, &x0, &w, &seq);
+    assert!(ltr > 1.0 + 1e-3, "case must be infeasible: {ltr}");
+    assert!(out.slack > 0.0);
+    assert!(
+        (out.slack - (ltr - 1.0)).abs() < 1e-5,
+        "slack {} vs violation {}",
+        out.slack,
+        ltr - 1.0
+    );
+}
+
+/// Closed loop on the model itself with a wind step; returns the applied inputs.
+fn run(
+    mpc: &mut Mpc,
+    m: &PredictionModel,
+    steps: usize,
+    x: &mut DVector<f64>,
+    u: &mut DVector<f64>,
+    k0: usize,
+) -> Vec<DVector<f64>> {
+    let p = TruckParams::default();
+    let y_ref = DVector::zeros(2);
+    let off = DVector::zeros(1);
+    let mut us = Vec::new();
+    for k in k0..k0 + steps {
+        let vw = if k >= 5 { 220.0 / 3.6 } else { 0.0 };
+        let w = DVector::from_vec(vec![p.wind_force(vw), 0.0]);
+        let out = mpc.solve(&input(x, &w, u, &y_ref, &off));
+        *u = out.u.clone();
+        let (xn, _) = step(m, x, u, &w);
+        *x = xn;
+        us.push(out.u);
+    }
+    us
+}
+
+#[test]
+fn clone_and_serde_give_identical_solutions() {
+    let p = TruckParams::default();
+    let m = afs_model(&p, 0.05);
+    let mut mpc = Mpc::new(m.clone(), afs_settings()).unwrap();
+    let mut x = DVector::zeros(4);
+    let mut u = DVector::zeros(1);
+    run(&mut mpc, &m, 15, &mut x, &mut u, 0);
+    let mut copy = mpc.clone();
+    let json = serde_json::to_string(&mpc).unwrap();
+    let mut restored: Mpc = serde_json::from_str(&json).unwrap();
+    let (mut x1, mut u1) = (x.clone(), u.clone());
+    let (mut x2, mut u2) = (x.clone(), u.clone());
+    let a = run(&mut mpc, &m, 20, &mut x, &mut u, 15);
+    let b = run(&mut copy, &m, 20, &mut x1, &mut u1, 15);
+    let c = run(&mut restored, &m, 20, &mut x2, &mut u2, 15);
+    for k in 0..a.len() {
+        assert_eq!(
+            a[k][0].to_bits(),
+            b[k][0].to_bits(),
+            "clone differs at step {k}"
+        );
+        assert_eq!(
+            a[k][0].to_bits(),
+            c[k][0].to_bits(),
+            "serde differs at step {k}"
+        );
+    }
+    assert!(
+        a.iter().any(|u| u[0].abs() > 1e-3),
+        "the run must actually steer"
+    );
+}
+
+#[test]
+fn nan_input_fails_with_finite_fallback() {
+    let p = TruckParams::default();
+    let s = afs_settings();
+    let mut mpc = Mpc::new(afs_model(&p, 0.05), s.clone()).unwrap();
+    let x0 = DVector::from_vec(vec![f64::NAN, 0.0, 0.0, 0.0]);
+    let w = DVector::zeros(2);
+    let u_prev = DVector::from_vec(vec![0.5]); // beyond 20 deg: the fallback clamps it
+    let y_ref = DVector::zeros(2);
+    let off = DVector::zeros(1);
+    let out = mpc.solve(&input(&x0, &w, &u_prev, &y_ref, &off));
+    assert_eq!(out.status, SolveStatus::Failed);
+    assert_eq!(out.u[0], s.u_max[0]);
+    // NaN u_prev and wrong sizes: still finite
+    let u_nan = DVector::from_vec(vec![f64::NAN]);
+    let x_ok = DVector::zeros(4);
+    let out = mpc.solve(&input(&x_ok, &w, &u_nan, &y_ref, &off));
+    assert_eq!(out.status, SolveStatus::Failed);
+    assert!(out.u[0].is_finite());
+    let w_short = DVector::zeros(1);
+    let out = mpc.solve(&input(&x_ok, &w_short, &u_prev, &y_ref, &off));
+    assert_eq!(out.status, SolveStatus::Failed);
+    // and a good input afterwards solves again
+    let u0 = DVector::zeros(1);
+    let out = mpc.solve(&input(&x_ok, &w, &u0, &y_ref, &off));
+    assert_eq!(out.status, SolveStatus::Solved);
+}
+
+#[test]
+fn bad_settings_are_rejected() {
+    let p = TruckParams::default();
+    let m = afs_model(&p, 0.05);
+    let mut s = afs_settings();
+    s.hc = 21;
+    assert!(Mpc::new(m.clone(), s).is_err());
+    let mut s = afs_settings();
+    s.soft_limits = vec![(2, 1.0)];
+    assert!(Mpc::new(m.clone(), s).is_err());
+    let mut s = afs_settings();
+    s.u_max = vec![f64::INFINITY];
+    assert!(Mpc::new(m.clone(), s).is_err());
+    let mut bad = m.clone();
+    bad.d = DMatrix::zeros(3, 1);
+    assert!(Mpc::new(bad, afs_settings()).is_err());
+}
+
+#[test]
+fn ars_dbc_solves_with_three_inputs() {
+    let p = TruckParams::default();
+    let m = ars_dbc_model(&p, 0.05);
+    let s = ars_dbc_settings();
+    let mut mpc = Mpc::new(m, s.clone()).unwrap();
+    let x0 = DVector::zeros(6);
+    let w = DVector::from_vec(vec![0.05, p.wind_force(10.0), 10f64.to_radians()]);
+    let u_prev = DVector::zeros(3);
+    let y_ref = DVector::from_vec(vec![10.0, 0.0]);
+    let off = DVector::zeros(3);
+    let out = mpc.solve(&input(&x0, &w, &u_prev, &y_ref, &off));
+    assert_eq!(out.status, SolveStatus::Solved);
+    for j in 0..3 {
+        assert!(out.u[j].abs() <= s.du_max[j] * s.ts + 1e-7);
+    }
+}

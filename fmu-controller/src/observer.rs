@@ -1,0 +1,405 @@
+//! Disturbance observer (DOB), paper eqs. 25-30, with the design choices of design.md sec. 8.
+//!
+//! Augmented model (eq. 26) with a constant disturbance model (eq. 25 with A_w = 0):
+//! z = [beta, r, phi, p, F_w / S_F, theta], S_F = 1000 N (F_w in kN: with F_w in N the
+//! observability matrix spans ten decades and the placement is ill-conditioned),
+//!
+//!   z' = A_a z + B_a u,   A_a = [[A, B_w,F S_F, B_w,theta], [0, 0]],   B_a = [B; 0]
+//!   y  = C_a z + D_a u,   C_a = [C_m, D_w,m,F S_F, D_w,m,theta],       D_a = D_m
+//!
+//! with the measurements y = [p, phi, r, a_y] (roll rate, roll angle, yaw rate, lateral
+//! acceleration; the pair is observable, checked by rank before any design) and u all four
+//! actuator inputs [delta_f, delta_r, T_rl, T_rr] (so the same observer serves AFS and ARS+DBC;
+//! in ARS+DBC delta_f is the driver's measured steer).
+//!
+//! Observer (eq. 28, written with the gain L = -M): z_hat' = A_a z_hat + B_a u + L (y - C_a z_hat
+//! - D_a u), error dynamics e' = (A_a - L C_a) e (eq. 30). L is placed at Table 1's six poles
+//! (-18 +- 6j, -15 +- 5j, -13 +- 4j: the table lists five values, its missing conjugate -13 + 4j is
+//! added; 6 states, 6 poles, no extra pole needed) by [`crate::place::place`] on the dual pair.
+//!
+//! Discretization: the observer runs once per communication step h, as a discrete predictor
+//! observer on the exact ZOH model of the step (u held over the step):
+//! z_hat+ = A_d z_hat + B_d u + L_h (y - C_a z_hat - D_a u_y), (A_d, B_d) = c2d(A_a, B_a, h),
+//! with L_h placed so that eig(A_d - L_h C_a) = exp(lambda_i h) for the Table 1 poles lambda_i:
+//! the same continuous-time error dynamics whatever the importer's step size (gains are cached
+//! per step size). `u_y` is the input in effect when y was measured (the previous command), since
+//! a_y has a direct feedthrough from the steer.
+//!
+//! P_b = theta'' (eq. 6): not an observer state (a third integrator chain would need two more
+//! poles and amplifies the sensor noise twice more inside the observer). It is formed outside
+//! as the filtered second derivative of the bank estimate, P_b_hat = s^2 / (tau s + 1)^2
+//! theta_hat ([`PbFilter`]), and enters only the compensation (qf_pb_gain, eqs. 38/40).
+
+use crate::c2d::c2d;
+use crate::linear_model::{LinearModel, NU, NX, NY};
+use crate::place::{controllability_matrix, place, rank};
+use nalgebra::{Complex, DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+/// Scale of the wind-force state: the observer state holds F_w / S_F [kN].
+pub const FW_SCALE: f64 = 1000.0;
+/// Augmented state dimension.
+pub const NZ: usize = NX + 2;
+
+/// Observability matrix [C; C A; ...; C A^{n-1}].
+pub fn observability_matrix(a: &DMatrix<f64>, c: &DMatrix<f64>) -> DMatrix<f64> {
+    controllability_matrix(&a.transpose(), &c.transpose()).transpose()
+}
+
+/// The continuous observer design (eqs. 26-30).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObserverDesign {
+    pub a: DMatrix<f64>,
+    pub b: DMatrix<f64>,
+    pub c: DMatrix<f64>,
+    pub d: DMatrix<f64>,
+    /// Observer gain L (NZ x NY): eig(A_a - L C_a) = the requested poles.
+    pub l: DMatrix<f64>,
+    /// The requested poles (re, im).
+    pub poles: Vec<(f64, f64)>,
+}
+
+impl ObserverDesign {
+    /// The augmented pair of eqs. 26-27 for the model `lm`.
+    pub fn augmented(lm: &LinearModel) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+        let mut a = DMatrix::zeros(NZ, NZ);
+        a.view_mut((0, 0), (NX, NX)).copy_from(&lm.a);
+        a.view_mut((0, NX), (NX, 1))
+            .copy_from(&(lm.bw.column(0) * FW_SCALE));
+        a.view_mut((0, NX + 1), (NX, 1)).copy_from(&lm.bw.column(1));
+        let mut b = DMatrix::zeros(NZ, NU);
+        b.view_mut((0, 0), (NX, NU)).copy_from(&lm.b);
+        let mut c = DMatrix::zeros(NY, NZ);
+        c.view_mut((0, 0), (NY, NX)).copy_from(&lm.c_meas);
+        c.view_mut((0, NX), (NY, 1))
+            .copy_from(&(lm.dw_meas.column(0) * FW_SCALE));
+        c.view_mut((0, NX + 1), (NY, 1))
+            .copy_from(&lm.dw_meas.column(1));
+        (a, b, c, lm.d_meas.clone())
+    }
+
+    /// Design the observer: observability check, then pole placement.
+    pub fn new(lm: &LinearModel, poles: &[(f64, f64)]) -> Result<ObserverDesign, String> {
+        let (a, b, c, d) = Self::augmented(lm);
+        let r = rank(&observability_matrix(&a, &c), 1e-10);
+        if r < NZ {
+            return Err(format!(
+                "disturbance observer: the augmented pair (A_a, C_a) with measurements \
+                 [p, phi, r, a_y] is not observable (rank {r} < {NZ})"
+            ));
+        }
+        let pc: Vec<Complex<f64>> = poles.iter().map(|&(re, im)| Complex::new(re, im)).collect();
+        let k = place(&a.transpose(), &c.transpose(), &pc)
+            .map_err(|e| format!("disturbance observer: {e}"))?;
+        Ok(ObserverDesign {
+            a,
+            b,
+            c,
+            d,
+            l: k.transpose(),
+            poles: poles.to_vec(),
+        })
+    }
+
+    /// Table 1 poles from three (re, im) pairs: re +- j im each.
+    pub fn pole_list(pairs: &[(f64, f64); 3]) -> Vec<(f64, f64)> {
+        pairs
+            .iter()
+            .flat_map(|&(re, im)| [(re, im), (re, -im)])
+            .collect()
+    }
+
+    /// Discrete predictor observer for the step h: (A_d, B_d, L_h) with
+    /// eig(A_d - L_h C_a) = exp(lambda_i h).
+    pub fn discretize(&self, h: f64) -> Result<DiscreteObserver, String> {
+        let (ad, bd) = c2d(&self.a, &self.b, h);
+        // Placement in the delta-operator form: eig(A_d - L C) = z  <=>
+        // eig((A_d - I)/h - (L/h) C) = (z - 1)/h. For small h the z's cluster near 1 and a direct
+        // placement loses digits to that cluster; (A_d - I)/h = A_a (1/h) int_0^h e^{A_a s} ds is
+        // close to A_a, as well conditioned as the continuous problem.
+        let (_, gam) = c2d(&self.a, &DMatrix::identity(NZ, NZ), h);
+        let a_delta = &self.a * gam / h;
+        let pd: Vec<Complex<f64>> = self
+            .poles
+            .iter()
+            .map(|&(re, im)| {
+                let s = Complex::new(re, im) * h;
+                // (e^s - 1)/h without cancellation: e^s - 1 = 2 e^{s/2} sinh(s/2)
+                (s * 0.5).exp() * (s * 0.5).sinh() * 2.0 / h
+            })
+            .collect();
+        let k = place(&a_delta.transpose(), &self.c.transpose(), &pd)
+            .map_err(|e| format!("disturbance observer (step {h} s): {e}"))?;
+        Ok(DiscreteObserver {
+            h_bits: h.to_bits(),
+            ad,
+            bd,
+            l: k.transpose() * h,
+        })
+    }
+}
+
+/// The discrete observer for one step size.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DiscreteObserver {
+    pub h_bits: u64,
+    pub ad: DMatrix<f64>,
+    pub bd: DMatrix<f64>,
+    pub l: DMatrix<f64>,
+}
+
+/// Second-derivative filter P_b_hat = s^2 / (tau s + 1)^2 theta_hat.
+/// Realisation (a = 1/tau): q1' = q2, q2' = -a^2 q1 - 2 a q2 + theta,
+/// P_b = a^2 (theta - a^2 q1 - 2 a q2), since s^2/(s + a)^2 = 1 - (2 a s + a^2)/(s + a)^2.
+/// Discretized exactly for an input linear between two steps (first-order hold: the direct
+/// feedthrough a^2 theta would otherwise turn the ZOH staircase into spikes), by Van Loan's
+/// exp([[A, B, 0], [0, 0, 1], [0, 0, 0]] h) = [[Phi, G0, G1], ...]:
+/// q+ = Phi q + G0 theta_k + G1 (theta_{k+1} - theta_k) / h.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PbFilter {
+    tau: f64,
+    q: [f64; 2],
+    theta_prev: f64,
+    out: f64,
+    cache: Option<(u64, [f64; 4], [f64; 2], [f64; 2])>,
+}
+
+impl PbFilter {
+    pub fn new(tau: f64) -> PbFilter {
+        PbFilter {
+            tau,
+            q: [0.0; 2],
+            theta_prev: 0.0,
+            out: 0.0,
+            cache: None,
+        }
+    }
+
+    /// Advance by h to the new input value `theta`; returns P_b_hat at the end of the step.
+    pub fn step(&mut self, theta: f64, h: f64) -> f64 {
+        let a = 1.0 / self.tau;
+        let key = h.to_bits();
+        let (phi, g0, g1) = match self.cache {
+            Some((k, p, g0, g1)) if k == key => (p, g0, g1),
+            _ => {
+                let mut m = DMatrix::zeros(4, 4);
+                m[(0, 1)] = h;
+                m[(1, 0)] = -a * a * h;
+                m[(1, 1)] = -2.0 * a * h;
+                m[(1, 2)] = h;
+                m[(2, 3)] = h;
+                let e = m.exp();
+                let p = [e[(0, 0)], e[(0, 1)], e[(1, 0)], e[(1, 1)]];
+                let g0 = [e[(0, 2)], e[(1, 2)]];
+                // the (0..2, 3) block multiplies the input slope times h
+                let g1 = [e[(0, 3)] / h, e[(1, 3)] / h];
+                self.cache = Some((key, p, g0, g1));
+                (p, g0, g1)
+            }
+        };
+        let q = self.q;
+        let t0 = self.theta_prev;
+        let dth = theta - t0;
+        self.q = [
+            phi[0] * q[0] + phi[1] * q[1] + g0[0] * t0 + g1[0] * dth,
+            phi[2] * q[0] + phi[3] * q[1] + g0[1] * t0 + g1[1] * dth,
+        ];
+        self.theta_prev = theta;
+        self.out = a * a * (theta - a * a * self.q[0] - 2.0 * a * self.q[1]);
+        self.out
+    }
+
+    pub fn value(&self) -> f64 {
+        self.out
+    }
+}
+
+/// The running observer: design, state and the per-step-size cache.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Dob {
+    pub design: ObserverDesign,
+    z: DVector<f64>,
+    cache: Vec<DiscreteObserver>,
+    pb: PbFilter,
+}
+
+impl Dob {
+    pub fn new(design: ObserverDesign, pb_tau: f64) -> Dob {
+        Dob {
+            design,
+            z: DVector::zeros(NZ),
+            cache: Vec::new(),
+            pb: PbFilter::new(pb_tau),
+        }
+    }
+
+    /// Replace the design (gain scheduling) and keep the estimate.
+    pub fn redesign(&mut self, design: ObserverDesign) {
+        self.design = design;
+        self.cache.clear();
+    }
+
+    /// The discrete observer for step h (designed on first use, then cached).
+    pub fn discrete(&mut self, h: f64) -> Result<&DiscreteObserver, String> {
+        let key = h.to_bits();
+        let idx = match self.cache.iter().position(|d| d.h_bits == key) {
+            Some(i) => i,
+            None => {
+                let d = self.design.discretize(h)?;
+                if self.cache.len() >= 4 {
+                    self.cache.remove(0);
+                }
+                self.cache.push(d);
+                self.cache.len() - 1
+            }
+        };
+        Ok(&self.cache[idx])
+    }
+
+    /// One communication step of length h: `u` (4) is applied over the step, `y` (4) was
+    /// measured at its start while `u_y` was in effect.
+    pub fn step(
+        &mut self,
+        u: &DVector<f64>,
+        u_y: &DVector<f64>,
+        y: &DVector<f64>,
+        h: f64,
+    ) -> Result<(), String> {
+        let z = self.z.clone();
+        let innov = y - &self.design.c * &z - &self.design.d * u_y;
+        let d = self.discrete(h)?;
+        let znew = &d.ad * &z + &d.bd * u + &d.l * innov;
+        if znew.iter().all(|v| v.is_finite()) {
+            self.z = znew;
+        } else {
+            return Err("disturbance observer diverged (non-finite estimate)".into());
+        }
+        let theta = self.z[NX + 1];
+        self.pb.step(theta, h);
+        Ok(())
+    }
+
+    /// Estimated vehicle state [beta, r, phi, p].
+    pub fn x_hat(&self) -> DVector<f64> {
+        self.z.rows(0, NX).into_owned()
+    }
+
+    /// Estimated disturbances [F_w (N), theta (rad), P_b (rad/s^2)].
+    pub fn w_hat(&self) -> DVector<f64> {
+        DVector::from_column_slice(&[self.z[NX] * FW_SCALE, self.z[NX + 1], self.pb.value()])
+    }
+
+    /// The raw augmented estimate.
+    pub fn z(&self) -> &DVector<f64> {
+        &self.z
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::place::{eigenvalues, max_eig_mismatch};
+    use crate::vehicle::Vehicle;
+
+    fn table1() -> Vec<(f64, f64)> {
+        ObserverDesign::pole_list(&[(-18.0, 6.0), (-15.0, 5.0), (-13.0, 4.0)])
+    }
+
+    fn lm() -> LinearModel {
+        LinearModel::new(&Vehicle::default_truck(), 55.0 / 3.6).unwrap()
+    }
+
+    #[test]
+    fn augmented_pair_is_observable_and_drops_rank_without_ay_and_yaw() {
+        let (a, _, c, _) = ObserverDesign::augmented(&lm());
+        assert_eq!(rank(&observability_matrix(&a, &c), 1e-10), NZ);
+        // with the roll sensors only the constant wind and bank cannot be told apart
+        let c2 = c.rows(0, 2).into_owned();
+        assert!(rank(&observability_matrix(&a, &c2), 1e-10) < NZ);
+        let bad = DMatrix::zeros(NY, NZ);
+        assert!(rank(&observability_matrix(&a, &bad), 1e-10) < NZ);
+    }
+
+    #[test]
+    fn observer_eigenvalues_equal_table1_poles() {
+        let d = ObserverDesign::new(&lm(), &table1()).unwrap();
+        let want: Vec<Complex<f64>> = table1().iter().map(|&(r, i)| Complex::new(r, i)).collect();
+        let eig = eigenvalues(&(&d.a - &d.l * &d.c));
+        for w in &want {
+            let best = eig
+                .iter()
+                .map(|e| (e - w).norm())
+                .fold(f64::INFINITY, f64::min);
+            eprintln!("continuous: pole {w}: off by {best:e}");
+            assert!(
+                best <= 1e-6 * w.norm(),
+                "pole {w}: nearest eigenvalue off by {best:e}"
+            );
+        }
+        // the discrete observer has exp(lambda h) for any step h, i.e. ln(z)/h = lambda
+        for h in [0.01, 0.0037, 0.05] {
+            let dd = d.discretize(h).unwrap();
+            let eig = eigenvalues(&(&dd.ad - &dd.l * &d.c));
+            let s: Vec<Complex<f64>> = eig.iter().map(|z| z.ln() / h).collect();
+            for w in &want {
+                let best = s
+                    .iter()
+                    .map(|e| (e - w).norm())
+                    .fold(f64::INFINITY, f64::min);
+                eprintln!("h {h}, pole {w}: ln(z)/h off by {best:e}");
+                assert!(best <= 1e-6 * w.norm(), "h {h}, pole {w}: off by {best:e}");
+            }
+            let wz: Vec<Complex<f64>> = want.iter().map(|p| (p * h).exp()).collect();
+            let mis = max_eig_mismatch(&eig, &wz);
+            eprintln!("h {h}: max |z - exp(lambda h)| = {mis:e}");
+            assert!(mis < 1e-7, "{mis:e}");
+        }
+    }
+
+    /// The observer converges to a constant wind and bank on the linear model (a test of the
+    /// whole chain: augmented model, gain, discretization, state update).
+    #[test]
+    fn converges_on_the_linear_model() {
+        let m = lm();
+        let d = ObserverDesign::new(&m, &table1()).unwrap();
+        let mut dob = Dob::new(d, 0.05);
+        let h = 0.01;
+        let (ad, bd) = c2d(&m.a, &m.bw, h);
+        let (_, bu) = c2d(&m.a, &m.b, h);
+        let w = DVector::from_column_slice(&[20_000.0, 0.03, 0.0]);
+        let mut u_old: DVector<f64> = DVector::zeros(NU);
+        let mut x = DVector::zeros(NX);
+        for k in 0..300 {
+            // y at t_k is measured with the input of the previous step in effect
+            let y = &m.c_meas * &x + &m.d_meas * &u_old + &m.dw_meas * &w;
+            let mut u = DVector::zeros(NU);
+            u[0] = 0.01 * ((k as f64) * 0.05).sin();
+            dob.step(&u, &u_old, &y, h).unwrap();
+            x = &ad * &x + &bd * &w + &bu * &u;
+            u_old = u;
+        }
+        let wh = dob.w_hat();
+        assert!(
+            (wh[0] - w[0]).abs() < 1e-3 * w[0],
+            "F_w {} vs {}",
+            wh[0],
+            w[0]
+        );
+        assert!((wh[1] - w[1]).abs() < 1e-5, "theta {} vs {}", wh[1], w[1]);
+        assert!((dob.x_hat() - &x).norm() < 1e-6);
+    }
+
+    /// P_b filter: for theta = c t^2 / 2 (theta'' = c) the output settles at c.
+    #[test]
+    fn pb_filter_recovers_second_derivative() {
+        let mut f = PbFilter::new(0.05);
+        let c = 0.3;
+        let h = 0.001;
+        let mut out = 0.0;
+        for k in 0..3000 {
+            let t = (k as f64 + 0.5) * h;
+            out = f.step(c * t * t / 2.0, h);
+        }
+        assert!((out - c).abs() < 0.01 * c, "{out}");
+    }
+}

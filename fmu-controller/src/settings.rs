@@ -1,0 +1,144 @@
+//! The controller's configuration, read from the FMU parameters once at initialization.
+
+use crate::variables::{Bo, I, R};
+use crate::vehicle::Vehicle;
+use serde::{Deserialize, Serialize};
+
+/// Which controller runs (parameter `controller`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ControllerKind {
+    Off,
+    Lqc,
+    Mpc,
+}
+
+/// Which actuators are used (parameter `actuation`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Actuation {
+    /// Active front steering: input delta_f.
+    Afs,
+    /// Active rear steering + differential braking: inputs [delta_r, T_rl - T_rr].
+    ArsDbc,
+}
+
+/// Every parameter the controller uses (SI units).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Settings {
+    pub controller: ControllerKind,
+    pub actuation: Actuation,
+    pub drc: bool,
+    /// true: offset-free MPC (estimate in the prediction, no additive DRC).
+    pub mpc_offset_free: bool,
+    pub ts: f64,
+    pub hp: usize,
+    pub hc: usize,
+    /// Q-filters (gain, tau) for [F_w, theta, P_b] (eq. 43).
+    pub qf: [(f64, f64); 3],
+    pub pb_tau: f64,
+    pub mpc_weight_ltr: f64,
+    pub mpc_weight_roll: f64,
+    pub mpc_weight_du: f64,
+    pub ltr_limit: f64,
+    pub slack_quadratic: f64,
+    pub slack_linear: f64,
+    pub lqc_r: f64,
+    pub lqc_q1: f64,
+    pub lqc_q2: f64,
+    pub steer_max: f64,
+    pub steer_rate_max: f64,
+    pub rear_steer_max: f64,
+    pub rear_steer_rate_max: f64,
+    pub brake_max: f64,
+    pub brake_rate_max: f64,
+    pub ars_weight_y: f64,
+    pub ars_weight_ltr: f64,
+    pub ars_weight_du_steer: f64,
+    /// per (kN m)^2 as declared; converted to per (N m)^2 where used.
+    pub ars_weight_du_brake: f64,
+    /// Observer pole pairs (re, im): re +- j im.
+    pub poles: [(f64, f64); 3],
+    pub vx_tolerance: f64,
+    pub vx_min: f64,
+    pub vehicle: Vehicle,
+}
+
+impl Settings {
+    /// Read and check the parameters.
+    pub fn from_storage(reals: &[f64], ints: &[i32], bools: &[bool]) -> Result<Settings, String> {
+        let g = |id: R| reals[id as usize];
+        let gi = |id: I| ints[id as usize];
+        let controller = match gi(I::Controller) {
+            0 => ControllerKind::Off,
+            1 => ControllerKind::Lqc,
+            2 => ControllerKind::Mpc,
+            c => return Err(format!("controller = {c}: use 0 (off), 1 (LQC) or 2 (MPC)")),
+        };
+        let actuation = match gi(I::Actuation) {
+            1 => Actuation::Afs,
+            2 => Actuation::ArsDbc,
+            a => return Err(format!("actuation = {a}: use 1 (AFS) or 2 (ARS_DBC)")),
+        };
+        let mpc_offset_free = match gi(I::MpcDisturbance) {
+            0 => false,
+            1 => true,
+            d => {
+                return Err(format!(
+                    "mpc_disturbance = {d}: use 0 (paper form) or 1 (offset-free)"
+                ))
+            }
+        };
+        let (hp, hc) = (gi(I::Hp), gi(I::Hc));
+        if hp < 1 || hc < 1 || hc > hp {
+            return Err(format!("need 1 <= Hc <= Hp, got Hp = {hp}, Hc = {hc}"));
+        }
+        let s = Settings {
+            controller,
+            actuation,
+            drc: bools[Bo::Drc as usize],
+            mpc_offset_free,
+            ts: g(R::Ts),
+            hp: hp as usize,
+            hc: hc as usize,
+            qf: [
+                (g(R::QfWindGain), g(R::QfWindTau)),
+                (g(R::QfBankGain), g(R::QfBankTau)),
+                (g(R::QfPbGain), g(R::QfPbTau)),
+            ],
+            pb_tau: g(R::PbFilterTau),
+            mpc_weight_ltr: g(R::MpcWeightLtr),
+            mpc_weight_roll: g(R::MpcWeightRoll),
+            mpc_weight_du: g(R::MpcWeightDu),
+            ltr_limit: g(R::LtrLimit),
+            slack_quadratic: g(R::SlackWeightQuadratic),
+            slack_linear: g(R::SlackWeightLinear),
+            lqc_r: g(R::LqcR),
+            lqc_q1: g(R::LqcQ1),
+            lqc_q2: g(R::LqcQ2),
+            steer_max: g(R::SteerMax),
+            steer_rate_max: g(R::SteerRateMax),
+            rear_steer_max: g(R::RearSteerMax),
+            rear_steer_rate_max: g(R::RearSteerRateMax),
+            brake_max: g(R::BrakeTorqueMax),
+            brake_rate_max: g(R::BrakeTorqueRateMax),
+            ars_weight_y: g(R::ArsWeightY),
+            ars_weight_ltr: g(R::ArsWeightLtr),
+            ars_weight_du_steer: g(R::ArsWeightDuSteer),
+            ars_weight_du_brake: g(R::ArsWeightDuBrake),
+            poles: [
+                (g(R::ObsPoleRe1), g(R::ObsPoleIm1)),
+                (g(R::ObsPoleRe2), g(R::ObsPoleIm2)),
+                (g(R::ObsPoleRe3), g(R::ObsPoleIm3)),
+            ],
+            vx_tolerance: g(R::VxTolerance),
+            vx_min: g(R::VxMin),
+            vehicle: Vehicle::from_reals(reals),
+        };
+        if reals.iter().any(|v| !v.is_finite()) {
+            return Err("a Real parameter is not finite".into());
+        }
+        if s.slack_quadratic + s.slack_linear <= 0.0 {
+            return Err("slack_weight_quadratic and slack_weight_linear must not both be 0".into());
+        }
+        Ok(s)
+    }
+}

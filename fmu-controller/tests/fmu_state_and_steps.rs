@@ -1,0 +1,80 @@
+//! FMU-state replay (Clone and serde, as fmi2GetFMUstate / fmi2SerializeFMUstate use them) and
+//! communication step sizes that do not divide Ts, in closed loop with the real plant.
+
+use fmi2::Model;
+use fmu_controller::cosim::{metrics, run, Coupled, Setup, Value};
+use fmu_controller::RolloverController;
+use fmu_plant::TruckPlant;
+
+fn s1(controller: i32, h: f64) -> Setup {
+    Setup {
+        plant: vec![
+            ("wind_profile", Value::Int(1)),
+            ("wind_t0", Value::Real(2.0)),
+            ("wind_v0", Value::Real(220.0 / 3.6)),
+            ("noise_power_roll_rate", Value::Real(3.5e-5)),
+            ("noise_power_roll_angle", Value::Real(3.5e-5)),
+        ],
+        ctrl: vec![("controller", Value::Int(controller))],
+        h,
+        t_end: 6.0,
+        y_ref: |_| 0.0,
+    }
+}
+
+/// Every controller output except the wall-clock solve time, as bits.
+fn outputs(c: &RolloverController) -> Vec<u64> {
+    let md = RolloverController::model_description();
+    let mut v = Vec::new();
+    for var in md.variables.iter().filter(|v| v.causality == model_description::Causality::Output) {
+        if var.name == "solve_time" {
+            continue;
+        }
+        if let Some(x) = c.get_real(var.value_reference) {
+            v.push(x.to_bits());
+        } else if let Some(i) = c.get_integer(var.value_reference) {
+            v.push(i as u64);
+        }
+    }
+    v
+}
+
+#[test]
+fn saved_state_replays_bit_for_bit() {
+    for controller in [1, 2] {
+        let mut c = Coupled::<TruckPlant>::new(&s1(controller, 0.01)).unwrap();
+        for _ in 0..250 {
+            c.step().unwrap();
+        }
+        let plant_saved = c.plant.clone();
+        let ctrl_cloned = c.ctrl.clone();
+        let ctrl_bytes = postcard::to_allocvec(&c.ctrl).unwrap();
+        let t_saved = c.t;
+        let mut first = Vec::new();
+        for _ in 0..150 {
+            c.step().unwrap();
+            first.push(outputs(&c.ctrl));
+        }
+        for restored in [ctrl_cloned, postcard::from_bytes::<RolloverController>(&ctrl_bytes).unwrap()] {
+            c.plant = plant_saved.clone();
+            c.ctrl = restored;
+            c.t = t_saved;
+            for (k, want) in first.iter().enumerate() {
+                c.step().unwrap();
+                assert_eq!(&outputs(&c.ctrl), want, "controller {controller}: step {k} after restore differs");
+            }
+        }
+    }
+}
+
+/// h = 0.007 s does not divide Ts = 0.05 s: the controller runs at the first communication point
+/// after each sample instant and the closed loop still holds |LTR| < 1 (and the same step as
+/// h = 0.01 s gives a similar peak).
+#[test]
+fn step_that_does_not_divide_ts_works() {
+    let a = metrics(&run::<TruckPlant>(&s1(2, 0.007)).unwrap(), 2.0);
+    let b = metrics(&run::<TruckPlant>(&s1(2, 0.01)).unwrap(), 2.0);
+    eprintln!("h 0.007: peak {:.3}; h 0.01: peak {:.3}", a.peak_abs_ltr, b.peak_abs_ltr);
+    assert!(a.peak_abs_ltr < 1.0 && b.peak_abs_ltr < 1.0);
+    assert!((a.peak_abs_ltr - b.peak_abs_ltr).abs() < 0.15);
+}

@@ -1,0 +1,60 @@
+//! Opening and checking a written `.fmu`.
+
+use std::fs::File;
+use std::io::Read;
+use std::path::Path;
+
+use model_description::{check_schema, guid, parse, ModelDescription};
+use packaging::{check_shared_object, entry_names};
+use zip::CompressionMethod;
+
+/// Open `path` and check: exactly the three FMI entries (forward slashes, deflated),
+/// the XML parses back, `matches` the table and satisfies the schema rules, its GUID is
+/// `guid(md)`, the binary is an ELF with the FMI exports (and equals `so` if given), and
+/// the documentation lists every variable.
+pub fn verify_fmu(path: &Path, md: &ModelDescription, so: Option<&[u8]>, hint: &str) {
+    let mut zip = zip::ZipArchive::new(File::open(path).unwrap()).unwrap();
+    let mut names: Vec<String> = zip.file_names().map(str::to_owned).collect();
+    names.sort();
+    let mut expected = entry_names(md.model_identifier).to_vec();
+    expected.sort();
+    assert_eq!(names, expected, "{}: archive layout", path.display());
+    let mut read = |name: &str| {
+        let mut f = zip.by_name(name).unwrap();
+        assert_eq!(f.compression(), CompressionMethod::Deflated, "{name}");
+        let mut buf = Vec::new();
+        f.read_to_end(&mut buf).unwrap();
+        buf
+    };
+    let [xml_name, so_name, html_name] = entry_names(md.model_identifier);
+    let xml = String::from_utf8(read(&xml_name)).unwrap();
+    let doc = parse(&xml).unwrap();
+    if let Err(d) = doc.matches(md) {
+        panic!(
+            "{}: XML differs from the table{hint}:\n{}",
+            path.display(),
+            d.join("\n")
+        );
+    }
+    assert_eq!(doc.guid, guid(md));
+    if let Err(p) = check_schema(&xml) {
+        panic!("{}: schema problems:\n{}", path.display(), p.join("\n"));
+    }
+    let bin = read(&so_name);
+    check_shared_object(&bin).unwrap();
+    if let Some(so) = so {
+        assert!(
+            bin == so,
+            "binary in the archive differs from the source file"
+        );
+    }
+    let html = String::from_utf8(read(&html_name)).unwrap();
+    assert!(html.contains(&guid(md)));
+    for v in &md.variables {
+        assert!(
+            html.contains(&format!("<code>{}</code>", v.name)),
+            "documentation lacks {}",
+            v.name
+        );
+    }
+}

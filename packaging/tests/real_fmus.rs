@@ -1,0 +1,70 @@
+//! The real FMUs: each model's table is valid; the packager's library function writes
+//! each `.fmu` from the built shared object into a temp dir and the result checks out;
+//! and the outputs of `cargo run --release -p packaging` in `<target>/fmu/` check out.
+//! The last two need the release libraries / packaged FMUs: without them they report
+//! SKIPPED, unless PACKAGING_REQUIRE_FMUS=1 (CI sets it after packaging), then they fail.
+
+mod common;
+
+use std::fs;
+
+use packaging::{fmus, write_fmu, Workspace};
+
+fn require() -> bool {
+    std::env::var_os("PACKAGING_REQUIRE_FMUS").is_some_and(|v| v != "0")
+}
+
+#[test]
+fn every_model_table_is_valid() {
+    for s in fmus::all() {
+        let md = (s.model_description)();
+        if let Err(p) = model_description::validate(&md) {
+            panic!("{}:\n{}", md.model_identifier, p.join("\n"));
+        }
+        model_description::check_schema(&model_description::to_xml(&md)).unwrap();
+        assert_eq!(s.model_identifier(), md.model_identifier);
+    }
+}
+
+#[test]
+fn package_built_libraries_into_temp_dir() {
+    let ws = Workspace::from_env();
+    let dir = tempfile::tempdir().unwrap();
+    for s in fmus::all() {
+        let so = ws.shared_object(&s);
+        if !so.exists() {
+            assert!(!require(), "{} missing", so.display());
+            eprintln!(
+                "SKIPPED {}: {} not built",
+                s.model_identifier(),
+                so.display()
+            );
+            continue;
+        }
+        let md = (s.model_description)();
+        let w = write_fmu(&md, &so, dir.path()).unwrap_or_else(|e| panic!("{e}"));
+        common::verify_fmu(&w.path, &md, Some(&fs::read(&so).unwrap()), "");
+    }
+}
+
+#[test]
+fn packaged_outputs_match_the_tables() {
+    let ws = Workspace::from_env();
+    for s in fmus::all() {
+        let path = ws
+            .target_dir
+            .join("fmu")
+            .join(format!("{}.fmu", s.model_identifier()));
+        if !path.exists() {
+            assert!(!require(), "{} missing", path.display());
+            eprintln!("SKIPPED: {} not packaged yet", path.display());
+            continue;
+        }
+        common::verify_fmu(
+            &path,
+            &(s.model_description)(),
+            None,
+            " (stale? re-run `cargo run --release -p packaging`)",
+        );
+    }
+}

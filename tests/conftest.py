@@ -1,0 +1,91 @@
+"""Session fixtures shared by the whole harness: the repository root and the packaged FMUs.
+
+The FMUs are (re)built once per session with `cargo run --release -p packaging` when a file is
+missing or older than any Rust source, manifest or the lock file of the workspace, so `pytest`
+always tests what the sources say.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+from pathlib import Path
+
+import pytest
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+FMU_DIR = REPO_ROOT / "target" / "fmu"
+PLANT_FMU = FMU_DIR / "TruckPlant.fmu"
+CONTROLLER_FMU = FMU_DIR / "RolloverController.fmu"
+
+# What packaging reads: the crates that end up inside the FMUs.
+SOURCE_DIRS = ["fmi2", "modelDescription", "fmu-plant", "fmu-controller", "packaging"]
+
+
+def newest_source_mtime(root: Path = REPO_ROOT) -> float:
+    """Modification time of the newest Rust source or manifest that goes into the FMUs."""
+    files = [root / "Cargo.toml", root / "Cargo.lock"]
+    for d in SOURCE_DIRS:
+        base = root / d
+        files += list(base.rglob("*.rs")) + list(base.rglob("Cargo.toml"))
+    return max((f.stat().st_mtime for f in files if f.exists()), default=0.0)
+
+
+def fmus_stale(paths=(PLANT_FMU, CONTROLLER_FMU)) -> bool:
+    if not all(p.exists() for p in paths):
+        return True
+    oldest = min(p.stat().st_mtime for p in paths)
+    return oldest < newest_source_mtime()
+
+
+def build_fmus() -> None:
+    """`cargo run --release -p packaging`, failing the session with cargo's output."""
+    cmd = ["cargo", "run", "--release", "-p", "packaging"]
+    proc = subprocess.run(cmd, cwd=REPO_ROOT, capture_output=True, text=True)
+    if proc.returncode != 0:
+        pytest.fail(
+            f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stdout[-4000:]}\n{proc.stderr[-8000:]}",
+            pytrace=False,
+        )
+
+
+@pytest.fixture(scope="session")
+def repo_root() -> Path:
+    return REPO_ROOT
+
+
+@pytest.fixture(scope="session")
+def fmu_paths() -> dict[str, Path]:
+    """Both packaged FMUs, built once per session if missing or stale."""
+    if fmus_stale():
+        build_fmus()
+    missing = [str(p) for p in (PLANT_FMU, CONTROLLER_FMU) if not p.exists()]
+    if missing:
+        pytest.fail(f"packaging ran but did not write {missing}", pytrace=False)
+    return {"TruckPlant": PLANT_FMU, "RolloverController": CONTROLLER_FMU}
+
+
+@pytest.fixture(scope="session")
+def plant_fmu(fmu_paths) -> Path:
+    return fmu_paths["TruckPlant"]
+
+
+@pytest.fixture(scope="session")
+def controller_fmu(fmu_paths) -> Path:
+    return fmu_paths["RolloverController"]
+
+
+@pytest.fixture(params=["TruckPlant", "RolloverController"])
+def any_fmu(request, fmu_paths) -> Path:
+    """Each FMU in turn, for tests that hold for both."""
+    return fmu_paths[request.param]
+
+
+@pytest.fixture(scope="session")
+def child_env() -> dict[str, str]:
+    """Environment for a child Python that imports the test modules (tests/ on the path)."""
+    env = dict(os.environ)
+    tests = str(REPO_ROOT / "tests")
+    env["PYTHONPATH"] = tests + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    env.setdefault("PYTHONFAULTHANDLER", "1")
+    return env

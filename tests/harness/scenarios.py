@@ -1,0 +1,192 @@
+"""The paper's three scenarios (design.md sec. 7) and the controller configurations (rows of the results).
+
+All numbers are SI at the FMU boundary (m/s, rad); the paper's km/h and degrees are converted here.
+
+S1, step wind (paper Fig. 7): wind_profile 1 (step), v_w = 220 km/h from t = 2 s; straight road, no bank.
+    Q-filters eqs. 48-49: LQC M_w = 1.5/(0.02 s + 1), MPC O_w = 1.1/(0.02 s + 1), bank and P_b filters 0.
+S2, sine wind on a random bank (paper Fig. 8): wind_profile 2 (sine) with mean 165 km/h, frequency 0.25 Hz
+    and amplitude 55 km/h (the paper gives no amplitude: our choice, 1/3 of the mean, so that the wind
+    stays between 110 and 220 km/h, i.e. within the paper's typhoon range); bank_profile 2 (smoothed
+    random Gaussian), mean 2 deg, variance 2 deg^2 (std sqrt(2) deg), a new value at 2 Hz, bank_seed 7.
+    Both disturbances start at t = 2 s (as in S1; the paper says LQC's oscillation starts at 2 s).
+    Q-filters eqs. 50-51: LQC wind 1.2/0.02, bank and P_b 1.1/0.01; MPC wind 1.1/0.02, bank and P_b 1/0.01.
+S3, ARS + DBC (paper Fig. 9): actuation 2 (rear steer + rear differential braking), wind step 36 km/h at
+    t = 0 and road bank 10 deg from t = 0 (the plant's bank "step" is a quintic smooth step over
+    bank_rise, 0.5 s by default, so that theta' and P_b = theta'' exist); the driver's front-steer
+    pulse (driver_profile 1, raised cosine) peaks at 10 deg at t = 2 s and lasts 1 s; lateral reference Y_ref from 0 to 10 m starting at 0.5 s.
+    A 10 m step of Y_ref is infeasible for a truck, so it is smoothed as a minimum-jerk (quintic)
+    transition over 5 s (0.5 s to 5.5 s): Y_ref = 10 m * (10 s^3 - 15 s^4 + 6 s^5), s = (t - 0.5)/5;
+    its peak lateral acceleration is 5.77 * 10 / 25 = 2.3 m/s^2. Q-filters: the paper gives none for
+    S3; the controller defaults are used. Limits: Table 3 (the controller's ARS_DBC defaults).
+
+Sensor noise (paper sec. 3.5, design.md sec. 6): mean 0.1 and power spectral density 3.5e-5 on the
+measured roll rate and roll angle, read in degrees (deg/s and deg), sample time 0.01 s; converted here
+to SI (rad), see `SENSOR_NOISE`. Same seed every run.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+KMH = 1.0 / 3.6
+DEG = math.pi / 180.0
+
+#: Sensor noise of paper sec. 3.5 in SI: mean 0.1 deg (/s), PSD 3.5e-5 deg^2 (/s^2) s, band-limited
+#: white noise with sample time 0.01 s (variance = power / sample time), fixed seed.
+SENSOR_NOISE: dict[str, object] = {
+    "noise_mean_roll_rate": 0.1 * DEG,
+    "noise_mean_roll_angle": 0.1 * DEG,
+    "noise_power_roll_rate": 3.5e-5 * DEG**2,
+    "noise_power_roll_angle": 3.5e-5 * DEG**2,
+    "noise_sample_time": 0.01,
+    "seed": 1,
+}
+
+
+def min_jerk(t: float, t0: float, duration: float, amplitude: float) -> float:
+    """Quintic minimum-jerk transition from 0 (t <= t0) to `amplitude` (t >= t0 + duration)."""
+    s = (t - t0) / duration
+    if s <= 0.0:
+        return 0.0
+    if s >= 1.0:
+        return amplitude
+    return amplitude * s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """One row of the results: a controller and its disturbance treatment."""
+
+    name: str  # file-name safe id, e.g. "MPC_paper"
+    kind: str  # "off", "lqc" or "mpc": which Q-filter set of the scenario applies
+    params: dict[str, object]
+    label: str  # legend text
+
+    def __hash__(self):  # dict field: hash by name
+        return hash(self.name)
+
+
+#: OFF = controller 0 (zero command; the observer still runs). LQC with DRC is the paper's LQC; the
+#: MPC rows are the offset-free default (mpc_disturbance 1) and the paper's form (0, with additive DRC).
+CONTROLLERS: list[ControllerConfig] = [
+    ControllerConfig("OFF", "off", {"controller": 0}, "OFF"),
+    ControllerConfig("LQC", "lqc", {"controller": 1, "drc": True}, "LQC + DRC"),
+    ControllerConfig("LQC_noDRC", "lqc", {"controller": 1, "drc": False}, "LQC, no DRC"),
+    ControllerConfig("MPC", "mpc", {"controller": 2, "mpc_disturbance": 1, "drc": True}, "MPC offset-free"),
+    ControllerConfig("MPC_paper", "mpc", {"controller": 2, "mpc_disturbance": 0, "drc": True}, "MPC paper form + DRC"),
+]
+CONTROLLER_BY_NAME = {c.name: c for c in CONTROLLERS}
+
+
+def _qf(w_gain, w_tau, b_gain, b_tau, p_gain=None, p_tau=None) -> dict[str, float]:
+    return {
+        "qf_wind_gain": w_gain,
+        "qf_wind_tau": w_tau,
+        "qf_bank_gain": b_gain,
+        "qf_bank_tau": b_tau,
+        "qf_pb_gain": b_gain if p_gain is None else p_gain,
+        "qf_pb_tau": b_tau if p_tau is None else p_tau,
+    }
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    title: str
+    plant_params: dict[str, object]
+    filters: dict[str, dict[str, float]]  # controller kind -> Q-filter parameters
+    actuation: int  # 1 AFS, 2 ARS_DBC
+    t_onset: float  # when the disturbance starts [s] (metrics "after the disturbance starts")
+    obs_settle: float  # observer-error window starts at t_onset + obs_settle [s]
+    y_ref: Callable[[float], float] = field(default=lambda t: 0.0)
+    lane_change_end: float | None = None  # S3: when Y_ref reaches its final value [s]
+
+    def controller_params(self, cfg: ControllerConfig | None) -> dict[str, object]:
+        """Scenario-specific controller parameters (actuation and the Q-filters of cfg's kind)."""
+        p: dict[str, object] = {"actuation": self.actuation}
+        kind = cfg.kind if cfg is not None else "off"
+        p.update(self.filters.get(kind, {}))
+        return p
+
+    def __hash__(self):
+        return hash(self.name)
+
+
+def _s1() -> Scenario:
+    plant = {"wind_profile": 1, "wind_t0": 2.0, "wind_v0": 220.0 * KMH, **SENSOR_NOISE}
+    return Scenario(
+        name="S1",
+        title="S1: step wind 220 km/h at 2 s (Fig. 7)",
+        plant_params=plant,
+        filters={"lqc": _qf(1.5, 0.02, 0.0, 0.01), "mpc": _qf(1.1, 0.02, 0.0, 0.01), "off": _qf(1.1, 0.02, 0.0, 0.01)},
+        actuation=1,
+        t_onset=2.0,
+        obs_settle=2.0,
+    )
+
+
+def _s2() -> Scenario:
+    plant = {
+        "wind_profile": 2,
+        "wind_t0": 2.0,
+        "wind_v0": 165.0 * KMH,
+        "wind_amp": 55.0 * KMH,
+        "wind_freq": 0.25,
+        "bank_profile": 2,
+        "bank_t0": 2.0,
+        "bank_mean": 2.0 * DEG,
+        "bank_std": math.sqrt(2.0) * DEG,
+        "bank_rate": 2.0,
+        "bank_seed": 7,
+        **SENSOR_NOISE,
+    }
+    return Scenario(
+        name="S2",
+        title="S2: sine wind 165 +- 55 km/h at 0.25 Hz on a random bank 2 +- 1.41 deg (Fig. 8)",
+        plant_params=plant,
+        filters={"lqc": _qf(1.2, 0.02, 1.1, 0.01), "mpc": _qf(1.1, 0.02, 1.0, 0.01), "off": _qf(1.1, 0.02, 1.0, 0.01)},
+        actuation=1,
+        t_onset=2.0,
+        obs_settle=2.0,
+    )
+
+
+def _s3_yref(t: float) -> float:
+    return min_jerk(t, 0.5, 5.0, 10.0)
+
+
+def _s3() -> Scenario:
+    plant = {
+        "wind_profile": 1,
+        "wind_t0": 0.0,
+        "wind_v0": 36.0 * KMH,
+        "bank_profile": 1,
+        "bank_t0": 0.0,
+        "bank_mean": 10.0 * DEG,
+        "driver_profile": 1,
+        "driver_t0": 2.0,
+        "driver_peak": 10.0 * DEG,
+        "driver_duration": 1.0,
+        **SENSOR_NOISE,
+    }
+    return Scenario(
+        name="S3",
+        title="S3: ARS+DBC lane change 10 m, wind 36 km/h, bank 10 deg, driver pulse 10 deg at 2 s (Fig. 9)",
+        plant_params=plant,
+        filters={},
+        actuation=2,
+        t_onset=0.0,
+        obs_settle=2.0,
+        y_ref=_s3_yref,
+        lane_change_end=5.5,
+    )
+
+
+SCENARIOS: dict[str, Scenario] = {s.name: s for s in (_s1(), _s2(), _s3())}
+
+
+def controllers_for(scenario: Scenario) -> list[ControllerConfig]:
+    """The rows run for a scenario (all five configurations for each)."""
+    return list(CONTROLLERS)

@@ -1,0 +1,368 @@
+//! A second, independent FMI 2.0 importer for the test-suite: the `fmi` crate (rust-fmi, import
+//! side). It loads the packaged FMUs exactly as a third-party Rust tool would, runs them, and
+//! writes every output at every communication point to a CSV that `tests/test_second_importer.py`
+//! compares with the same run through fmpy.
+//!
+//! Usage:
+//!   rust-import plant   PLANT.fmu OUT.csv [--stop S] [--step H] [--set-plant NAME=VALUE]...
+//!   rust-import coupled PLANT.fmu CTRL.fmu OUT.csv [--stop S] [--step H]
+//!                       [--set-plant NAME=VALUE]... [--set-ctrl NAME=VALUE]...
+//!
+//! `coupled` wires the two FMUs as NAMES.md "Coupling" says, in this order per communication
+//! step `t -> t + h` (the Python side does exactly the same):
+//!   1. plant outputs (at t) -> controller inputs; `Y_ref` = 0
+//!   2. controller `doStep(t, h)`
+//!   3. controller outputs -> plant inputs
+//!   4. plant `doStep(t, h)`
+//!   5. record plant and controller outputs (at t + h)
+//!
+//! Floats are written with Rust's shortest round-trip formatting, so the CSV carries the exact
+//! bits of every value.
+
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::process::ExitCode;
+
+use fmi::fmi2::import::Fmi2Import;
+use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
+use fmi::fmi2::schema::{Causality, Fmi2ModelDescription, ScalarVariableElement};
+use fmi::traits::{FmiImport, FmiInstance};
+
+/// Prints the FMU's log messages (which the `fmi` crate forwards to the `log` facade) to stderr.
+struct StderrLogger;
+
+impl log::Log for StderrLogger {
+    fn enabled(&self, m: &log::Metadata) -> bool {
+        m.level() <= log::Level::Info
+    }
+    fn log(&self, r: &log::Record) {
+        if self.enabled(r.metadata()) {
+            eprintln!("[{}] {}", r.level(), r.args());
+        }
+    }
+    fn flush(&self) {}
+}
+
+static LOGGER: StderrLogger = StderrLogger;
+
+type Res<T> = Result<T, String>;
+
+/// The type of a scalar variable, as far as this importer needs it.
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Ty {
+    Real,
+    Integer,
+    Boolean,
+}
+
+#[derive(Clone, Debug)]
+struct Var {
+    name: String,
+    vr: u32,
+    ty: Ty,
+}
+
+/// One loaded and instantiated FMU with its output list.
+struct Fmu {
+    /// Kept alive: the extracted archive and the shared library live as long as this.
+    _import: Fmi2Import,
+    inst: InstanceCS,
+    /// Every Real/Integer/Boolean variable by name.
+    vars: HashMap<String, Var>,
+    outputs: Vec<Var>,
+}
+
+/// The variables of a model description by name (String variables are left out).
+fn variables(md: &Fmi2ModelDescription) -> HashMap<String, Var> {
+    md.get_model_variables()
+        .filter_map(|sv| {
+            let ty = match sv.elem {
+                ScalarVariableElement::Real(_) => Ty::Real,
+                ScalarVariableElement::Integer(_) | ScalarVariableElement::Enumeration => {
+                    Ty::Integer
+                }
+                ScalarVariableElement::Boolean(_) => Ty::Boolean,
+                ScalarVariableElement::String => return None,
+            };
+            let v = Var {
+                name: sv.name.clone(),
+                vr: sv.value_reference,
+                ty,
+            };
+            Some((sv.name.clone(), v))
+        })
+        .collect()
+}
+
+fn check<T, E: std::fmt::Debug>(what: &str, r: Result<T, E>) -> Res<T> {
+    r.map_err(|e| format!("{what}: {e:?}"))
+}
+
+impl Fmu {
+    fn load(path: &str, instance_name: &str) -> Res<Fmu> {
+        let import: Fmi2Import =
+            check("import", fmi::import::from_path(path)).map_err(|e| format!("{path}: {e}"))?;
+        let md = import.model_description();
+        let vars = variables(md);
+        let outputs = md
+            .get_model_variables()
+            .filter(|v| v.causality == Causality::Output)
+            .filter_map(|v| vars.get(&v.name).cloned())
+            .collect();
+        let inst = check(
+            "instantiate_cs",
+            import.instantiate_cs(instance_name, false, true),
+        )?;
+        Ok(Fmu {
+            _import: import,
+            inst,
+            vars,
+            outputs,
+        })
+    }
+
+    fn var(&self, name: &str) -> Res<Var> {
+        self.vars
+            .get(name)
+            .cloned()
+            .ok_or_else(|| format!("no variable {name}"))
+    }
+
+    fn set_str(&mut self, name: &str, value: &str) -> Res<()> {
+        let v = self.var(name)?;
+        let bad = |e: String| format!("{name}={value}: {e}");
+        match v.ty {
+            Ty::Real => {
+                let x: f64 = value.parse().map_err(|e| bad(format!("{e}")))?;
+                self.set_real(&v, x)
+            }
+            Ty::Integer => {
+                let x: i32 = value.parse().map_err(|e| bad(format!("{e}")))?;
+                check(name, self.inst.set_integer(&[v.vr], &[x])).map(|_| ())
+            }
+            Ty::Boolean => {
+                let x = match value {
+                    "1" | "true" | "True" => 1,
+                    "0" | "false" | "False" => 0,
+                    _ => return Err(bad("not a Boolean".into())),
+                };
+                check(name, self.inst.set_boolean(&[v.vr], &[x])).map(|_| ())
+            }
+        }
+    }
+
+    fn set_real(&mut self, v: &Var, x: f64) -> Res<()> {
+        check(&v.name, Common::set_real(&mut self.inst, &[v.vr], &[x])).map(|_| ())
+    }
+
+    fn get_real(&mut self, v: &Var) -> Res<f64> {
+        let mut out = [0.0];
+        check(&v.name, Common::get_real(&mut self.inst, &[v.vr], &mut out))?;
+        Ok(out[0])
+    }
+
+    fn init(&mut self, sets: &[(String, String)]) -> Res<()> {
+        for (k, v) in sets {
+            self.set_str(k, v)?;
+        }
+        check(
+            "enterInitializationMode",
+            FmiInstance::enter_initialization_mode(&mut self.inst, None, 0.0, None),
+        )?;
+        check(
+            "exitInitializationMode",
+            FmiInstance::exit_initialization_mode(&mut self.inst),
+        )?;
+        Ok(())
+    }
+
+    fn step(&mut self, t: f64, h: f64) -> Res<()> {
+        check("doStep", self.inst.do_step(t, h, true)).map(|_| ())
+    }
+
+    /// Appends every output value, in model-description order, to `row`.
+    fn record(&mut self, row: &mut String) -> Res<()> {
+        for v in self.outputs.clone() {
+            match v.ty {
+                Ty::Real => {
+                    let x = self.get_real(&v)?;
+                    let _ = write!(row, ",{x:?}");
+                }
+                Ty::Integer => {
+                    let mut o = [0];
+                    check(&v.name, self.inst.get_integer(&[v.vr], &mut o))?;
+                    let _ = write!(row, ",{}", o[0]);
+                }
+                Ty::Boolean => {
+                    let mut o = [0];
+                    check(&v.name, self.inst.get_boolean(&[v.vr], &mut o))?;
+                    let _ = write!(row, ",{}", i32::from(o[0] != 0));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn header(&self, prefix: &str, head: &mut String) {
+        for v in &self.outputs {
+            let _ = write!(head, ",{prefix}{}", v.name);
+        }
+    }
+}
+
+/// Plant output -> controller input, per NAMES.md "Coupling".
+const PLANT_TO_CTRL: [(&str, &str); 8] = [
+    ("roll_rate_meas", "roll_rate_meas"),
+    ("roll_angle_meas", "roll_angle_meas"),
+    ("yaw_rate_meas", "yaw_rate_meas"),
+    ("lateral_acceleration_meas", "lateral_acceleration_meas"),
+    ("Y", "Y_meas"),
+    ("heading", "heading_meas"),
+    ("longitudinal_velocity", "vx"),
+    ("delta_f_driver", "delta_f_driver"),
+];
+
+/// Controller output -> plant input.
+const CTRL_TO_PLANT: [(&str, &str); 4] = [
+    ("delta_f_cmd", "delta_f"),
+    ("delta_r_cmd", "delta_r"),
+    ("brake_torque_rl_cmd", "brake_torque_rl"),
+    ("brake_torque_rr_cmd", "brake_torque_rr"),
+];
+
+struct Args {
+    mode: String,
+    fmus: Vec<String>,
+    out: String,
+    stop: f64,
+    step: f64,
+    set_plant: Vec<(String, String)>,
+    set_ctrl: Vec<(String, String)>,
+}
+
+fn parse_args() -> Res<Args> {
+    let mut it = std::env::args().skip(1);
+    let mode = it.next().ok_or("missing mode (plant | coupled)")?;
+    let n_fmus = match mode.as_str() {
+        "plant" => 1,
+        "coupled" => 2,
+        m => return Err(format!("unknown mode {m}")),
+    };
+    let mut pos = Vec::new();
+    let (mut stop, mut step) = (3.0, 0.01);
+    let (mut set_plant, mut set_ctrl) = (Vec::new(), Vec::new());
+    while let Some(a) = it.next() {
+        let mut val = || it.next().ok_or(format!("{a} needs a value"));
+        match a.as_str() {
+            "--stop" => stop = val()?.parse().map_err(|e| format!("--stop: {e}"))?,
+            "--step" => step = val()?.parse().map_err(|e| format!("--step: {e}"))?,
+            "--set-plant" | "--set-ctrl" => {
+                let kv = val()?;
+                let (k, v) = kv
+                    .split_once('=')
+                    .ok_or(format!("{kv}: expected NAME=VALUE"))?;
+                let pair = (k.to_string(), v.to_string());
+                if a == "--set-plant" {
+                    set_plant.push(pair)
+                } else {
+                    set_ctrl.push(pair)
+                }
+            }
+            _ => pos.push(a),
+        }
+    }
+    if pos.len() != n_fmus + 1 {
+        return Err(format!(
+            "{mode}: expected {n_fmus} FMU path(s) and an output CSV"
+        ));
+    }
+    let out = pos.pop().unwrap_or_default();
+    Ok(Args {
+        mode,
+        fmus: pos,
+        out,
+        stop,
+        step,
+        set_plant,
+        set_ctrl,
+    })
+}
+
+fn run(a: &Args) -> Res<()> {
+    let mut plant = Fmu::load(&a.fmus[0], "plant")?;
+    plant.init(&a.set_plant)?;
+    let mut ctrl = match a.fmus.get(1) {
+        Some(p) => {
+            let mut c = Fmu::load(p, "ctrl")?;
+            c.init(&a.set_ctrl)?;
+            Some(c)
+        }
+        None => None,
+    };
+    let mut wiring_in = Vec::new();
+    let mut wiring_out = Vec::new();
+    let mut y_ref = None;
+    if let Some(c) = &ctrl {
+        for (p, q) in PLANT_TO_CTRL {
+            wiring_in.push((plant.var(p)?, c.var(q)?));
+        }
+        for (q, p) in CTRL_TO_PLANT {
+            wiring_out.push((c.var(q)?, plant.var(p)?));
+        }
+        y_ref = Some(c.var("Y_ref")?);
+    }
+
+    let mut csv = String::from("time");
+    plant.header("", &mut csv);
+    if let Some(c) = &ctrl {
+        c.header("ctrl.", &mut csv);
+    }
+    csv.push('\n');
+
+    let n = (a.stop / a.step).round() as usize;
+    let record = |t: f64, plant: &mut Fmu, ctrl: &mut Option<Fmu>, csv: &mut String| {
+        let mut row = format!("{t:?}");
+        plant.record(&mut row)?;
+        if let Some(c) = ctrl {
+            c.record(&mut row)?;
+        }
+        csv.push_str(&row);
+        csv.push('\n');
+        Res::Ok(())
+    };
+    record(0.0, &mut plant, &mut ctrl, &mut csv)?;
+    for k in 0..n {
+        // The communication point as the Python side computes it: k * h (no accumulation).
+        let t = k as f64 * a.step;
+        if let Some(c) = ctrl.as_mut() {
+            for (p, q) in &wiring_in {
+                let x = plant.get_real(p)?;
+                c.set_real(q, x)?;
+            }
+            if let Some(y) = &y_ref {
+                c.set_real(y, 0.0)?;
+            }
+            c.step(t, a.step)?;
+            for (q, p) in &wiring_out {
+                let x = c.get_real(q)?;
+                plant.set_real(p, x)?;
+            }
+        }
+        plant.step(t, a.step)?;
+        record((k + 1) as f64 * a.step, &mut plant, &mut ctrl, &mut csv)?;
+    }
+    std::fs::write(&a.out, csv).map_err(|e| format!("{}: {e}", a.out))?;
+    eprintln!("{}: {} steps written to {}", a.mode, n, a.out);
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let _ = log::set_logger(&LOGGER).map(|()| log::set_max_level(log::LevelFilter::Info));
+    match parse_args().and_then(|a| run(&a)) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("rust-import: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

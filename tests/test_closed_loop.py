@@ -1,0 +1,214 @@
+"""The paper's claims (design.md sec. 9), each a test, on the packaged FMUs coupled with fmpy.
+
+Configurations: "LQC" is LQC with DRC (the paper's LQC), "MPC" the controller's default MPC
+(offset-free, mpc_disturbance 1). The other rows (LQC without DRC, MPC in the paper's form with
+additive DRC) are printed side by side by `test_results_table` and are not claims.
+The figures are in each assertion message and printed (pytest -s).
+
+Tolerances, stated once and not tuned:
+- "settles": |LTR| < 0.05 for good, at least the last 1 s of the run (metrics.settling_time).
+- DOB convergence (claim 4): mean |F_w_hat - F_w| within 10 % of mean |F_w| and mean |theta_hat -
+  theta| within 0.5 deg, over the window from 2 s after the disturbance onset to the end. These are
+  what a wind-force/bank estimate for a rollover controller must achieve to be useful (the paper's
+  "within the accuracy of the wind measurement"), with the sensor noise of paper sec. 3.5 on.
+- S3 "misses the lane": max |Y - Y_ref| after the lane change (t >= 5.5 s) beyond half a 3.5 m lane.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from harness import metrics, runs
+from harness.cosim import fmu_defaults
+from harness.scenarios import CONTROLLERS, SCENARIOS
+
+pytestmark = pytest.mark.slow
+
+CONTROLLED = ("LQC", "MPC")
+
+
+@pytest.fixture(scope="module")
+def get(plant_fmu, controller_fmu):
+    def _get(scenario, controller):
+        return runs.get(plant_fmu, controller_fmu, scenario, controller)
+
+    return _get
+
+
+def _fig(m, *keys):
+    return ", ".join(f"{k}={m[k]:.4g}" if isinstance(m[k], float) else f"{k}={m[k]}" for k in keys)
+
+
+# ---------------------------------------------------------------- claim 1 (S1, Fig. 7)
+
+
+def test_s1_uncontrolled_truck_lifts_its_wheels(get):
+    _, m = get("S1", "OFF")
+    msg = _fig(m, "peak_abs_ltr", "lift_s", "mean_abs_ltr")
+    print("S1 OFF:", msg)
+    assert m["peak_abs_ltr"] > 1.0, msg
+    assert m["lift_s"] > 0.0, msg
+
+
+@pytest.mark.parametrize("ctrl", CONTROLLED)
+def test_s1_controller_keeps_ltr_below_one_and_brings_it_to_zero(get, ctrl):
+    _, m = get("S1", ctrl)
+    msg = _fig(m, "peak_abs_ltr", "lift_s", "settling_s", "settled", "final_ltr", "peak_abs_steer_deg",
+               "peak_steer_rate_deg_s", "peak_yaw_rate_deg_s", "final_heading_deg")
+    print(f"S1 {ctrl}:", msg)
+    assert m["peak_abs_ltr"] < 1.0, msg
+    assert m["lift_s"] == 0.0, msg
+    assert m["settled"], msg
+    assert abs(m["final_ltr"]) < metrics.LTR_BAND, msg
+
+
+def test_s1_mpc_settles_faster_than_lqc(get):
+    _, lqc = get("S1", "LQC")
+    _, mpc = get("S1", "MPC")
+    msg = f"settling MPC {mpc['settling_s']:.2f} s (settled {mpc['settled']}) vs LQC {lqc['settling_s']:.2f} s " \
+          f"(settled {lqc['settled']})"
+    print("S1:", msg)
+    assert mpc["settled"], msg
+    assert mpc["settling_s"] < lqc["settling_s"], msg
+
+
+def test_s1_mpc_overshoots_less_than_lqc(get):
+    """Overshoot: the LTR excursion in the direction of the wind's push (metrics.excursions); the
+    excursion against it is printed too."""
+    _, lqc = get("S1", "LQC")
+    _, mpc = get("S1", "MPC")
+    msg = (f"overshoot MPC {mpc['overshoot_ltr']:.3f} vs LQC {lqc['overshoot_ltr']:.3f}; "
+           f"undershoot MPC {mpc['undershoot_ltr']:.3f} vs LQC {lqc['undershoot_ltr']:.3f}")
+    print("S1:", msg)
+    assert mpc["overshoot_ltr"] < lqc["overshoot_ltr"], msg
+
+
+# ---------------------------------------------------------------- claim 2 (S2, Fig. 8)
+
+
+def test_s2_mpc_mean_ltr_at_least_30_percent_below_lqc(get):
+    _, lqc = get("S2", "LQC")
+    _, mpc = get("S2", "MPC")
+    _, off = get("S2", "OFF")
+    ratio = mpc["mean_abs_ltr"] / lqc["mean_abs_ltr"]
+    msg = (f"mean|LTR| MPC {mpc['mean_abs_ltr']:.4f}, LQC {lqc['mean_abs_ltr']:.4f} (ratio {ratio:.3f}, "
+           f"needs <= 0.70), OFF {off['mean_abs_ltr']:.4f}")
+    print("S2:", msg)
+    assert mpc["mean_abs_ltr"] <= 0.7 * lqc["mean_abs_ltr"], msg
+
+
+# ---------------------------------------------------------------- claim 4 (DOB)
+
+
+@pytest.mark.parametrize("scenario", ("S1", "S2"))
+@pytest.mark.parametrize("ctrl", CONTROLLED)
+def test_dob_wind_force_and_bank_estimates_converge(get, scenario, ctrl):
+    _, m = get(scenario, ctrl)
+    msg = (f"{scenario} {ctrl}: wind force error {m['wind_force_est_rel_err']:.2%} of mean |F_w| "
+           f"{m['wind_force_mean_N'] / 1e3:.1f} kN (tol 10 %), bank error {m['bank_est_err_deg']:.3f} deg "
+           f"(tol 0.5 deg), window {m['obs_window_s']}")
+    print(msg)
+    assert m["wind_force_est_rel_err"] <= 0.10, msg
+    assert m["bank_est_err_deg"] <= 0.5, msg
+
+
+# ---------------------------------------------------------------- claim 3 (S3, Fig. 9)
+
+
+def test_s3_uncontrolled_truck_misses_the_lane(get):
+    _, m = get("S3", "OFF")
+    msg = _fig(m, "max_y_err_after_lc_m", "final_Y_m", "rms_y_err", "peak_abs_ltr")
+    print("S3 OFF:", msg)
+    assert not m["lane_kept"], msg
+
+
+@pytest.mark.parametrize("ctrl", CONTROLLED)
+def test_s3_ars_dbc_no_wheel_lift(get, ctrl):
+    _, m = get("S3", ctrl)
+    msg = _fig(m, "peak_abs_ltr", "lift_s", "rms_y_err", "max_y_err_after_lc_m", "peak_rear_steer_deg",
+               "peak_brake_rl_Nm", "peak_brake_rr_Nm", "peak_yaw_rate_deg_s")
+    print(f"S3 {ctrl}:", msg)
+    assert m["lift_s"] == 0.0, msg
+    assert m["peak_abs_ltr"] < 1.0, msg
+
+
+def test_s3_mpc_tracks_y_better_than_lqc(get):
+    _, lqc = get("S3", "LQC")
+    _, mpc = get("S3", "MPC")
+    msg = f"rms(Y - Y_ref) MPC {mpc['rms_y_err']:.3f} m vs LQC {lqc['rms_y_err']:.3f} m"
+    print("S3:", msg)
+    assert mpc["rms_y_err"] < lqc["rms_y_err"], msg
+
+
+def test_s3_mpc_limits_ltr_better_than_lqc(get):
+    _, lqc = get("S3", "LQC")
+    _, mpc = get("S3", "MPC")
+    msg = (f"peak |LTR| MPC {mpc['peak_abs_ltr']:.3f} vs LQC {lqc['peak_abs_ltr']:.3f}; mean |LTR| MPC "
+           f"{mpc['mean_abs_ltr']:.4f} vs LQC {lqc['mean_abs_ltr']:.4f}")
+    print("S3:", msg)
+    assert mpc["peak_abs_ltr"] < lqc["peak_abs_ltr"], msg
+
+
+def _max_window_change(u, lag):
+    """max over k of |u[k+lag] - u[k]| (lag >= 1 samples)."""
+    u = np.asarray(u, float)
+    return float(np.max(np.abs(u[lag:] - u[:-lag]))) if u.size > lag else 0.0
+
+
+@pytest.mark.parametrize("ctrl", CONTROLLED)
+def test_s3_actuator_commands_within_limits_and_rates(get, controller_fmu, plant_fmu, ctrl):
+    """Brake torques never negative, within brake_torque_max; rear steer within rear_steer_max; and the
+    change over any controller period Ts within rate * Ts, in every step (commands as applied to the
+    plant); the plant's actual rear steer within its own rate limit."""
+    run, _ = get("S3", ctrl)
+    d = fmu_defaults(controller_fmu)
+    pd = fmu_defaults(plant_fmu)
+    dt = float(run["time"][1] - run["time"][0])
+    ts = float(d["Ts"])
+    lag = max(1, int(round(ts / dt)))
+    tol = 1e-9
+    tb_max, tb_rate = float(d["brake_torque_max"]), float(d["brake_torque_rate_max"])
+    dr_max, dr_rate = float(d["rear_steer_max"]), float(d["rear_steer_rate_max"])
+    problems = []
+    for side in ("rl", "rr"):
+        tb = run[f"cmd_brake_torque_{side}"]
+        if np.min(tb) < 0.0:
+            problems.append(f"brake {side} negative: min {np.min(tb):.3g} N m")
+        if np.max(tb) > tb_max * (1 + tol):
+            problems.append(f"brake {side} {np.max(tb):.1f} > {tb_max} N m")
+        for lg in (1, lag):
+            ch = _max_window_change(tb, lg)
+            if ch > tb_rate * max(lg * dt, ts) * (1 + 1e-6) + tol:
+                problems.append(f"brake {side} changes {ch:.2f} N m over {lg} steps (rate {tb_rate} N m/s, Ts {ts})")
+    dr = run["cmd_delta_r"]
+    if np.max(np.abs(dr)) > dr_max * (1 + tol):
+        problems.append(f"rear steer {math.degrees(np.max(np.abs(dr))):.2f} deg > {math.degrees(dr_max):.1f}")
+    for lg in (1, lag):
+        ch = _max_window_change(dr, lg)
+        if ch > dr_rate * max(lg * dt, ts) * (1 + 1e-6) + tol:
+            problems.append(f"rear steer changes {math.degrees(ch):.3f} deg over {lg} steps "
+                            f"(rate {math.degrees(dr_rate):.1f} deg/s, Ts {ts})")
+    if "delta_r_actual" in run and "steer_rate_max" in pd:
+        ch = _max_window_change(run["delta_r_actual"], 1)
+        if ch > float(pd["steer_rate_max"]) * dt * (1 + 1e-6) + tol:
+            problems.append(f"plant rear steer moved {math.degrees(ch):.3f} deg in one step")
+    print(f"S3 {ctrl}: brakes max {np.max(run['cmd_brake_torque_rl']):.0f}/{np.max(run['cmd_brake_torque_rr']):.0f} "
+          f"N m, rear steer max {math.degrees(np.max(np.abs(dr))):.2f} deg")
+    assert not problems, "; ".join(problems)
+
+
+# ---------------------------------------------------------------- every row side by side
+
+
+def test_results_table(get):
+    """Every scenario x configuration runs to the end with finite metrics; prints the table."""
+    from reproduce import format_table
+
+    rows = [get(s, c.name)[1] for s in SCENARIOS for c in CONTROLLERS]
+    print()
+    print(format_table(rows))
+    bad = [(m["scenario"], m["controller"]) for m in rows if not metrics.all_finite(m)]
+    assert not bad, bad
