@@ -84,7 +84,10 @@ def _one(job):
     scen = SCENARIOS[scen_name]
     cfg = CONTROLLER_BY_NAME[ctrl_name]
     t0 = time.perf_counter()
-    run = cosim.run_closed_loop(plant, ctrl, scen, cfg, t_end=t_end, dt=dt)
+    try:
+        run = cosim.run_closed_loop(plant, ctrl, scen, cfg, t_end=t_end, dt=dt)
+    except Exception as e:  # noqa: BLE001 - re-raised as a plain (picklable) error for the process pool
+        raise RuntimeError(f"{type(e).__name__}: {e}") from None
     wall = time.perf_counter() - t0
     m = metrics.compute(run, scen, ctrl_name)
     m["wall_s"] = wall
@@ -144,7 +147,7 @@ def main(argv=None) -> int:
                 done(_one(job), i)
             except Exception as e:
                 failures.append((job[2], job[3], repr(e)))
-                print(f"[{i:2d}/{len(jobs)}] {job[2]} {job[3]:<10s} FAILED: {e!r}", flush=True)
+                print(f"[{i:2d}/{len(jobs)}] {job[2]} {job[3]:<10s} FAILED: {e}", flush=True)
     else:
         with ProcessPoolExecutor(max_workers=args.jobs) as pool:
             futs = [(job, pool.submit(_one, job)) for job in jobs]
@@ -153,7 +156,7 @@ def main(argv=None) -> int:
                     done(f.result(), i)
                 except Exception as e:
                     failures.append((job[2], job[3], repr(e)))
-                    print(f"[{i:2d}/{len(jobs)}] {job[2]} {job[3]:<10s} FAILED: {e!r}", flush=True)
+                    print(f"[{i:2d}/{len(jobs)}] {job[2]} {job[3]:<10s} FAILED: {e}", flush=True)
 
     rows = [results[(s, c)][1] for s in scen_names for c in ctrl_names if (s, c) in results]
     (out / "metrics.json").write_text(json.dumps(rows, indent=1))
@@ -171,7 +174,7 @@ def main(argv=None) -> int:
         print(format_table(s3, S3_COLUMNS))
     print()
     print("settle_s: |LTR| < 0.05 for good (at least 1 s to the end) after the onset; '>' = never settled.")
-    print("over/under: LTR excursion with / against the disturbance's first push. Fw_err, bank_err: mean "
+    print("over/under: LTR excursion with / against the direction the disturbance pushes. Fw_err, bank_err: mean "
           "absolute observer error from 2 s after the onset.")
     print(f"wrote {out / 'metrics.json'}, {len(results)} CSVs, " + ", ".join(str(p) for p in pngs))
     print(f"total wall time {time.perf_counter() - t_all:.1f} s")

@@ -130,7 +130,9 @@ EXPECTED_DIMENSIONS = {
 # Real variables that are dimensionless by nature (a unit is optional for them). Every other
 # Real variable must carry a unit.
 DIMENSIONLESS_PREFIXES = ("LTR", "mu", "C_y", "ltr_limit", "mpc_weight", "lqc_", "slack",
-                          "obs_pole", "noise_power", "mpc_slack")
+                          "obs_pole", "noise_power", "mpc_slack", "ars_weight",
+                          "Cx_norm",  # longitudinal slip stiffness per unit load
+                          "f_roll")   # rolling-resistance coefficient
 DIMENSIONLESS_SUFFIXES = ("_gain",)
 
 # Defaults from design.md sec. 5 (the truck), sec. 7 (Tables 1-3) and NAMES.md.

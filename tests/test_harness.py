@@ -76,9 +76,13 @@ def test_lift_time_of_a_pulse():
 def test_excursions_follow_the_first_push():
     t = grid()
     x = np.where(t >= 2.0, -0.7 * np.exp(-(t - 2) / 0.3) + 0.1 * (1 - np.exp(-(t - 2) / 2.0)), 0.0)
-    over, under = metrics.excursions(t, x, 2.0)
+    over, under = metrics.excursions(t, x, 2.0)  # direction of the largest |x|: negative
     assert over == pytest.approx(0.7, abs=0.01)
     assert under == pytest.approx(x.max(), abs=1e-12) and 0.09 < under < 0.1
+    assert metrics.excursions(t, x, 2.0, -1.0) == (over, under)
+    # a controller's counter-steer first pulls it positive: the direction stays the disturbance's
+    y = np.where((t >= 2.0) & (t < 2.1), 0.3, x)
+    assert metrics.excursions(t, y, 2.0, -1.0) == pytest.approx((0.7 * math.exp(-0.1 / 0.3), 0.3), abs=0.02)
 
 
 def _synthetic_run(ars=False):

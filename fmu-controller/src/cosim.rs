@@ -109,13 +109,28 @@ impl Trace {
 
 /// Plant outputs recorded in a [`Trace`].
 pub const PLANT_RECORD: [&str; 10] = [
-    "LTR", "roll_angle", "yaw_rate", "heading", "Y", "wind_force", "bank_angle",
-    "longitudinal_velocity", "delta_f_actual", "lateral_acceleration",
+    "LTR",
+    "roll_angle",
+    "yaw_rate",
+    "heading",
+    "Y",
+    "wind_force",
+    "bank_angle",
+    "longitudinal_velocity",
+    "delta_f_actual",
+    "lateral_acceleration",
 ];
 /// Controller outputs recorded in a [`Trace`].
 pub const CTRL_RECORD: [&str; 9] = [
-    "delta_f_cmd", "delta_r_cmd", "brake_torque_rl_cmd", "brake_torque_rr_cmd", "wind_force_est",
-    "bank_angle_est", "bank_accel_est", "LTR_est", "solve_time",
+    "delta_f_cmd",
+    "delta_r_cmd",
+    "brake_torque_rl_cmd",
+    "brake_torque_rr_cmd",
+    "wind_force_est",
+    "bank_angle_est",
+    "bank_accel_est",
+    "LTR_est",
+    "solve_time",
 ];
 
 /// The two coupled models, stepped one communication step at a time.
@@ -228,7 +243,8 @@ pub fn run<P: Model>(s: &Setup) -> Result<Trace, String> {
         for (i, (_, r)) in rec_c.iter().enumerate() {
             tr.ctrl[i].1.push(c.ctrl.get_real(*r).unwrap_or(f64::NAN));
         }
-        tr.solver_status.push(c.ctrl.get_integer(status_vr).unwrap_or(0));
+        tr.solver_status
+            .push(c.ctrl.get_integer(status_vr).unwrap_or(0));
     }
     tr.log = c.log.0.into_iter().map(|(_, m)| m).collect();
     Ok(tr)
@@ -260,11 +276,19 @@ pub fn metrics(tr: &Trace, t_on: f64) -> Metrics {
         _ => None,
     };
     let steer = tr.ctrl("delta_f_cmd");
-    let peak_steer = steer.iter().map(|x| x.abs()).fold(0.0, f64::max).to_degrees();
+    let peak_steer = steer
+        .iter()
+        .map(|x| x.abs())
+        .fold(0.0, f64::max)
+        .to_degrees();
     let overshoot = on.iter().map(|&i| ltr[i]).fold(0.0, f64::max);
     let fw = tr.plant("wind_force");
     let fwh = tr.ctrl("wind_force_est");
-    let late: Vec<usize> = on.iter().cloned().filter(|&i| tr.t[i] >= t_on + 3.0).collect();
+    let late: Vec<usize> = on
+        .iter()
+        .cloned()
+        .filter(|&i| tr.t[i] >= t_on + 3.0)
+        .collect();
     let num: f64 = late.iter().map(|&i| (fwh[i] - fw[i]).abs()).sum();
     let den: f64 = late.iter().map(|&i| fw[i].abs()).sum();
     Metrics {

@@ -26,8 +26,18 @@ fn s1(controller: i32, extra: &[(&'static str, Value)]) -> Setup {
 fn report(name: &str, setup: &Setup) -> fmu_controller::cosim::Metrics {
     let tr = run::<TruckPlant>(setup).unwrap();
     let m = metrics(&tr, 2.0);
-    let heading = tr.plant("heading").last().copied().unwrap_or(0.0).to_degrees();
-    let yaw = tr.plant("yaw_rate").last().copied().unwrap_or(0.0).to_degrees();
+    let heading = tr
+        .plant("heading")
+        .last()
+        .copied()
+        .unwrap_or(0.0)
+        .to_degrees();
+    let yaw = tr
+        .plant("yaw_rate")
+        .last()
+        .copied()
+        .unwrap_or(0.0)
+        .to_degrees();
     let y = tr.plant("Y").last().copied().unwrap_or(0.0);
     eprintln!(
         "S1 {name}: peak|LTR| {:.3}, mean|LTR| {:.4}, settling {:?} s, overshoot {:.3}, final LTR {:.4}, \
@@ -45,15 +55,36 @@ fn report(name: &str, setup: &Setup) -> fmu_controller::cosim::Metrics {
 #[test]
 fn s1_uncontrolled_lifts_and_lqc_mpc_keep_ltr_below_one() {
     let off = report("OFF", &s1(0, &[]));
-    assert!(off.peak_abs_ltr > 1.0, "uncontrolled peak {}", off.peak_abs_ltr);
+    assert!(
+        off.peak_abs_ltr > 1.0,
+        "uncontrolled peak {}",
+        off.peak_abs_ltr
+    );
     let lqc = report(
         "LQC+DRC",
-        &s1(1, &[("qf_wind_gain", Value::Real(1.5)), ("qf_wind_tau", Value::Real(0.02))]),
+        &s1(
+            1,
+            &[
+                ("qf_wind_gain", Value::Real(1.5)),
+                ("qf_wind_tau", Value::Real(0.02)),
+            ],
+        ),
     );
     assert!(lqc.peak_abs_ltr < 1.0, "LQC peak {}", lqc.peak_abs_ltr);
     let mpc = report("MPC offset-free", &s1(2, &[]));
     assert!(mpc.peak_abs_ltr < 1.0, "MPC peak {}", mpc.peak_abs_ltr);
-    assert!(mpc.final_ltr.abs() < 0.05, "MPC final LTR {}", mpc.final_ltr);
-    let mpc0 = report("MPC paper form", &s1(2, &[("mpc_disturbance", Value::Int(0))]));
-    assert!(mpc0.peak_abs_ltr < 1.0, "MPC paper-form peak {}", mpc0.peak_abs_ltr);
+    assert!(
+        mpc.final_ltr.abs() < 0.05,
+        "MPC final LTR {}",
+        mpc.final_ltr
+    );
+    let mpc0 = report(
+        "MPC paper form",
+        &s1(2, &[("mpc_disturbance", Value::Int(0))]),
+    );
+    assert!(
+        mpc0.peak_abs_ltr < 1.0,
+        "MPC paper-form peak {}",
+        mpc0.peak_abs_ltr
+    );
 }

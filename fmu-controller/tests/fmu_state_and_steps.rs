@@ -26,7 +26,11 @@ fn s1(controller: i32, h: f64) -> Setup {
 fn outputs(c: &RolloverController) -> Vec<u64> {
     let md = RolloverController::model_description();
     let mut v = Vec::new();
-    for var in md.variables.iter().filter(|v| v.causality == model_description::Causality::Output) {
+    for var in md
+        .variables
+        .iter()
+        .filter(|v| v.causality == model_description::Causality::Output)
+    {
         if var.name == "solve_time" {
             continue;
         }
@@ -55,13 +59,20 @@ fn saved_state_replays_bit_for_bit() {
             c.step().unwrap();
             first.push(outputs(&c.ctrl));
         }
-        for restored in [ctrl_cloned, postcard::from_bytes::<RolloverController>(&ctrl_bytes).unwrap()] {
+        for restored in [
+            ctrl_cloned,
+            postcard::from_bytes::<RolloverController>(&ctrl_bytes).unwrap(),
+        ] {
             c.plant = plant_saved.clone();
             c.ctrl = restored;
             c.t = t_saved;
             for (k, want) in first.iter().enumerate() {
                 c.step().unwrap();
-                assert_eq!(&outputs(&c.ctrl), want, "controller {controller}: step {k} after restore differs");
+                assert_eq!(
+                    &outputs(&c.ctrl),
+                    want,
+                    "controller {controller}: step {k} after restore differs"
+                );
             }
         }
     }
@@ -74,7 +85,10 @@ fn saved_state_replays_bit_for_bit() {
 fn step_that_does_not_divide_ts_works() {
     let a = metrics(&run::<TruckPlant>(&s1(2, 0.007)).unwrap(), 2.0);
     let b = metrics(&run::<TruckPlant>(&s1(2, 0.01)).unwrap(), 2.0);
-    eprintln!("h 0.007: peak {:.3}; h 0.01: peak {:.3}", a.peak_abs_ltr, b.peak_abs_ltr);
+    eprintln!(
+        "h 0.007: peak {:.3}; h 0.01: peak {:.3}",
+        a.peak_abs_ltr, b.peak_abs_ltr
+    );
     assert!(a.peak_abs_ltr < 1.0 && b.peak_abs_ltr < 1.0);
     assert!((a.peak_abs_ltr - b.peak_abs_ltr).abs() < 0.15);
 }

@@ -50,8 +50,10 @@
 //!
 //! Loads and tyre forces depend on each other (the loads need a_y and p', which need the
 //! tyre forces, which need the loads); a fixed-point iteration resolves this algebraic loop
-//! at every evaluation (in the linear tyre range the axle's lateral force does not depend on
-//! the left/right split, so it converges in two or three passes).
+//! at every evaluation. It starts from the static split and stops when no load moves by more
+//! than 1e-9 m g; the map contracts (by a factor of about 0.2-0.4 per pass under large load
+//! transfer, faster in the linear tyre range where the axle's lateral force does not depend
+//! on the left/right split), so it takes 2-12 passes (at most 20).
 
 use crate::loads::{vertical_loads, LoadInputs, Loads};
 use crate::params::{Params, G};
@@ -85,7 +87,7 @@ pub mod ix {
 pub type State = [f64; NX];
 
 /// Maximum fixed-point passes for the load/tyre loop.
-const MAX_PASSES: usize = 12;
+const MAX_PASSES: usize = 20;
 
 /// Result of one evaluation of the equations of motion.
 #[derive(Debug, Clone, Copy, Default)]

@@ -404,5 +404,9 @@ fn table_passes_the_fmi_rules_and_round_trips_through_xml() {
     if let Err(d) = doc.matches(&md) {
         panic!("XML does not match the table: {d:#?}");
     }
-    println!("modelDescription.xml: {} bytes, GUID {}", xml.len(), model_description::guid(&md));
+    println!(
+        "modelDescription.xml: {} bytes, GUID {}",
+        xml.len(),
+        model_description::guid(&md)
+    );
 }

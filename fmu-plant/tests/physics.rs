@@ -184,7 +184,11 @@ fn typhoon_step_lifts_wheels_and_gale_does_not() {
     let mut lin = Linear::new(p, p.vx0);
     let mut lin_peak: f64 = 0.0;
     for k in 0..1500 {
-        let fw = if k as f64 * 0.01 >= p.wind_t0 { pl.y.wind_force } else { 0.0 };
+        let fw = if k as f64 * 0.01 >= p.wind_t0 {
+            pl.y.wind_force
+        } else {
+            0.0
+        };
         lin.step(0.01, 0.001, 0.0, fw, 0.0);
         lin_peak = lin_peak.max(lin.out(0.0, fw, 0.0).ltr.abs());
     }

@@ -15,6 +15,7 @@ const TYPE_ELEMENTS: [&str; 5] = ["Real", "Integer", "Boolean", "String", "Enume
 
 /// Parse `xml` into an owned [`ModelDescriptionDoc`].
 pub fn parse(xml: &str) -> Result<ModelDescriptionDoc, String> {
+    let xml = xml.strip_prefix('\u{feff}').unwrap_or(xml);
     let mut reader = Reader::from_str(xml);
     reader.config_mut().trim_text(true);
     let mut doc = ModelDescriptionDoc::default();

@@ -260,3 +260,52 @@ fn parse_rejects_malformed_documents() {
         assert!(parse(b).is_err(), "case {i} parsed");
     }
 }
+
+/// A document written by hand in another style (single quotes, omitted optional
+/// attributes, annotations, a BOM) parses with the schema defaults.
+#[test]
+fn parses_foreign_style_document() {
+    let xml = "\u{feff}<?xml version='1.0' encoding='UTF-8'?>\n\
+<!-- hand written -->\n\
+<fmiModelDescription fmiVersion='2.0' modelName='M' guid='{g}'>\n\
+ <CoSimulation modelIdentifier='M' canGetAndSetFMUstate='1'><SourceFiles><File name='a.c'/></SourceFiles></CoSimulation>\n\
+ <UnitDefinitions><Unit name='rad'><BaseUnit rad='1'/><DisplayUnit name='deg' factor='57.29577951308232'/></Unit></UnitDefinitions>\n\
+ <TypeDefinitions><SimpleType name='T'><Real unit='rad'/></SimpleType></TypeDefinitions>\n\
+ <VendorAnnotations><Tool name='x'><Unit name='ignored'/></Tool></VendorAnnotations>\n\
+ <ModelVariables>\n\
+  <ScalarVariable name='a' valueReference='7'><Real declaredType='T' nominal='2'/><Annotations/></ScalarVariable>\n\
+  <ScalarVariable name='b' valueReference='8' causality='output' variability='discrete'><Integer/></ScalarVariable>\n\
+ </ModelVariables>\n\
+ <ModelStructure><Outputs><Unknown index='2' dependencies=''/></Outputs></ModelStructure>\n\
+</fmiModelDescription>";
+    let doc = parse(xml).unwrap();
+    assert_eq!(doc.model_name, "M");
+    assert_eq!(doc.guid, "{g}");
+    assert_eq!(doc.description, None);
+    let cs = doc.co_simulation.as_ref().unwrap();
+    assert!(cs.capabilities.can_get_and_set_fmu_state);
+    assert!(!cs.capabilities.can_serialize_fmu_state);
+    assert_eq!(doc.units.len(), 1);
+    assert_eq!(doc.units[0].exponents, [0, 0, 0, 0, 0, 0, 0, 1]);
+    assert_eq!(doc.units[0].display_units[0].offset, 0.0);
+    assert_eq!(doc.variables.len(), 2);
+    assert_eq!(doc.variables[0].causality, None);
+    assert_eq!(doc.variables[0].type_name, "Real");
+    assert_eq!(
+        doc.variables[0].other_attributes,
+        ["Real@declaredType=T", "Real@nominal=2"]
+    );
+    assert_eq!(doc.variables[1].type_name, "Integer");
+    assert_eq!(doc.outputs, [2]);
+    assert_eq!(
+        doc.element_order,
+        [
+            "CoSimulation",
+            "UnitDefinitions",
+            "TypeDefinitions",
+            "VendorAnnotations",
+            "ModelVariables",
+            "ModelStructure"
+        ]
+    );
+}

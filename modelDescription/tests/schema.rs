@@ -2,6 +2,14 @@
 //! (via the independent `check_schema`), and well-formedness by a second XML parser
 //! (Python's expat) when python3 is installed.
 
+/// A SKIPPED notice on the real stderr (libtest captures `eprintln!`).
+macro_rules! skipped {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
 use std::io::Write;
 use std::process::{Command, Stdio};
 
@@ -28,7 +36,7 @@ print(repr(d.getElementsByTagName('ScalarVariable')[6].getAttribute('description
         .stderr(Stdio::piped())
         .spawn();
     let Ok(mut child) = child else {
-        eprintln!("SKIPPED: python3 not available for the expat cross-check");
+        skipped!("SKIPPED: python3 not available for the expat cross-check");
         return;
     };
     child

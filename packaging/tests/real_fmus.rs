@@ -1,8 +1,18 @@
 //! The real FMUs: each model's table is valid; the packager's library function writes
 //! each `.fmu` from the built shared object into a temp dir and the result checks out;
 //! and the outputs of `cargo run --release -p packaging` in `<target>/fmu/` check out.
-//! The last two need the release libraries / packaged FMUs: without them they report
-//! SKIPPED, unless PACKAGING_REQUIRE_FMUS=1 (CI sets it after packaging), then they fail.
+//! The last two need the release libraries / packaged FMUs: without them (or, for the
+//! packaged FMUs, when they are stale: built from an older table, so another GUID) they
+//! report SKIPPED, unless PACKAGING_REQUIRE_FMUS=1 (for a run right after packaging),
+//! then they fail.
+
+/// A SKIPPED notice on the real stderr (libtest captures `eprintln!`).
+macro_rules! skipped {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
 
 mod common;
 
@@ -34,7 +44,7 @@ fn package_built_libraries_into_temp_dir() {
         let so = ws.shared_object(&s);
         if !so.exists() {
             assert!(!require(), "{} missing", so.display());
-            eprintln!(
+            skipped!(
                 "SKIPPED {}: {} not built",
                 s.model_identifier(),
                 so.display()
@@ -57,12 +67,22 @@ fn packaged_outputs_match_the_tables() {
             .join(format!("{}.fmu", s.model_identifier()));
         if !path.exists() {
             assert!(!require(), "{} missing", path.display());
-            eprintln!("SKIPPED: {} not packaged yet", path.display());
+            skipped!("SKIPPED: {} not packaged yet", path.display());
+            continue;
+        }
+        let md = (s.model_description)();
+        let packaged_guid = common::packaged_guid(&path);
+        if packaged_guid != model_description::guid(&md) && !require() {
+            skipped!(
+                "SKIPPED: {} is stale (GUID {packaged_guid}, table {}); re-run packaging",
+                path.display(),
+                model_description::guid(&md)
+            );
             continue;
         }
         common::verify_fmu(
             &path,
-            &(s.model_description)(),
+            &md,
             None,
             " (stale? re-run `cargo run --release -p packaging`)",
         );

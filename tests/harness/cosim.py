@@ -44,6 +44,7 @@ import numpy as np
 from fmpy import calloc as _calloc
 from fmpy import extract, read_model_description
 from fmpy import free as _free
+from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (
     FMU2Slave,
     fmi2CallbackAllocateMemoryTYPE,
@@ -352,6 +353,7 @@ def run_closed_loop(
     controller_params: Mapping[str, object] | None = None,
     check_finite: bool = True,
     hook: Callable[[int, float, Instance, Instance | None], None] | None = None,
+    logging_on: bool = True,
 ) -> RunResult:
     """Run one scenario with one controller configuration and return the logged signals.
 
@@ -366,6 +368,8 @@ def run_closed_loop(
     progress: called as progress(t, t_end) about every simulated second.
     hook: called as hook(k, t_k, plant, ctrl) after the inputs are set and before the steps
       (robustness tests use it to attempt bad sets).
+    logging_on: fmi2Instantiate's loggingOn; the messages are in result.meta and, on an FMI error,
+      in the CosimError raised.
     """
     if dt <= 0 or t_end <= 0:
         raise CosimError(f"need dt > 0 and t_end > 0 (dt={dt}, t_end={t_end})")
@@ -385,132 +389,145 @@ def run_closed_loop(
             c_params.update(cp(controller_cfg))
         c_params.update(controller_params or {})
 
-    plant = Instance(plant_fmu, "plant")
+    plant = Instance(plant_fmu, "plant", logging_on=logging_on)
     ctrl: Instance | None = None
     try:
         if controller_fmu is not None:
-            ctrl = Instance(controller_fmu, "controller")
-        coupled = ctrl is not None
-
-        # ---- setup, parameters, initialization ----------------------------------------------
-        plant.fmu.setupExperiment(startTime=0.0, stopTime=t_end)
-        plant.set(p_params, allowed=("parameter",))
-        if coupled:
-            ctrl.fmu.setupExperiment(startTime=0.0, stopTime=t_end)
-            ctrl.set(c_params, allowed=("parameter",))
-
-        plant_in_names = plant.names("input")
-        plant_out_names = plant.names("output")
-        ctrl_out_names = ctrl.names("output") if coupled else []
-
-        p2c = {o: i for o, i in PLANT_TO_CTRL.items() if coupled}
-        c2p = {o: i for o, i in CTRL_TO_PLANT.items() if coupled}
-        for o in p2c:
-            plant.var(o)
-        for i in p2c.values():
-            ctrl.var(i)
-        for o, i in c2p.items():
-            ctrl.var(o)
-            plant.var(i)
-
-        def plant_inputs(t: float, yc: dict[str, float] | None) -> dict[str, float]:
-            extra = _scenario_inputs(scenario, t)
-            u = {n: 0.0 for n in plant_in_names}
-            if coupled:
-                bad = [k for k in extra if k in c2p.values()]
-                if bad:
-                    raise CosimError(f"scenario drives coupled plant inputs {bad}; those come from the controller")
-                if yc is not None:
-                    for o, i in c2p.items():
-                        u[i] = yc[o]
-            for k, v in extra.items():
-                plant.var(k)
-                u[k] = float(v)
-            return u
-
-        plant.fmu.enterInitializationMode()
-        if coupled:
-            ctrl.fmu.enterInitializationMode()
-        plant.set(plant_inputs(0.0, None), allowed=("input",))
-        plant.fmu.exitInitializationMode()
-        if coupled:
-            ctrl.set({"Y_ref": _y_ref(scenario, 0.0)}, allowed=("input",))
-            ctrl.fmu.exitInitializationMode()
-
-        get_p = plant.getter(plant_out_names)
-        get_c = ctrl.getter(ctrl_out_names) if coupled else None
-        set_p = plant.setter(plant_in_names)
-        ctrl_in_order = list(p2c.values()) + ["Y_ref"]
-        set_c = ctrl.setter(ctrl_in_order) if coupled else None
-        p2c_items = list(p2c.items())
-
-        # ---- log buffers ---------------------------------------------------------------------
-        ctrl_keys = [(n if n not in plant_out_names else "ctrl_" + n) for n in ctrl_out_names]
-        cmd_keys = [CMD_PREFIX + n for n in plant_in_names]
-        columns = ["time"] + plant_out_names + ctrl_keys + cmd_keys + (["Y_ref"] if coupled else [])
-        n_log = n_steps // log_every + 2
-        buf = np.empty((n_log, len(columns)))
-        row = 0
-        next_progress = 1.0
-
-        def check(names, vals, who, t):
-            if check_finite and not all(map(math.isfinite, vals)):
-                bad = [n for n, v in zip(names, vals) if not math.isfinite(v)]
-                raise NonFiniteOutput(f"{who} output(s) {bad} not finite at t={t:.4f} s")
-
-        for k in range(n_steps + 1):
-            t = k * dt
-            yp_vals = get_p()
-            check(plant_out_names, yp_vals, "plant", t)
-            yp = dict(zip(plant_out_names, yp_vals))
-            yc = None
-            yc_vals: list[float] = []
-            if coupled:
-                yc_vals = get_c()
-                check(ctrl_out_names, yc_vals, "controller", t)
-                yc = dict(zip(ctrl_out_names, yc_vals))
-            u = plant_inputs(t, yc)
-            yref = _y_ref(scenario, t)
-            last = k == n_steps
-            if k % log_every == 0 or last:
-                buf[row, 0] = t
-                vals = yp_vals + yc_vals + [u[n] for n in plant_in_names] + ([yref] if coupled else [])
-                buf[row, 1:] = vals
-                row += 1
-            if last:
-                break
-            set_p([u[n] for n in plant_in_names])
-            if coupled:
-                set_c([yp[o] for o, _ in p2c_items] + [yref])
-            if hook is not None:
-                hook(k, t, plant, ctrl)
-            h = (k + 1) * dt - t
-            plant.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
-            if coupled:
-                ctrl.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
-            if progress is not None and t + h >= next_progress - 1e-9:
-                progress(t + h, t_end)
-                next_progress += 1.0
-
-        out = RunResult({c: buf[:row, j].copy() for j, c in enumerate(columns)})
-        out.meta = {
-            "scenario": getattr(scenario, "name", str(scenario)),
-            "controller": getattr(controller_cfg, "name", "plant_only") if coupled else "plant_only",
-            "dt": dt,
-            "t_end": t_end,
-            "wall_s": _time.perf_counter() - wall0,
-            "plant_params": p_params,
-            "controller_params": c_params,
-            "plant_messages": list(plant.messages),
-            "controller_messages": list(ctrl.messages) if coupled else [],
-            "plant_outputs": plant_out_names,
-            "controller_outputs": ctrl_out_names,
-        }
-        return out
+            ctrl = Instance(controller_fmu, "controller", logging_on=logging_on)
+        return _run(plant, ctrl, scenario, controller_cfg, t_end, dt, n_steps, p_params, c_params,
+                    log_every, progress, check_finite, hook, wall0)
+    except FMICallException as e:
+        # name the FMU and quote its own error messages (fmpy's exception only has the status)
+        errs = [f"{who}: {m[2]}" for who, inst in (("plant", plant), ("controller", ctrl)) if inst is not None
+                for m in inst.messages if m[0] >= 3]
+        raise CosimError(f"{e} at {getattr(scenario, 'name', scenario)}/"
+                         f"{getattr(controller_cfg, 'name', 'plant_only')}; FMU log: {' | '.join(errs[-4:])}") from e
     finally:
         plant.free()
         if ctrl is not None:
             ctrl.free()
+
+
+def _run(plant, ctrl, scenario, controller_cfg, t_end, dt, n_steps, p_params, c_params, log_every, progress,
+         check_finite, hook, wall0) -> RunResult:
+    """The body of run_closed_loop on instantiated FMUs."""
+    coupled = ctrl is not None
+
+    # ---- setup, parameters, initialization ----------------------------------------------
+    plant.fmu.setupExperiment(startTime=0.0, stopTime=t_end)
+    plant.set(p_params, allowed=("parameter",))
+    if coupled:
+        ctrl.fmu.setupExperiment(startTime=0.0, stopTime=t_end)
+        ctrl.set(c_params, allowed=("parameter",))
+
+    plant_in_names = plant.names("input")
+    plant_out_names = plant.names("output")
+    ctrl_out_names = ctrl.names("output") if coupled else []
+
+    p2c = {o: i for o, i in PLANT_TO_CTRL.items() if coupled}
+    c2p = {o: i for o, i in CTRL_TO_PLANT.items() if coupled}
+    for o in p2c:
+        plant.var(o)
+    for i in p2c.values():
+        ctrl.var(i)
+    for o, i in c2p.items():
+        ctrl.var(o)
+        plant.var(i)
+
+    def plant_inputs(t: float, yc: dict[str, float] | None) -> dict[str, float]:
+        extra = _scenario_inputs(scenario, t)
+        u = {n: 0.0 for n in plant_in_names}
+        if coupled:
+            bad = [k for k in extra if k in c2p.values()]
+            if bad:
+                raise CosimError(f"scenario drives coupled plant inputs {bad}; those come from the controller")
+            if yc is not None:
+                for o, i in c2p.items():
+                    u[i] = yc[o]
+        for k, v in extra.items():
+            plant.var(k)
+            u[k] = float(v)
+        return u
+
+    plant.fmu.enterInitializationMode()
+    if coupled:
+        ctrl.fmu.enterInitializationMode()
+    plant.set(plant_inputs(0.0, None), allowed=("input",))
+    plant.fmu.exitInitializationMode()
+    if coupled:
+        ctrl.set({"Y_ref": _y_ref(scenario, 0.0)}, allowed=("input",))
+        ctrl.fmu.exitInitializationMode()
+
+    get_p = plant.getter(plant_out_names)
+    get_c = ctrl.getter(ctrl_out_names) if coupled else None
+    set_p = plant.setter(plant_in_names)
+    ctrl_in_order = list(p2c.values()) + ["Y_ref"]
+    set_c = ctrl.setter(ctrl_in_order) if coupled else None
+    p2c_items = list(p2c.items())
+
+    # ---- log buffers ---------------------------------------------------------------------
+    ctrl_keys = [(n if n not in plant_out_names else "ctrl_" + n) for n in ctrl_out_names]
+    cmd_keys = [CMD_PREFIX + n for n in plant_in_names]
+    columns = ["time"] + plant_out_names + ctrl_keys + cmd_keys + (["Y_ref"] if coupled else [])
+    n_log = n_steps // log_every + 2
+    buf = np.empty((n_log, len(columns)))
+    row = 0
+    next_progress = 1.0
+
+    def check(names, vals, who, t):
+        if check_finite and not all(map(math.isfinite, vals)):
+            bad = [n for n, v in zip(names, vals) if not math.isfinite(v)]
+            raise NonFiniteOutput(f"{who} output(s) {bad} not finite at t={t:.4f} s")
+
+    for k in range(n_steps + 1):
+        t = k * dt
+        yp_vals = get_p()
+        check(plant_out_names, yp_vals, "plant", t)
+        yp = dict(zip(plant_out_names, yp_vals))
+        yc = None
+        yc_vals: list[float] = []
+        if coupled:
+            yc_vals = get_c()
+            check(ctrl_out_names, yc_vals, "controller", t)
+            yc = dict(zip(ctrl_out_names, yc_vals))
+        u = plant_inputs(t, yc)
+        yref = _y_ref(scenario, t)
+        last = k == n_steps
+        if k % log_every == 0 or last:
+            buf[row, 0] = t
+            vals = yp_vals + yc_vals + [u[n] for n in plant_in_names] + ([yref] if coupled else [])
+            buf[row, 1:] = vals
+            row += 1
+        if last:
+            break
+        set_p([u[n] for n in plant_in_names])
+        if coupled:
+            set_c([yp[o] for o, _ in p2c_items] + [yref])
+        if hook is not None:
+            hook(k, t, plant, ctrl)
+        h = (k + 1) * dt - t
+        plant.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+        if coupled:
+            ctrl.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+        if progress is not None and t + h >= next_progress - 1e-9:
+            progress(t + h, t_end)
+            next_progress += 1.0
+
+    out = RunResult({c: buf[:row, j].copy() for j, c in enumerate(columns)})
+    out.meta = {
+        "scenario": getattr(scenario, "name", str(scenario)),
+        "controller": getattr(controller_cfg, "name", "plant_only") if coupled else "plant_only",
+        "dt": dt,
+        "t_end": t_end,
+        "wall_s": _time.perf_counter() - wall0,
+        "plant_params": p_params,
+        "controller_params": c_params,
+        "plant_messages": list(plant.messages),
+        "controller_messages": list(ctrl.messages) if coupled else [],
+        "plant_outputs": plant_out_names,
+        "controller_outputs": ctrl_out_names,
+    }
+    return out
 
 
 def fmu_defaults(fmu_path) -> dict[str, object]:

@@ -11,9 +11,12 @@ Definitions (t_on: the scenario's disturbance onset; all windows are closed on t
 - peak_abs_steer_deg: max |steer command of the controlled axle| (front for AFS, rear for ARS+DBC),
   as applied to the plant input; peak_steer_rate_deg_s: max |d/dt| of the plant's rate-limited actual
   steer of that axle (delta_f_actual / delta_r_actual, finite differences at the log step).
-- overshoot_ltr: the largest LTR excursion after t_on in the direction in which the disturbance first
-  pushed it (the sign of the first post-onset sample with |LTR| > 0.02); undershoot_ltr: the largest
-  excursion of the opposite sign (0 if none).
+- overshoot_ltr: the largest LTR excursion after t_on in the direction in which the disturbance pushes
+  it (scenario.ltr_push_sign: -1 in S1 and S2, where a +y wind and bank give LTR < 0 by the sign
+  convention of NAMES.md; S3 mixes pushes, so there it is the direction of the largest |LTR|);
+  undershoot_ltr: the largest excursion of the opposite sign (0 if none). The direction is fixed by
+  the physics, not by the first sample: a controller that steers against the wind at once (DRC) makes
+  the LTR jump the other way first through the steer's direct feedthrough.
 - rms_y_err: sqrt(mean (Y - Y_ref)^2) over the whole run (S1/S2: Y_ref = 0, so it is the lateral drift).
 - wind_force_est_rel_err: mean |F_w_hat - F_w| / mean |F_w| over t >= t_on + obs_settle (the observer's
   converged window; obs_settle = 2 s, > 25 observer time constants of Table 1's slowest pole -13 1/s);
@@ -88,14 +91,18 @@ def rms(x: np.ndarray) -> float:
     return float(math.sqrt(np.mean(x * x))) if x.size else 0.0
 
 
-def excursions(t: np.ndarray, x: np.ndarray, t_on: float, thresh: float = 0.02) -> tuple:
-    """(overshoot, undershoot): excursion in the first-push direction and against it, after t_on."""
+def excursions(t: np.ndarray, x: np.ndarray, t_on: float, push_sign: float | None = None) -> tuple:
+    """(overshoot, undershoot) after t_on: the largest excursion in the disturbance's direction
+    `push_sign` (+1/-1) and the largest against it. push_sign None: the direction of the largest
+    |x| after t_on."""
     m = np.asarray(t) >= t_on - 1e-12
     xx = np.asarray(x, float)[m]
     if xx.size == 0:
         return 0.0, 0.0
-    first = np.nonzero(np.abs(xx) > thresh)[0]
-    d = math.copysign(1.0, xx[first[0]]) if first.size else 1.0
+    if push_sign is None:
+        d = math.copysign(1.0, xx[int(np.argmax(np.abs(xx)))])
+    else:
+        d = math.copysign(1.0, push_sign)
     over = float(max(0.0, np.max(d * xx)))
     under = float(max(0.0, np.max(-d * xx)))
     return over, under
@@ -111,7 +118,7 @@ def compute(run: Mapping[str, np.ndarray], scenario, controller_name: str,
     ars = getattr(scenario, "actuation", 1) == 2
 
     settle, settled = settling_time(t, ltr, t_on)
-    over, under = excursions(t, ltr, t_on)
+    over, under = excursions(t, ltr, t_on, getattr(scenario, "ltr_push_sign", None))
 
     steer_cmd = np.asarray(run.get("cmd_delta_r" if ars else "cmd_delta_f", np.zeros_like(t)), float)
     act_name = "delta_r_actual" if ars else "delta_f_actual"

@@ -102,6 +102,7 @@ class Scenario:
     obs_settle: float  # observer-error window starts at t_onset + obs_settle [s]
     y_ref: Callable[[float], float] = field(default=lambda t: 0.0)
     lane_change_end: float | None = None  # S3: when Y_ref reaches its final value [s]
+    ltr_push_sign: float | None = None  # sign of the LTR the disturbance causes (None: mixed)
 
     def controller_params(self, cfg: ControllerConfig | None) -> dict[str, object]:
         """Scenario-specific controller parameters (actuation and the Q-filters of cfg's kind)."""
@@ -124,6 +125,7 @@ def _s1() -> Scenario:
         actuation=1,
         t_onset=2.0,
         obs_settle=2.0,
+        ltr_push_sign=-1.0,
     )
 
 
@@ -150,6 +152,7 @@ def _s2() -> Scenario:
         actuation=1,
         t_onset=2.0,
         obs_settle=2.0,
+        ltr_push_sign=-1.0,
     )
 
 

@@ -165,16 +165,16 @@ fn variants() -> Vec<(&'static str, SolverTuning)> {
         ..d.clone()
     };
     vec![
-        ("tuned (default)", tuned),
+        ("tuned (default, tol 1e-8)", tuned),
         ("reference (defaults, tol 1e-10)", reference),
         ("Clarabel defaults", d),
         ("IR off", ir_off),
-        ("IR off, tol 1e-6", ir_tol),
+        ("IR off, tol 1e-6 (static on)", ir_tol),
         ("tuned + static reg on", tuned_static),
         ("tuned, equilibration off", tuned_noeq),
         ("tuned, tol 1e-5", tuned_1e5),
         ("tuned, tol 1e-7", tuned_1e7),
-        ("tuned, tol 1e-8", tuned_1e8),
+        ("tuned, tol 1e-6", tuned_1e6),
     ]
 }
 

@@ -280,7 +280,11 @@ impl Mpc {
         let zeros_u = DVector::zeros(nu);
         let u_ref = DVector::from_fn(nu, |j, _| qp.rate_reference(j, 0.0, 0.0));
         qp.fill_b(&zeros_x, &zeros_w, &u_ref, &zeros_u, &mut b0);
-        let solver = ClarabelQp::new(&qp.p, &qp.a, &q0, &b0, &self.tuning)?;
+        // static regularization off only where P is positive definite (a singular P, e.g. a zero S_r,
+        // leaves the KKT matrix without it only quasi-definite through Clarabel's dynamic regularization)
+        let mut tuning = self.tuning.clone();
+        tuning.static_regularization |= !qp.p_definite();
+        let solver = ClarabelQp::new(&qp.p, &qp.a, &q0, &b0, &qp.cones(), &tuning)?;
         Ok(Built { qp, solver })
     }
 

@@ -288,11 +288,15 @@ fn clone_and_serde_give_identical_solutions() {
     let mut copy = mpc.clone();
     let json = serde_json::to_string(&mpc).unwrap();
     let mut restored: Mpc = serde_json::from_str(&json).unwrap();
+    let bytes = postcard::to_allocvec(&mpc).unwrap();
+    let mut restored_pc: Mpc = postcard::from_bytes(&bytes).unwrap();
     let (mut x1, mut u1) = (x.clone(), u.clone());
     let (mut x2, mut u2) = (x.clone(), u.clone());
+    let (mut x3, mut u3) = (x.clone(), u.clone());
     let a = run(&mut mpc, &m, 20, &mut x, &mut u, 15);
     let b = run(&mut copy, &m, 20, &mut x1, &mut u1, 15);
     let c = run(&mut restored, &m, 20, &mut x2, &mut u2, 15);
+    let d = run(&mut restored_pc, &m, 20, &mut x3, &mut u3, 15);
     for k in 0..a.len() {
         assert_eq!(
             a[k][0].to_bits(),
@@ -373,4 +377,28 @@ fn ars_dbc_solves_with_three_inputs() {
     for j in 0..3 {
         assert!(out.u[j].abs() <= s.du_max[j] * s.ts + 1e-7);
     }
+}
+
+#[test]
+fn singular_hessian_still_solves() {
+    // no move weight and no tracking weight on phi: P_uu is only positive semidefinite in general; the
+    // module then keeps Clarabel's static regularization and skips the shift
+    let p = TruckParams::default();
+    let mut s = afs_settings();
+    s.r_du = vec![0.0];
+    s.q_y = vec![0.0, 0.0];
+    s.slack_quadratic = 0.0;
+    let mut mpc = Mpc::new(afs_model(&p, 0.05), s.clone()).unwrap();
+    let (x0, w) = wind_state(&p, 220.0 / 3.6);
+    let z1 = DVector::zeros(1);
+    let y_ref = DVector::zeros(2);
+    let out = mpc.solve(&input(&x0, &w, &z1, &y_ref, &z1));
+    assert_ne!(out.status, SolveStatus::Failed);
+    assert!(out.u[0].abs() <= s.du_max[0] * s.ts + 1e-7);
+}
+
+#[test]
+fn mpc_is_send() {
+    fn assert_send<T: Send>() {}
+    assert_send::<Mpc>();
 }

@@ -58,3 +58,15 @@ pub fn verify_fmu(path: &Path, md: &ModelDescription, so: Option<&[u8]>, hint: &
         );
     }
 }
+
+/// The `guid` attribute of the packaged `modelDescription.xml`.
+#[allow(dead_code)] // used by real_fmus.rs, not by archive.rs
+pub fn packaged_guid(path: &Path) -> String {
+    let mut zip = zip::ZipArchive::new(File::open(path).unwrap()).unwrap();
+    let mut xml = String::new();
+    zip.by_name("modelDescription.xml")
+        .unwrap()
+        .read_to_string(&mut xml)
+        .unwrap();
+    parse(&xml).unwrap().guid
+}

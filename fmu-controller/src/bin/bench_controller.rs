@@ -1,0 +1,95 @@
+//! The controller's do_step wall time over a 15 s S1 closed loop with the real plant
+//! (`fmu_plant::TruckPlant`, 0.01 s communication step), for MPC (offset-free and paper form)
+//! and LQC: median, p99 and max over all steps, split into the steps where the controller
+//! sampled (every Ts = 0.05 s: observer + Q-filters + LQC/MPC) and the others (observer +
+//! Q-filters only), with the MPC's own solve time for comparison.
+//! Run: cargo run --release -p fmu-controller --bin bench_controller
+
+use fmu_controller::cosim::{run, Setup, Value};
+use fmu_plant::TruckPlant;
+
+fn pct(v: &mut [f64], p: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let k = ((v.len() - 1) as f64 * p).round() as usize;
+    v[k]
+}
+
+fn line(name: &str, v: &[f64]) {
+    let mut v: Vec<f64> = v.iter().map(|x| x * 1e6).collect();
+    println!(
+        "  {name:<28} n {:>5}  median {:>8.1} us  p99 {:>8.1} us  max {:>8.1} us",
+        v.len(),
+        pct(&mut v, 0.5),
+        pct(&mut v, 0.99),
+        pct(&mut v, 1.0)
+    );
+}
+
+fn main() -> Result<(), String> {
+    let cases: [(&str, Vec<(&'static str, Value)>); 3] = [
+        ("MPC offset-free", vec![("controller", Value::Int(2))]),
+        (
+            "MPC paper form",
+            vec![
+                ("controller", Value::Int(2)),
+                ("mpc_disturbance", Value::Int(0)),
+            ],
+        ),
+        (
+            "LQC + DRC",
+            vec![
+                ("controller", Value::Int(1)),
+                ("qf_wind_gain", Value::Real(1.5)),
+            ],
+        ),
+    ];
+    println!("controller do_step wall time, S1 (220 km/h step wind at 2 s), 15 s, h = 0.01 s");
+    for (name, ctrl) in cases {
+        let setup = Setup {
+            plant: vec![
+                ("wind_profile", Value::Int(1)),
+                ("wind_t0", Value::Real(2.0)),
+                ("wind_v0", Value::Real(220.0 / 3.6)),
+            ],
+            ctrl,
+            h: 0.01,
+            t_end: 15.0,
+            y_ref: |_| 0.0,
+        };
+        // one warm-up run (page faults, CPU frequency), then the measured one
+        run::<TruckPlant>(&setup)?;
+        let tr = run::<TruckPlant>(&setup)?;
+        let n = tr.t.len();
+        // the controller samples at the first step (t0) and at every step ending on k Ts
+        let is_sample = |k: usize| k == 0 || (k + 1) % 5 == 0;
+        let sample: Vec<f64> = (0..n)
+            .filter(|&k| is_sample(k))
+            .map(|k| tr.ctrl_step_s[k])
+            .collect();
+        let other: Vec<f64> = (0..n)
+            .filter(|&k| !is_sample(k))
+            .map(|k| tr.ctrl_step_s[k])
+            .collect();
+        let first = tr.ctrl_step_s.first().copied().unwrap_or(0.0);
+        let solve: Vec<f64> = (0..n)
+            .filter(|&k| is_sample(k))
+            .map(|k| tr.ctrl("solve_time")[k])
+            .filter(|x| *x > 0.0)
+            .collect();
+        println!("{name}:");
+        line("all steps", &tr.ctrl_step_s);
+        line("sample steps (Ts)", &sample);
+        line("observer-only steps", &other);
+        println!(
+            "  first step (designs the 0.01 s observer): {:.1} us",
+            first * 1e6
+        );
+        if !solve.is_empty() {
+            line("MPC solve (Clarabel)", &solve);
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,51 @@
+//! JSON dump of the disturbance-observer design for the scipy oracle
+//! (tests/test_oracles_scipy.py): the continuous augmented pair (A_a, C_a) of eqs. 26-27 with
+//! its gain and Table 1 poles, and the discrete predictor observer for h = 0.01 s
+//! (A_d, C_a, requested poles exp(lambda h), gain L_h). Default truck at 55 km/h.
+//! Run: cargo run --release -p fmu-controller --bin dob_dump
+
+use fmu_controller::linear_model::LinearModel;
+use fmu_controller::observer::ObserverDesign;
+use fmu_controller::place::place;
+use fmu_controller::vehicle::Vehicle;
+use nalgebra::{Complex, DMatrix};
+use serde_json::json;
+
+fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    (0..m.nrows())
+        .map(|i| m.row(i).iter().cloned().collect())
+        .collect()
+}
+
+fn main() -> Result<(), String> {
+    let h = 0.01;
+    let lm = LinearModel::new(&Vehicle::default_truck(), 55.0 / 3.6)?;
+    let poles = ObserverDesign::pole_list(&[(-18.0, 6.0), (-15.0, 5.0), (-13.0, 4.0)]);
+    let d = ObserverDesign::new(&lm, &poles)?;
+    let dd = d.discretize(h)?;
+    let pc: Vec<Complex<f64>> = poles.iter().map(|&(r, i)| Complex::new(r, i)).collect();
+    // continuous gain: eig(A_a - L_c C_a) = Table 1
+    let lc = place(&d.a.transpose(), &d.c.transpose(), &pc)?.transpose();
+    let zp: Vec<[f64; 2]> = pc
+        .iter()
+        .map(|p| {
+            let z = (p * h).exp();
+            [z.re, z.im]
+        })
+        .collect();
+    let out = json!({
+        "vx": lm.vx,
+        "h": h,
+        "state": ["beta", "r", "phi", "p", "F_w [kN]", "theta"],
+        "measurements": ["p", "phi", "r", "a_y"],
+        "continuous": {
+            "A": rows(&d.a), "C": rows(&d.c), "L": rows(&lc),
+            "poles": poles.iter().map(|&(r, i)| [r, i]).collect::<Vec<_>>(),
+        },
+        "discrete": {
+            "A": rows(&dd.ad), "C": rows(&d.c), "L": rows(&dd.l), "poles": zp,
+        },
+    });
+    println!("{out}");
+    Ok(())
+}

@@ -1,0 +1,92 @@
+"""Independent oracles (scipy) for the controller's hand-written numerics.
+
+- Disturbance observer: the Rust pole placement (fmu-controller/src/place.rs, KNV-type) gives
+  eig(A - L C) equal to the requested poles, and scipy.signal.place_poles on the same pair gives
+  the same eigenvalues (continuous design with Table 1's poles, and the discrete predictor
+  observer of the 0.01 s communication step with poles exp(lambda h)).
+- LQC: the Rust DARE solver (structured doubling, fmu-controller/src/dare.rs) agrees with
+  scipy.linalg.solve_discrete_are to 1e-8 relative, and so does the gain K.
+
+The dumps come from `cargo run --release -p fmu-controller --bin dob_dump` / `--bin lqc_dump`.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+scipy = pytest.importorskip("scipy")
+from scipy.linalg import solve_discrete_are  # noqa: E402
+from scipy.signal import place_poles  # noqa: E402
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def _dump(bin_name: str) -> dict:
+    out = subprocess.run(
+        ["cargo", "run", "--quiet", "--release", "-p", "fmu-controller", "--bin", bin_name],
+        cwd=REPO, check=True, capture_output=True, text=True, timeout=1200,
+    )
+    return json.loads(out.stdout)
+
+
+@pytest.fixture(scope="module")
+def dob():
+    return _dump("dob_dump")
+
+
+@pytest.fixture(scope="module")
+def lqc():
+    return _dump("lqc_dump")
+
+
+def _match(got, want):
+    """Largest distance after pairing each wanted eigenvalue with its nearest unused one."""
+    got = list(got)
+    worst = 0.0
+    for w in want:
+        k = int(np.argmin([abs(g - w) for g in got]))
+        worst = max(worst, abs(got.pop(k) - w))
+    return worst
+
+
+@pytest.mark.parametrize("form", ["continuous", "discrete"])
+def test_observer_eigenvalues_equal_requested_poles(dob, form):
+    d = dob[form]
+    A, C, L = (np.array(d[k]) for k in ("A", "C", "L"))
+    poles = np.array([complex(re, im) for re, im in d["poles"]])
+    assert A.shape == (6, 6) and C.shape == (4, 6) and L.shape == (6, 4)
+    # the pair is observable
+    obs = np.vstack([C @ np.linalg.matrix_power(A, k) for k in range(6)])
+    assert np.linalg.matrix_rank(obs) == 6
+    eig = np.linalg.eigvals(A - L @ C)
+    scale = np.abs(poles).max()
+    assert _match(eig, poles) <= 1e-6 * scale, (eig, poles)
+
+
+@pytest.mark.parametrize("form", ["continuous", "discrete"])
+def test_scipy_place_poles_gives_the_same_eigenvalues(dob, form):
+    d = dob[form]
+    A, C, L = (np.array(d[k]) for k in ("A", "C", "L"))
+    poles = np.array([complex(re, im) for re, im in d["poles"]])
+    res = place_poles(A.T, C.T, poles, method="YT", maxiter=100)
+    Ls = res.gain_matrix.T
+    eig_scipy = np.linalg.eigvals(A - Ls @ C)
+    eig_ours = np.linalg.eigvals(A - L @ C)
+    scale = np.abs(poles).max()
+    assert _match(eig_scipy, poles) <= 1e-6 * scale
+    assert _match(eig_ours, eig_scipy) <= 2e-6 * scale
+
+
+def test_dare_solution_matches_scipy(lqc):
+    A, B, Q, R, S, P, K = (np.array(lqc[k]) for k in ("A", "B", "Q", "R", "S", "P", "K"))
+    Ps = solve_discrete_are(A, B, Q, R, s=S)
+    assert np.abs(P - Ps).max() <= 1e-8 * np.abs(Ps).max(), np.abs(P - Ps).max()
+    Ks = np.linalg.solve(R + B.T @ Ps @ B, B.T @ Ps @ A + S.T)
+    assert np.abs(K - Ks).max() <= 1e-8 * np.abs(Ks).max()
+    # closed loop stable
+    assert np.abs(np.linalg.eigvals(A - B @ K)).max() < 1.0
