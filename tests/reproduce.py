@@ -23,7 +23,7 @@ from harness import cosim, metrics, plots
 from harness.scenarios import CONTROLLER_BY_NAME, CONTROLLERS, SCENARIOS
 
 COLUMNS = [
-    # (header, key, format, width)
+    # (header, key, format, width): LTR figures
     ("scen", "scenario", "{}", 4),
     ("controller", "controller", "{}", 10),
     ("peak|LTR|", "peak_abs_ltr", "{:.3f}", 9),
@@ -33,14 +33,20 @@ COLUMNS = [
     ("settle_s", "settling_s", "{:.2f}", 8),
     ("over", "overshoot_ltr", "{:.3f}", 6),
     ("under", "undershoot_ltr", "{:.3f}", 6),
+    ("finalLTR", "final_ltr", "{:.3f}", 8),
+    ("wall_s", "wall_s", "{:.2f}", 6),
+]
+STEER_COLUMNS = [
+    # steering, path and observer figures
+    ("scen", "scenario", "{}", 4),
+    ("controller", "controller", "{}", 10),
     ("steer_deg", "peak_abs_steer_deg", "{:.2f}", 9),
     ("rate_dps", "peak_steer_rate_deg_s", "{:.1f}", 8),
-    ("rmsYerr_m", "rms_y_err", "{:.2f}", 9),
-    ("Fw_err%", "wind_force_est_rel_err", "{:.1%}", 7),
-    ("bank_err_deg", "bank_est_err_deg", "{:.3f}", 12),
     ("yaw_dps", "peak_yaw_rate_deg_s", "{:.1f}", 7),
     ("head_deg", "final_heading_deg", "{:.0f}", 8),
-    ("wall_s", "wall_s", "{:.1f}", 6),
+    ("rmsYerr_m", "rms_y_err", "{:.2f}", 9),
+    ("Fw_err", "wind_force_est_rel_err", "{:.1%}", 7),
+    ("bank_err_deg", "bank_est_err_deg", "{:.3f}", 12),
 ]
 S3_COLUMNS = [
     ("scen", "scenario", "{}", 4),
@@ -52,6 +58,15 @@ S3_COLUMNS = [
     ("lane_kept", "lane_kept", "{}", 9),
     ("final_Y_m", "final_Y_m", "{:.2f}", 9),
 ]
+
+
+LEGEND = """\
+mean|LTR|, rmsLTR: after the disturbance onset (S1, S2: 2 s; S3: 0 s). settle_s: time after the onset until
+  |LTR| < 0.05 for good (at least the last 1 s); '>' = never settled (the post-onset run length is shown).
+over/under: LTR excursion with / against the direction the disturbance pushes (S1, S2: LTR < 0).
+steer_deg: peak |command| of the controlled axle (S3: rear); rate_dps: peak rate of the plant's actual steer.
+rmsYerr_m: RMS of Y - Y_ref (S1, S2: Y_ref = 0, i.e. the lateral drift of the downwind turn).
+Fw_err: mean |F_w_hat - F_w| / mean |F_w|; bank_err_deg: mean |theta_hat - theta|; both from 2 s after the onset."""
 
 
 def format_table(rows, columns=COLUMNS) -> str:
@@ -101,8 +116,9 @@ def main(argv=None) -> int:
     ap.add_argument("--t-end", type=float, default=15.0, help="simulated time per run [s] (default 15)")
     ap.add_argument("--dt", type=float, default=0.01, help="communication step [s] (default 0.01)")
     ap.add_argument("--scenarios", default="S1,S2,S3", help="comma-separated scenario ids")
-    ap.add_argument("--controllers", default=",".join(c.name for c in CONTROLLERS),
-                    help="comma-separated controller rows")
+    ap.add_argument(
+        "--controllers", default=",".join(c.name for c in CONTROLLERS), help="comma-separated controller rows"
+    )
     ap.add_argument("--plant", default=str(fmu_dir / "TruckPlant.fmu"))
     ap.add_argument("--controller", default=str(fmu_dir / "RolloverController.fmu"))
     ap.add_argument("--jobs", type=int, default=2, help="parallel runs (processes; default 2)")
@@ -124,16 +140,22 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     jobs = [(args.plant, args.controller, s, c, args.t_end, args.dt) for s in scen_names for c in ctrl_names]
-    print(f"{len(jobs)} runs of {args.t_end:g} s at dt = {args.dt:g} s, {args.jobs} process(es); "
-          f"plant {args.plant}, controller {args.controller}", flush=True)
+    print(
+        f"{len(jobs)} runs of {args.t_end:g} s at dt = {args.dt:g} s, {args.jobs} process(es); "
+        f"plant {args.plant}, controller {args.controller}",
+        flush=True,
+    )
     t_all = time.perf_counter()
     results = {}
     failures = []
 
     def report(i, scen_name, ctrl_name, m, wall):
-        print(f"[{i:2d}/{len(jobs)}] {scen_name} {ctrl_name:<10s} {wall:6.2f} s wall   "
-              f"peak|LTR| {m['peak_abs_ltr']:.3f}  settle {m['settling_s']:.2f} s"
-              f"{'' if m['settled'] else ' (not settled)'}", flush=True)
+        print(
+            f"[{i:2d}/{len(jobs)}] {scen_name} {ctrl_name:<10s} {wall:6.2f} s wall   "
+            f"peak|LTR| {m['peak_abs_ltr']:.3f}  settle {m['settling_s']:.2f} s"
+            f"{'' if m['settled'] else ' (not settled)'}",
+            flush=True,
+        )
 
     def done(res, i):
         scen_name, ctrl_name, run, m, wall = res
@@ -168,14 +190,14 @@ def main(argv=None) -> int:
 
     print()
     print(format_table(rows))
+    print()
+    print(format_table(rows, STEER_COLUMNS))
     s3 = [m for m in rows if m["scenario"] == "S3"]
     if s3:
         print()
         print(format_table(s3, S3_COLUMNS))
     print()
-    print("settle_s: |LTR| < 0.05 for good (at least 1 s to the end) after the onset; '>' = never settled.")
-    print("over/under: LTR excursion with / against the direction the disturbance pushes. Fw_err, bank_err: mean "
-          "absolute observer error from 2 s after the onset.")
+    print(LEGEND)
     print(f"wrote {out / 'metrics.json'}, {len(results)} CSVs, " + ", ".join(str(p) for p in pngs))
     print(f"total wall time {time.perf_counter() - t_all:.1f} s")
     bad = [m for m in rows if not metrics.all_finite(m)]

@@ -56,8 +56,18 @@ def test_s1_uncontrolled_truck_lifts_its_wheels(get):
 @pytest.mark.parametrize("ctrl", CONTROLLED)
 def test_s1_controller_keeps_ltr_below_one_and_brings_it_to_zero(get, ctrl):
     _, m = get("S1", ctrl)
-    msg = _fig(m, "peak_abs_ltr", "lift_s", "settling_s", "settled", "final_ltr", "peak_abs_steer_deg",
-               "peak_steer_rate_deg_s", "peak_yaw_rate_deg_s", "final_heading_deg")
+    msg = _fig(
+        m,
+        "peak_abs_ltr",
+        "lift_s",
+        "settling_s",
+        "settled",
+        "final_ltr",
+        "peak_abs_steer_deg",
+        "peak_steer_rate_deg_s",
+        "peak_yaw_rate_deg_s",
+        "final_heading_deg",
+    )
     print(f"S1 {ctrl}:", msg)
     assert m["peak_abs_ltr"] < 1.0, msg
     assert m["lift_s"] == 0.0, msg
@@ -68,8 +78,10 @@ def test_s1_controller_keeps_ltr_below_one_and_brings_it_to_zero(get, ctrl):
 def test_s1_mpc_settles_faster_than_lqc(get):
     _, lqc = get("S1", "LQC")
     _, mpc = get("S1", "MPC")
-    msg = f"settling MPC {mpc['settling_s']:.2f} s (settled {mpc['settled']}) vs LQC {lqc['settling_s']:.2f} s " \
-          f"(settled {lqc['settled']})"
+    msg = (
+        f"settling MPC {mpc['settling_s']:.2f} s (settled {mpc['settled']}) vs LQC {lqc['settling_s']:.2f} s "
+        f"(settled {lqc['settled']})"
+    )
     print("S1:", msg)
     assert mpc["settled"], msg
     assert mpc["settling_s"] < lqc["settling_s"], msg
@@ -80,8 +92,10 @@ def test_s1_mpc_overshoots_less_than_lqc(get):
     excursion against it is printed too."""
     _, lqc = get("S1", "LQC")
     _, mpc = get("S1", "MPC")
-    msg = (f"overshoot MPC {mpc['overshoot_ltr']:.3f} vs LQC {lqc['overshoot_ltr']:.3f}; "
-           f"undershoot MPC {mpc['undershoot_ltr']:.3f} vs LQC {lqc['undershoot_ltr']:.3f}")
+    msg = (
+        f"overshoot MPC {mpc['overshoot_ltr']:.3f} vs LQC {lqc['overshoot_ltr']:.3f}; "
+        f"undershoot MPC {mpc['undershoot_ltr']:.3f} vs LQC {lqc['undershoot_ltr']:.3f}"
+    )
     print("S1:", msg)
     assert mpc["overshoot_ltr"] < lqc["overshoot_ltr"], msg
 
@@ -94,8 +108,10 @@ def test_s2_mpc_mean_ltr_at_least_30_percent_below_lqc(get):
     _, mpc = get("S2", "MPC")
     _, off = get("S2", "OFF")
     ratio = mpc["mean_abs_ltr"] / lqc["mean_abs_ltr"]
-    msg = (f"mean|LTR| MPC {mpc['mean_abs_ltr']:.4f}, LQC {lqc['mean_abs_ltr']:.4f} (ratio {ratio:.3f}, "
-           f"needs <= 0.70), OFF {off['mean_abs_ltr']:.4f}")
+    msg = (
+        f"mean|LTR| MPC {mpc['mean_abs_ltr']:.4f}, LQC {lqc['mean_abs_ltr']:.4f} (ratio {ratio:.3f}, "
+        f"needs <= 0.70), OFF {off['mean_abs_ltr']:.4f}"
+    )
     print("S2:", msg)
     assert mpc["mean_abs_ltr"] <= 0.7 * lqc["mean_abs_ltr"], msg
 
@@ -103,15 +119,29 @@ def test_s2_mpc_mean_ltr_at_least_30_percent_below_lqc(get):
 # ---------------------------------------------------------------- claim 4 (DOB)
 
 
+def _dob_msg(scenario, ctrl, m):
+    return (
+        f"{scenario} {ctrl}: wind force error {m['wind_force_est_rel_err']:.2%} of mean |F_w| "
+        f"{m['wind_force_mean_N'] / 1e3:.1f} kN (tol 10 %), bank error {m['bank_est_err_deg']:.3f} deg "
+        f"(tol 0.5 deg), window {m['obs_window_s']} s"
+    )
+
+
 @pytest.mark.parametrize("scenario", ("S1", "S2"))
 @pytest.mark.parametrize("ctrl", CONTROLLED)
-def test_dob_wind_force_and_bank_estimates_converge(get, scenario, ctrl):
+def test_dob_wind_force_estimate_converges(get, scenario, ctrl):
     _, m = get(scenario, ctrl)
-    msg = (f"{scenario} {ctrl}: wind force error {m['wind_force_est_rel_err']:.2%} of mean |F_w| "
-           f"{m['wind_force_mean_N'] / 1e3:.1f} kN (tol 10 %), bank error {m['bank_est_err_deg']:.3f} deg "
-           f"(tol 0.5 deg), window {m['obs_window_s']}")
+    msg = _dob_msg(scenario, ctrl, m)
     print(msg)
     assert m["wind_force_est_rel_err"] <= 0.10, msg
+
+
+@pytest.mark.parametrize("scenario", ("S1", "S2"))
+@pytest.mark.parametrize("ctrl", CONTROLLED)
+def test_dob_bank_estimate_converges(get, scenario, ctrl):
+    _, m = get(scenario, ctrl)
+    msg = _dob_msg(scenario, ctrl, m)
+    print(msg)
     assert m["bank_est_err_deg"] <= 0.5, msg
 
 
@@ -128,8 +158,17 @@ def test_s3_uncontrolled_truck_misses_the_lane(get):
 @pytest.mark.parametrize("ctrl", CONTROLLED)
 def test_s3_ars_dbc_no_wheel_lift(get, ctrl):
     _, m = get("S3", ctrl)
-    msg = _fig(m, "peak_abs_ltr", "lift_s", "rms_y_err", "max_y_err_after_lc_m", "peak_rear_steer_deg",
-               "peak_brake_rl_Nm", "peak_brake_rr_Nm", "peak_yaw_rate_deg_s")
+    msg = _fig(
+        m,
+        "peak_abs_ltr",
+        "lift_s",
+        "rms_y_err",
+        "max_y_err_after_lc_m",
+        "peak_rear_steer_deg",
+        "peak_brake_rl_Nm",
+        "peak_brake_rr_Nm",
+        "peak_yaw_rate_deg_s",
+    )
     print(f"S3 {ctrl}:", msg)
     assert m["lift_s"] == 0.0, msg
     assert m["peak_abs_ltr"] < 1.0, msg
@@ -146,8 +185,10 @@ def test_s3_mpc_tracks_y_better_than_lqc(get):
 def test_s3_mpc_limits_ltr_better_than_lqc(get):
     _, lqc = get("S3", "LQC")
     _, mpc = get("S3", "MPC")
-    msg = (f"peak |LTR| MPC {mpc['peak_abs_ltr']:.3f} vs LQC {lqc['peak_abs_ltr']:.3f}; mean |LTR| MPC "
-           f"{mpc['mean_abs_ltr']:.4f} vs LQC {lqc['mean_abs_ltr']:.4f}")
+    msg = (
+        f"peak |LTR| MPC {mpc['peak_abs_ltr']:.3f} vs LQC {lqc['peak_abs_ltr']:.3f}; mean |LTR| MPC "
+        f"{mpc['mean_abs_ltr']:.4f} vs LQC {lqc['mean_abs_ltr']:.4f}"
+    )
     print("S3:", msg)
     assert mpc["peak_abs_ltr"] < lqc["peak_abs_ltr"], msg
 
@@ -189,14 +230,18 @@ def test_s3_actuator_commands_within_limits_and_rates(get, controller_fmu, plant
     for lg in (1, lag):
         ch = _max_window_change(dr, lg)
         if ch > dr_rate * max(lg * dt, ts) * (1 + 1e-6) + tol:
-            problems.append(f"rear steer changes {math.degrees(ch):.3f} deg over {lg} steps "
-                            f"(rate {math.degrees(dr_rate):.1f} deg/s, Ts {ts})")
+            problems.append(
+                f"rear steer changes {math.degrees(ch):.3f} deg over {lg} steps "
+                f"(rate {math.degrees(dr_rate):.1f} deg/s, Ts {ts})"
+            )
     if "delta_r_actual" in run and "steer_rate_max" in pd:
         ch = _max_window_change(run["delta_r_actual"], 1)
         if ch > float(pd["steer_rate_max"]) * dt * (1 + 1e-6) + tol:
             problems.append(f"plant rear steer moved {math.degrees(ch):.3f} deg in one step")
-    print(f"S3 {ctrl}: brakes max {np.max(run['cmd_brake_torque_rl']):.0f}/{np.max(run['cmd_brake_torque_rr']):.0f} "
-          f"N m, rear steer max {math.degrees(np.max(np.abs(dr))):.2f} deg")
+    print(
+        f"S3 {ctrl}: brakes max {np.max(run['cmd_brake_torque_rl']):.0f}/{np.max(run['cmd_brake_torque_rr']):.0f} "
+        f"N m, rear steer max {math.degrees(np.max(np.abs(dr))):.2f} deg"
+    )
     assert not problems, "; ".join(problems)
 
 
@@ -207,8 +252,15 @@ def test_results_table(get):
     """Every scenario x configuration runs to the end with finite metrics; prints the table."""
     from reproduce import format_table
 
-    rows = [get(s, c.name)[1] for s in SCENARIOS for c in CONTROLLERS]
+    rows, failed = [], []
+    for s in SCENARIOS:
+        for c in CONTROLLERS:
+            try:
+                rows.append(get(s, c.name)[1])
+            except Exception as e:  # noqa: BLE001 - listed below, the test fails
+                failed.append(f"{s}/{c.name}: {e}")
     print()
     print(format_table(rows))
     bad = [(m["scenario"], m["controller"]) for m in rows if not metrics.all_finite(m)]
+    assert not failed, "runs failed: " + "; ".join(failed)
     assert not bad, bad

@@ -72,6 +72,40 @@ def plant_inputs(k: int) -> dict[str, float]:
 INPUTS = {"TruckPlant": plant_inputs, "RolloverController": controller_inputs}
 
 
+# The FMI logger is variadic, which ctypes cannot receive. Our FMUs (like most) send
+# `logger(env, name, status, category, "%s", text)`; on the x86-64 and AArch64 Linux calling
+# conventions the first variadic pointer arrives where a sixth fixed parameter would, so a
+# six-parameter callback reads `text` (dereferenced only when the format is exactly "%s";
+# any other format is recorded as it is). fmpy's own `addLoggerProxy` is NOT used: it keeps
+# one process-wide pointer to the last Python logger it was given, so a logger that has been
+# garbage-collected is still called by every proxied callback struct (a segmentation fault).
+LOGGER6 = ctypes.CFUNCTYPE(None, c_void_p, ctypes.c_char_p, c_int, ctypes.c_char_p,
+                           ctypes.c_char_p, c_void_p)
+
+
+def make_callbacks(sink: list):
+    """An fmi2CallbackFunctions whose logger appends (status, category, message) to `sink`.
+    Keep the returned struct alive as long as the instance."""
+    from fmpy import calloc, free
+    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                           fmi2CallbackFunctions)
+
+    def logger(env, instance, status, category, fmt, arg0):
+        fmt = fmt or b""
+        text = ctypes.string_at(arg0) if (fmt == b"%s" and arg0) else fmt
+        sink.append((status, (category or b"").decode(errors="replace"),
+                     text.decode(errors="replace")))
+
+    thunk = LOGGER6(logger)
+    cb = fmi2CallbackFunctions()
+    # Same C signature up to the variadic part: cast the six-parameter thunk.
+    cb.logger = ctypes.cast(thunk, type(cb.logger))
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    cb._keep = thunk  # ctypes Structures accept extra Python attributes: keeps the thunk alive
+    return cb
+
+
 class Messages(list):
     """(status, category, message) tuples from the logger callback."""
 
@@ -113,29 +147,14 @@ class Instance:
     def __init__(self, fmu: Fmu, name: str = "inst", guid: str | None = None,
                  logging_on: bool = True, fmu_type: int = fmi2CoSimulation,
                  resource: bytes | None | str = "default"):
-        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
-        from fmpy import calloc, free
-
         self.fmu = fmu
         self.slave = fmu.FMU2Slave(guid=fmu.md.guid, unzipDirectory=fmu.unzip,
                                    modelIdentifier=fmu.name, instanceName=name)
         self.raw = self.slave.dll
         self.log = Messages()
 
-        def logger(env, instance, status, category, message):
-            self.log.append((status, (category or b"").decode(errors="replace"),
-                             (message or b"").decode(errors="replace")))
-
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(logger)
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        from fmpy.logging import addLoggerProxy  # formats printf-style messages natively
-
-        addLoggerProxy(byref(cb))
+        cb = make_callbacks(self.log)
         self.callbacks = cb  # keep alive
-        self._keep = logger
         if resource == "default":
             from pathlib import Path
             resource = Path(fmu.unzip, "resources").as_uri().encode()

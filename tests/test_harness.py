@@ -187,8 +187,16 @@ def test_plant_alone_equals_fmpy_simulate_fmu(plant_fmu):
     sig["delta_f"] = [sc.inputs(x)["delta_f"] for x in t]
     sig["road_bank"] = [sc.inputs(x)["road_bank"] for x in t]
     outs = mine.meta["plant_outputs"]
-    ref = simulate_fmu(str(plant_fmu), start_time=0.0, stop_time=t_end, step_size=DT, output_interval=DT,
-                       start_values=sc.plant_params, input=sig, output=outs)
+    ref = simulate_fmu(
+        str(plant_fmu),
+        start_time=0.0,
+        stop_time=t_end,
+        step_size=DT,
+        output_interval=DT,
+        start_values=sc.plant_params,
+        input=sig,
+        output=outs,
+    )
     assert ref["time"].size == mine["time"].size
     np.testing.assert_allclose(mine["time"], ref["time"], rtol=0, atol=1e-12)
     worst = []
@@ -206,8 +214,7 @@ def test_plant_alone_equals_fmpy_simulate_fmu(plant_fmu):
 
 def test_coupling_wiring(plant_fmu, controller_fmu):
     """Jacobi wiring: what the plant got over [t_k, t_k+1] is the controller's output at t_k."""
-    run = cosim.run_closed_loop(plant_fmu, controller_fmu, SCENARIOS["S1"], CONTROLLER_BY_NAME["MPC"],
-                                t_end=3.0)
+    run = cosim.run_closed_loop(plant_fmu, controller_fmu, SCENARIOS["S1"], CONTROLLER_BY_NAME["MPC"], t_end=3.0)
     for o, i in cosim.CTRL_TO_PLANT.items():
         np.testing.assert_array_equal(run[cosim.CMD_PREFIX + i], run[o])
     assert np.max(np.abs(run["delta_f_cmd"])) > 0.0, "the MPC never steered during a 220 km/h wind step"
@@ -219,8 +226,7 @@ def test_coupling_wiring(plant_fmu, controller_fmu):
 
 def test_unknown_parameter_is_an_error(plant_fmu):
     with pytest.raises(cosim.CosimError, match="no_such_parameter"):
-        cosim.run_closed_loop(plant_fmu, None, PlantOnly(), None, t_end=0.1,
-                              plant_params={"no_such_parameter": 1.0})
+        cosim.run_closed_loop(plant_fmu, None, PlantOnly(), None, t_end=0.1, plant_params={"no_such_parameter": 1.0})
 
 
 def test_unpack_once_per_process(plant_fmu):

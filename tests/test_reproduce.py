@@ -21,8 +21,18 @@ T_END = 3.0
 @pytest.mark.slow
 def test_reproduce_short_horizon(tmp_path, plant_fmu, controller_fmu, child_env):
     out = tmp_path / "results"
-    cmd = [sys.executable, str(SCRIPT), "--out", str(out), "--t-end", str(T_END),
-           "--plant", str(plant_fmu), "--controller", str(controller_fmu)]
+    cmd = [
+        sys.executable,
+        str(SCRIPT),
+        "--out",
+        str(out),
+        "--t-end",
+        str(T_END),
+        "--plant",
+        str(plant_fmu),
+        "--controller",
+        str(controller_fmu),
+    ]
     proc = subprocess.run(cmd, capture_output=True, text=True, env=child_env, timeout=600)
     print(proc.stdout)
     assert proc.returncode == 0, f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"

@@ -17,8 +17,17 @@ from fmpy.fmi1 import FMICallException
 from harness import cosim, runs
 from harness.scenarios import CONTROLLER_BY_NAME, SCENARIOS
 
-SCALE = {"m_s": 1.2, "m_uf": 1.2, "m_ur": 1.2, "I_xx": 1.2, "I_xz": 1.2, "I_zz": 1.2, "h": 1.1,
-         "C_f": 0.85, "C_r": 0.85}
+SCALE = {
+    "m_s": 1.2,
+    "m_uf": 1.2,
+    "m_ur": 1.2,
+    "I_xx": 1.2,
+    "I_xz": 1.2,
+    "I_zz": 1.2,
+    "h": 1.1,
+    "C_f": 0.85,
+    "C_r": 0.85,
+}
 
 
 def perturbed(plant_fmu) -> dict:
@@ -34,9 +43,11 @@ def test_s1_perturbed_truck_keeps_ltr_below_one(plant_fmu, controller_fmu, ctrl)
     pp = perturbed(plant_fmu)
     _, m = runs.get(plant_fmu, controller_fmu, "S1", ctrl, plant_params=pp)
     _, off = runs.get(plant_fmu, controller_fmu, "S1", "OFF", plant_params=pp)
-    msg = (f"perturbed S1 {ctrl}: peak |LTR| {m['peak_abs_ltr']:.3f} (OFF {off['peak_abs_ltr']:.3f}), lift "
-           f"{m['lift_s']:.2f} s, settling {m['settling_s']:.2f} s (settled {m['settled']}), final LTR "
-           f"{m['final_ltr']:.3f}")
+    msg = (
+        f"perturbed S1 {ctrl}: peak |LTR| {m['peak_abs_ltr']:.3f} (OFF {off['peak_abs_ltr']:.3f}), lift "
+        f"{m['lift_s']:.2f} s, settling {m['settling_s']:.2f} s (settled {m['settled']}), final LTR "
+        f"{m['final_ltr']:.3f}"
+    )
     print(msg)
     assert m["peak_abs_ltr"] < 1.0, msg
     assert m["lift_s"] == 0.0, msg

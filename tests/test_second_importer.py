@@ -18,6 +18,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from test_fmi_behaviour import make_callbacks
 
 H = 0.01
 STOP = 3.0  # through the S1 wind step at 2 s
@@ -79,7 +80,11 @@ class FmpyRun:
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=unzip,
                              modelIdentifier=self.md.coSimulation.modelIdentifier,
                              instanceName=name)
-        self.fmu.instantiate(loggingOn=True)
+        # Own callbacks: fmpy's default ones go through its process-wide logger proxy (see
+        # test_fmi_behaviour.make_callbacks), which other tests in this process may have
+        # pointed at a logger that no longer exists.
+        self.log: list = []
+        self.fmu.instantiate(loggingOn=True, callbacks=make_callbacks(self.log))
         for k, v in params.items():
             var = self.vars[k]
             if var.type == "Real":

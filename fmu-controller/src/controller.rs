@@ -77,6 +77,8 @@ pub struct Controller {
     /// The four actuator values in effect over the current / previous communication step.
     u_act: DVector<f64>,
     u_act_prev: DVector<f64>,
+    /// Steering actuator model state: road-wheel steer [front, rear] at the current time.
+    steer_act: [f64; 2],
     /// Last total command per controlled input (for the rate limit).
     cmd: DVector<f64>,
     out: Outputs,
@@ -253,6 +255,22 @@ impl Designs {
     }
 }
 
+/// Steering actuator model: the road-wheel angle moves from `a` toward the target `b` at most
+/// at `rate` (the plant's actuator, design.md sec. 5; the controller assumes its own
+/// `steer_rate_max`, front and rear). Returns (mean over the step, value at its end): a ramp that
+/// reaches b after tau = |b - a| / rate <= h has the mean b - (b - a) tau / (2 h), otherwise the
+/// mean is a +- rate h / 2.
+fn actuator(a: f64, b: f64, rate: f64, h: f64) -> (f64, f64) {
+    let d = b - a;
+    if d.abs() <= rate * h {
+        let tau = d.abs() / rate;
+        (b - d * tau / (2.0 * h), b)
+    } else {
+        let s = d.signum() * rate * h;
+        (a + 0.5 * s, a + s)
+    }
+}
+
 fn clamp(x: f64, lim: f64) -> f64 {
     x.clamp(-lim, lim)
 }
@@ -285,6 +303,7 @@ impl Controller {
             u_ctrl: DVector::zeros(nuc),
             u_act: DVector::zeros(NU),
             u_act_prev: DVector::zeros(NU),
+            steer_act: [0.0; 2],
             cmd: DVector::zeros(nuc),
             out: Outputs::default(),
         })
@@ -347,13 +366,27 @@ impl Controller {
         let mut events = Vec::new();
         self.schedule(m.vx, &mut events);
         let s = self.settings.clone();
-        // actuator values over [t, t + h]: our last command plus the driver's front steer
-        self.u_act[input::DELTA_F] = self.out.delta_f + m.delta_f_driver;
-        self.u_act[input::DELTA_R] = self.out.delta_r;
+        // actuator values over [t, t + h]: our last command plus the driver's front steer,
+        // through the steering actuator model (the input the observer sees is the steer the
+        // wheels actually have: the driver's pulse of S3 is faster than the actuator)
+        let mut u_y = self.u_act_prev.clone();
+        u_y[input::DELTA_F] = self.steer_act[0];
+        u_y[input::DELTA_R] = self.steer_act[1];
+        let rate = s.steer_rate_max;
+        let (avg_f, end_f) = actuator(
+            self.steer_act[0],
+            self.out.delta_f + m.delta_f_driver,
+            rate,
+            h,
+        );
+        let (avg_r, end_r) = actuator(self.steer_act[1], self.out.delta_r, rate, h);
+        self.steer_act = [end_f, end_r];
+        self.u_act[input::DELTA_F] = avg_f;
+        self.u_act[input::DELTA_R] = avg_r;
         self.u_act[input::T_RL] = self.out.t_rl;
         self.u_act[input::T_RR] = self.out.t_rr;
         let y = DVector::from_column_slice(&[m.roll_rate, m.roll_angle, m.yaw_rate, m.lat_acc]);
-        self.dob.step(&self.u_act, &self.u_act_prev, &y, h)?;
+        self.dob.step(&self.u_act, &u_y, &y, h)?;
         self.u_act_prev = self.u_act.clone();
         let x_hat = self.dob.x_hat();
         let w_hat = self.dob.w_hat();
@@ -489,5 +522,70 @@ impl Controller {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::variables::{bool_starts, int_starts, real_starts};
+
+    fn settings() -> Settings {
+        Settings::from_storage(&real_starts(), &int_starts(), &bool_starts()).unwrap()
+    }
+
+    fn meas(vx: f64) -> Measurements {
+        Measurements {
+            vx,
+            ..Default::default()
+        }
+    }
+
+    /// Gain scheduling: a speed change beyond the tolerance rebuilds the models (new A, new
+    /// observer gain), a change within it does not.
+    #[test]
+    fn speed_change_rebuilds_the_models() {
+        let mut c = Controller::new(settings(), 0.0, 55.0 / 3.6).unwrap();
+        let a0 = c.linear_model().a.clone();
+        let ev = c.step(0.0, 0.01, &meas(55.0 / 3.6 + 0.3)).unwrap();
+        assert!(ev.is_empty());
+        assert_eq!(c.linear_model().a, a0);
+        let ev = c.step(0.01, 0.01, &meas(20.0)).unwrap();
+        assert_eq!(ev.len(), 1, "{ev:?}");
+        assert_eq!(c.design_speed(), 20.0);
+        assert_eq!(
+            *c.linear_model(),
+            LinearModel::new(&c.settings.vehicle, 20.0).unwrap()
+        );
+        assert!(c.linear_model().a != a0);
+        // below vx_min the models are built for vx_min
+        let ev = c.step(0.02, 0.01, &meas(0.0)).unwrap();
+        eprintln!("{ev:?}");
+        assert_eq!(c.design_speed(), c.settings.vx_min);
+        assert!(c.outputs().delta_f.is_finite() && c.outputs().ltr_est.is_finite());
+    }
+
+    /// The controller samples at t0 + k Ts whatever the step size: with h = 0.007 s it runs at the
+    /// first communication point at or after each sample instant.
+    #[test]
+    fn samples_at_the_first_point_after_each_instant() {
+        let mut s = settings();
+        s.controller = ControllerKind::Lqc;
+        let mut c = Controller::new(s, 0.0, 55.0 / 3.6).unwrap();
+        let h = 0.007;
+        let mut runs = Vec::new();
+        for k in 0..40 {
+            let before = c.next_sample;
+            c.step(k as f64 * h, h, &meas(55.0 / 3.6)).unwrap();
+            if c.next_sample != before {
+                runs.push((k + 1) as f64 * h);
+            }
+        }
+        // instants 0, 0.05, 0.10, ...: first points 0.007, 0.056, 0.105, 0.154, 0.203, 0.252
+        let want = [0.007, 0.056, 0.105, 0.154, 0.203, 0.252];
+        for (r, w) in runs.iter().zip(want) {
+            assert!((r - w).abs() < 1e-9, "{runs:?}");
+        }
+        assert_eq!(runs.len(), 6);
     }
 }

@@ -111,10 +111,10 @@ pub fn solve_dare(
         .iter()
         .map(|z| z.norm())
         .fold(0.0, f64::max);
-    if !(residual < 1e-9) {
+    if residual.is_nan() || residual >= 1e-9 {
         return Err(format!("DARE: residual {residual:e} too large"));
     }
-    if !(rho < 1.0) {
+    if rho.is_nan() || rho >= 1.0 {
         return Err(format!(
             "DARE: closed loop not stable (spectral radius {rho})"
         ));

@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 pub fn drc_gains(lm: &LinearModel, input: usize) -> Result<[f64; 3], String> {
     let (gu, gw) = lm.ltr_dc_gains()?;
     let g = gu[(0, input)];
-    if !(g.abs() > 1e-12) {
+    if g.is_nan() || g.abs() <= 1e-12 {
         return Err(format!("DRC: input {input} has no steady effect on LTR"));
     }
     Ok([-gw[(0, 0)] / g, -gw[(0, 1)] / g, -gw[(0, 2)] / g])

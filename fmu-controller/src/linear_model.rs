@@ -16,19 +16,26 @@
 //! - yaw:   I_zz r' - I_xz p' = l_f F_yf - l_r F_yr + l_w F_w + t_w/(2 R_w) (T_rl - T_rr)
 //!   (a braking force -T/R_w at y = +-t_w/2 gives the yaw moment -y F_x)
 //! - roll about the roll axis:
-//!   (I_xx + m_s h^2) p' - I_xz r' - m_s h a_y = (m_s g h - k_phi) phi - b_phi p
-//!   - (h_w - r) F_w - m_s g h theta - (I_xx + m_s h^2) P_b
+//!   (I_xx + m_s h^2) p' - I_xz r' - m_s h a_y =
+//!   (m_s g h - k_phi) phi - b_phi p - (h_w - r) F_w - m_s g h theta - (I_xx + m_s h^2) P_b
 //!   (the wind acts (h_w - r) above the axis, gravity's bank component at h above it; P_b =
 //!   theta'' is the road's roll acceleration, which the sprung mass must follow: its absolute
-//!   roll acceleration is p' + P_b, design.md sec. 5 / paper eq. 6)
+//!   roll acceleration is p' + P_b, design.md sec. 5 / paper eq. 6; the plant's roll equation
+//!   is the same in the small-angle limit)
 //! - phi' = p
 //!
 //! Written as E x' = F x + G u + W w, so A = E^-1 F, B = E^-1 G, B_w = E^-1 W.
 //!
 //! LTR (eq. 15 through the axle moment balance, eq. 19 in the suspension form of design.md
-//! sec. 8): LTR = 2/(m g t_w) [k_phi phi + b_phi p + r m_s (a_y - h p') + h_u m_u a_y - r F_w
-//! - (m_s r + m_u h_u) g theta]. Since a_y and p' depend on u and w directly, LTR has the
-//! feedthrough D_ltr, D_w,ltr. Measurements y = [p, phi, r, a_y] (C_m, D_m, D_w,m).
+//! sec. 8):
+//!
+//! ```text
+//! LTR = 2/(m g t_w) [k_phi phi + b_phi p + r m_s (a_y - h p') + h_u m_u a_y - r F_w
+//!                    - (m_s r + m_u h_u) g theta]
+//! ```
+//!
+//! Since a_y and p' depend on u and w directly, LTR has the feedthrough D_ltr, D_w,ltr.
+//! Measurements y = [p, phi, r, a_y] (C_m, D_m, D_w,m).
 
 use crate::vehicle::{Vehicle, G};
 use nalgebra::{DMatrix, DVector};
@@ -212,9 +219,9 @@ mod tests {
     /// Independent check of the LTR row: the ground-moment form. Taking moments of all
     /// external forces about the ground contact line (the centre of the track at ground level)
     /// with the sprung mass's own rotational inertia gives
-    /// (m g t_w / 2) LTR = (m_s (r + h) + m_u h_u) a_y + m_s g h phi - m_s (r + h) h p'
-    ///   - (I_xx p' - I_xz r') - h_w F_w - (m_s (r + h) + m_u h_u) g theta
-    /// (checked with P_b = 0) against the suspension form used by the model.
+    /// (m g t_w / 2) LTR = (m_s (r + h) + m_u h_u) (a_y - g theta) + m_s g h phi
+    /// minus m_s (r + h) h p', (I_xx p' - I_xz r') and h_w F_w; checked (with P_b = 0) against
+    /// the suspension form used by the model.
     #[test]
     fn ltr_suspension_form_equals_ground_form() {
         let veh = Vehicle::default_truck();

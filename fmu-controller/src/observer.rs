@@ -12,10 +12,11 @@
 //! actuator inputs [delta_f, delta_r, T_rl, T_rr] (so the same observer serves AFS and ARS+DBC;
 //! in ARS+DBC delta_f is the driver's measured steer).
 //!
-//! Observer (eq. 28, written with the gain L = -M): z_hat' = A_a z_hat + B_a u + L (y - C_a z_hat
-//! - D_a u), error dynamics e' = (A_a - L C_a) e (eq. 30). L is placed at Table 1's six poles
-//! (-18 +- 6j, -15 +- 5j, -13 +- 4j: the table lists five values, its missing conjugate -13 + 4j is
-//! added; 6 states, 6 poles, no extra pole needed) by [`crate::place::place`] on the dual pair.
+//! Observer (eq. 28, written with the gain L = -M):
+//! z_hat' = A_a z_hat + B_a u + L (y - C_a z_hat - D_a u), error dynamics e' = (A_a - L C_a) e
+//! (eq. 30). L is placed at Table 1's six poles, -18 +- 6j, -15 +- 5j, -13 +- 4j (the table lists
+//! five values; its missing conjugate -13 + 4j is added; 6 states, 6 poles, no extra pole
+//! needed), by [`crate::place::place`] on the dual pair.
 //!
 //! Discretization: the observer runs once per communication step h, as a discrete predictor
 //! observer on the exact ZOH model of the step (u held over the step):
@@ -32,7 +33,7 @@
 
 use crate::c2d::c2d;
 use crate::linear_model::{LinearModel, NU, NX, NY};
-use crate::place::{controllability_matrix, place, rank};
+use crate::place::{controllability_matrix, controllability_rank, place};
 use nalgebra::{Complex, DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
@@ -81,7 +82,7 @@ impl ObserverDesign {
     /// Design the observer: observability check, then pole placement.
     pub fn new(lm: &LinearModel, poles: &[(f64, f64)]) -> Result<ObserverDesign, String> {
         let (a, b, c, d) = Self::augmented(lm);
-        let r = rank(&observability_matrix(&a, &c), 1e-10);
+        let r = controllability_rank(&a.transpose(), &c.transpose());
         if r < NZ {
             return Err(format!(
                 "disturbance observer: the augmented pair (A_a, C_a) with measurements \
@@ -161,8 +162,11 @@ pub struct PbFilter {
     q: [f64; 2],
     theta_prev: f64,
     out: f64,
-    cache: Option<(u64, [f64; 4], [f64; 2], [f64; 2])>,
+    cache: Option<PbCache>,
 }
+
+/// (step bits, Phi, G0, G1) of the P_b filter for one step size.
+type PbCache = (u64, [f64; 4], [f64; 2], [f64; 2]);
 
 impl PbFilter {
     pub fn new(tau: f64) -> PbFilter {
@@ -298,7 +302,7 @@ impl Dob {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::place::{eigenvalues, max_eig_mismatch};
+    use crate::place::{eigenvalues, max_eig_mismatch, rank};
     use crate::vehicle::Vehicle;
 
     fn table1() -> Vec<(f64, f64)> {
@@ -318,6 +322,18 @@ mod tests {
         assert!(rank(&observability_matrix(&a, &c2), 1e-10) < NZ);
         let bad = DMatrix::zeros(NY, NZ);
         assert!(rank(&observability_matrix(&a, &bad), 1e-10) < NZ);
+    }
+
+    #[test]
+    fn unobservable_measurements_are_refused_with_a_clear_error() {
+        let mut m = lm();
+        // drop the yaw-rate and lateral-acceleration sensors
+        m.c_meas.row_mut(2).fill(0.0);
+        m.c_meas.row_mut(3).fill(0.0);
+        m.d_meas.fill(0.0);
+        m.dw_meas.fill(0.0);
+        let err = ObserverDesign::new(&m, &table1()).unwrap_err();
+        assert!(err.contains("not observable"), "{err}");
     }
 
     #[test]

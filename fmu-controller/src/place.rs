@@ -48,6 +48,21 @@ pub fn controllability_matrix(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64
     out
 }
 
+/// Rank of the controllability matrix of (A, B), computed on the scaled pair (A / ||A||, B with
+/// unit columns), which has the same rank but keeps the powers A^k within range: the raw
+/// matrix spans too many decades for a rank decision at low speed (entries of A grow with 1/v_x).
+pub fn controllability_rank(a: &DMatrix<f64>, b: &DMatrix<f64>) -> usize {
+    let na = a.norm().max(1e-300);
+    let mut bs = b.clone();
+    for mut c in bs.column_iter_mut() {
+        let n = c.norm();
+        if n > 0.0 {
+            c /= n;
+        }
+    }
+    rank(&controllability_matrix(&(a / na), &bs), 1e-10)
+}
+
 /// Orthonormal basis (columns) of the v-part of null([lambda I - A, -B]).
 fn eigvec_subspace(a: &CMat, b: &CMat, lam: C64) -> Result<CMat, String> {
     let n = a.nrows();
@@ -154,7 +169,7 @@ pub fn place(a: &DMatrix<f64>, b: &DMatrix<f64>, poles: &[C64]) -> Result<DMatri
     if rank(b, 1e-12) < m {
         return Err("place: B (C^T for an observer) does not have full column rank".into());
     }
-    if rank(&controllability_matrix(a, b), 1e-10) < n {
+    if controllability_rank(a, b) < n {
         return Err("place: the pair is not controllable (observable for an observer)".into());
     }
     let partner = conjugate_partners(poles)?;
@@ -258,7 +273,7 @@ pub fn place(a: &DMatrix<f64>, b: &DMatrix<f64>, poles: &[C64]) -> Result<DMatri
     let eig = eigenvalues(&(a - b * &k));
     let scale = poles.iter().map(|p| p.norm()).fold(1e-300, f64::max);
     let err = max_eig_mismatch(&eig, poles);
-    if !(err <= 1e-6 * scale) {
+    if err.is_nan() || err > 1e-6 * scale {
         return Err(format!(
             "place: closed-loop eigenvalues miss the request by {err:e} (relative {:e})",
             err / scale

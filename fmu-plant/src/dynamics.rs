@@ -58,7 +58,7 @@
 use crate::loads::{vertical_loads, LoadInputs, Loads};
 use crate::params::{Params, G};
 use crate::profiles;
-use crate::tyre::{slip_angle, slip_ratio, Tyre};
+use crate::tyre::{slip_angle, slip_ratio, slip_speed_floor, Tyre};
 use crate::wind;
 use crate::Inputs;
 use nalgebra::{Matrix4, Vector4};
@@ -231,6 +231,13 @@ pub fn evaluate(p: &Params, u: &Inputs, t: f64, x: &State) -> Result<Eval, Strin
     let xs = wheel_x(p);
     let ys = wheel_y(p);
     let tyres = tyres(p);
+    let v_floor = slip_speed_floor(
+        p.r_w,
+        p.cx_norm,
+        2.0 * p.fz0_front().max(p.fz0_rear()),
+        p.j_w,
+        p.internal_step,
+    );
     let mut alpha = [0.0; 4];
     let mut slip = [0.0; 4];
     let mut sc = [(0.0, 0.0); 4];
@@ -241,7 +248,7 @@ pub fn evaluate(p: &Params, u: &Inputs, t: f64, x: &State) -> Result<Eval, Strin
         let (sd, cd) = delta.sin_cos();
         sc[i] = (sd, cd);
         alpha[i] = slip_angle(delta, vxi, vyi);
-        slip[i] = slip_ratio(p.r_w, x[ix::W0 + i], vxi * cd + vyi * sd);
+        slip[i] = slip_ratio(p.r_w, x[ix::W0 + i], vxi * cd + vyi * sd, v_floor);
     }
 
     // Mass matrix (module doc), constant over the fixed-point loop.

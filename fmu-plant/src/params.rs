@@ -124,7 +124,7 @@ pub struct Params {
     pub steer_tau: f64,
 
     // ---- integration ----
-    /// RK4 internal step [s] (1 ms).
+    /// RK4 internal step [s] (1 ms; at most 2 ms, see `tyre::slip_speed_floor`).
     pub internal_step: f64,
 
     // ---- wind profile (design.md sec. 7) ----
@@ -331,6 +331,12 @@ impl Params {
             return Err(
                 "I_xz too large: the roll-yaw inertia matrix is not positive definite".into(),
             );
+        }
+        if self.steer_tau < self.internal_step {
+            return Err(format!(
+                "steer_tau = {} s must be >= internal_step = {} s (RK4 stability of the servo)",
+                self.steer_tau, self.internal_step
+            ));
         }
         if self.steer_tau > 0.5 {
             return Err(format!(

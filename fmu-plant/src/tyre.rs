@@ -18,23 +18,32 @@ pub const SHAPE_LON: f64 = 1.65;
 /// for this tyre; E = 0 gives the plain sine-arctangent shape).
 pub const CURV: f64 = 0.0;
 
-/// Speed [m/s] under which the slip-ratio denominator is held (low-speed regularisation
-/// of eqs. 10-11; keeps the wheel-spin eigenvalue R_w^2 C_x / (J_w v) inside the RK4
-/// stability region at the 1 ms default step; the plant is meant for v_x well above it).
-pub const V_SLIP_MIN: f64 = 3.0;
-
 /// Magic Formula F = D sin(C atan(B x - E (B x - atan(B x)))).
 pub fn magic_formula(b: f64, c: f64, d: f64, e: f64, x: f64) -> f64 {
     let bx = b * x;
     d * (c * (bx - e * (bx - bx.atan())).atan()).sin()
 }
 
+/// Lowest slip-ratio denominator [m/s] (low-speed regularisation of eqs. 10-11).
+pub const V_SLIP_MIN: f64 = 3.0;
+
+/// The slip-ratio denominator floor [m/s] for a given RK4 step: the wheel-spin mode has the
+/// eigenvalue lambda = R_w^2 C_x / (J_w v) (C_x = cx_norm F_z); holding v >= R_w^2 C_x h /
+/// (2 J_w) keeps lambda h <= 2, inside classical RK4's real stability interval (|lambda h| <
+/// 2.78). `fz_max` bounds the load (twice the larger static wheel load is used). With the
+/// defaults and h = 1 ms this is 8.1 m/s, well below the 15.3 m/s of the scenarios, so the
+/// slip there is exactly eqs. 10-11; below it (slow driving) the slip is underestimated.
+pub fn slip_speed_floor(r_w: f64, cx_norm: f64, fz_max: f64, j_w: f64, h: f64) -> f64 {
+    (r_w * r_w * cx_norm * fz_max * h / (2.0 * j_w)).max(V_SLIP_MIN)
+}
+
 /// Longitudinal slip ratio from eqs. 10-11: s = 1 - v/(R w) when driving (R w >= v) and
 /// s = R w / v - 1 when braking (R w <= v); both are (R w - v) / max(R w, v). The
-/// denominator is held at >= [`V_SLIP_MIN`] so nothing divides by zero at standstill.
-pub fn slip_ratio(r_w: f64, omega: f64, v_long: f64) -> f64 {
+/// denominator is held at >= `v_floor` (see [`slip_speed_floor`]) so nothing divides by
+/// zero at standstill and the wheel-spin mode stays stable.
+pub fn slip_ratio(r_w: f64, omega: f64, v_long: f64, v_floor: f64) -> f64 {
     let rw = r_w * omega;
-    (rw - v_long) / rw.max(v_long).max(V_SLIP_MIN)
+    (rw - v_long) / rw.max(v_long).max(v_floor)
 }
 
 /// Slip angle of a wheel (eq. 9, taken per wheel): alpha = delta - atan(v_y,i / v_x,i),
@@ -147,13 +156,13 @@ mod tests {
     #[test]
     fn slip_ratio_matches_eqs_10_11() {
         // driving: s = 1 - v/(R w)
-        let s = slip_ratio(0.5, 32.0, 15.0);
+        let s = slip_ratio(0.5, 32.0, 15.0, V_SLIP_MIN);
         assert!((s - (1.0 - 15.0 / 16.0)).abs() < 1e-15);
         // braking: s = R w / v - 1
-        let s = slip_ratio(0.5, 28.0, 15.0);
+        let s = slip_ratio(0.5, 28.0, 15.0, V_SLIP_MIN);
         assert!((s - (14.0 / 15.0 - 1.0)).abs() < 1e-15);
         // standstill: finite
-        assert_eq!(slip_ratio(0.5, 0.0, 0.0), 0.0);
-        assert!(slip_ratio(0.5, 0.0, 1.0).is_finite());
+        assert_eq!(slip_ratio(0.5, 0.0, 0.0, V_SLIP_MIN), 0.0);
+        assert!(slip_ratio(0.5, 0.0, 1.0, V_SLIP_MIN).is_finite());
     }
 }

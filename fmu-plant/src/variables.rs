@@ -147,7 +147,7 @@ pub static REALS: &[RealVar] = &[
     inp!("wind_speed", wind_speed, Some(-200.0), Some(200.0), MS, NONE,
         "Lateral wind speed v_w, body-fixed, > 0 blows towards +y (left); added to the built-in wind profile"),
     inp!("road_bank", road_bank, Some(-0.5), Some(0.5), RAD, DEGD,
-        "Road bank angle theta, > 0 gives gravity a +y component; added to the built-in bank profile"),
+        "Road bank angle theta, > 0 gives gravity a +y component; added to the built-in bank profile (held per step: its P_b = theta'' is taken as 0)"),
     // ---------------- outputs (true values) ----------------
     out!("LTR", ltr, NONE, NONE,
         "Load transfer ratio (sum Fz_right - sum Fz_left)/(sum Fz), eq. 15, from unclamped loads (may pass +-1)"),
@@ -220,8 +220,8 @@ pub static REALS: &[RealVar] = &[
     // ---------------- actuators ----------------
     par!("steer_max", steer_max, 0.0, std::f64::consts::FRAC_PI_2, RAD, DEGD, "Steer angle limit, front and rear"),
     par!("steer_rate_max", steer_rate_max, 1e-3, 100.0, RADS, DEGS, "Steer rate limit, front and rear"),
-    par!("steer_tau", steer_tau, 1e-4, 0.5, S, NONE, "Steer servo time constant (assumption: 0.01 s)"),
-    par!("internal_step", internal_step, 1e-5, 0.01, S, NONE, "RK4 internal integration step"),
+    par!("steer_tau", steer_tau, 1e-3, 0.5, S, NONE, "Steer servo time constant (assumption: 0.01 s)"),
+    par!("internal_step", internal_step, 1e-5, 0.002, S, NONE, "RK4 internal integration step (at most 2 ms; the wheel-spin mode is stiff)"),
     // ---------------- wind profile ----------------
     par!("wind_t0", wind_t0, -BIG, BIG, S, NONE, "Wind profile: step time / sine start time"),
     par!("wind_v0", wind_v0, -200.0, 200.0, MS, Some("km/h"), "Wind profile: step value or sine mean (S1 220 km/h, S2 165 km/h)"),

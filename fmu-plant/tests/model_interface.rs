@@ -388,6 +388,22 @@ fn outputs_stay_finite_in_extreme_conditions() {
         worst = worst.max(y.ltr.abs());
     });
     println!("extreme run: peak |LTR| {worst:.2}, outputs finite");
+    // braking to a standstill from low speed without the speed hold: finite, and stopped
+    let mut p = quiet();
+    p.vx0 = 3.0;
+    p.speed_hold = false;
+    let pl = run(p, 20.0, 0.01, |pl| {
+        pl.u.brake_torque_rl = 3000.0;
+        pl.u.brake_torque_rr = 3000.0;
+        pl.u.delta_f = 0.1;
+        assert!(pl.x.iter().all(|v| v.is_finite()));
+    });
+    println!(
+        "braked to standstill: v_x {:.4} m/s, wheel speeds {:?}",
+        pl.y.longitudinal_velocity,
+        &pl.x[ix::W0..ix::W0 + 4]
+    );
+    assert!(pl.y.longitudinal_velocity.abs() < 0.05);
 }
 
 #[test]

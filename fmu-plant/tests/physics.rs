@@ -3,13 +3,12 @@
 //! Run with `cargo test -p fmu-plant --release -- --nocapture` to see them.
 
 mod common;
-mod linear_model;
 
+use common::linear::Linear;
 use common::*;
 use fmu_plant::dynamics::ix;
 use fmu_plant::params::{Params, DEG, G, KMH};
 use fmu_plant::TruckPlant;
-use linear_model::Linear;
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()

@@ -147,8 +147,7 @@ class Instance:
         if self.md.coSimulation is None:
             raise CosimError(f"{fmu_path} has no co-simulation interface")
         self.vars: dict[str, _Var] = {
-            v.name: _Var(v.name, v.valueReference, v.type, v.causality, v.variability)
-            for v in self.md.modelVariables
+            v.name: _Var(v.name, v.valueReference, v.type, v.causality, v.variability) for v in self.md.modelVariables
         }
         self.messages: list[tuple] = []
         self._callbacks = _make_callbacks(self.messages)
@@ -171,8 +170,7 @@ class Instance:
             return self.vars[name]
         except KeyError:
             raise CosimError(
-                f"{self.md.modelName}: no variable named {name!r} "
-                f"(known: {', '.join(sorted(self.vars))})"
+                f"{self.md.modelName}: no variable named {name!r} (known: {', '.join(sorted(self.vars))})"
             ) from None
 
     def start_value(self, name: str):
@@ -302,8 +300,9 @@ def _make_callbacks(sink: list[tuple]):
     """fmi2CallbackFunctions whose logger appends (status, category, message) to `sink`."""
 
     def logger(env, instance_name, status, category, message):
-        sink.append((int(status), (category or b"").decode("utf-8", "replace"),
-                     (message or b"").decode("utf-8", "replace")))
+        sink.append(
+            (int(status), (category or b"").decode("utf-8", "replace"), (message or b"").decode("utf-8", "replace"))
+        )
 
     cb = fmi2CallbackFunctions()
     cb.logger = fmi2CallbackLoggerTYPE(logger)
@@ -394,22 +393,57 @@ def run_closed_loop(
     try:
         if controller_fmu is not None:
             ctrl = Instance(controller_fmu, "controller", logging_on=logging_on)
-        return _run(plant, ctrl, scenario, controller_cfg, t_end, dt, n_steps, p_params, c_params,
-                    log_every, progress, check_finite, hook, wall0)
+        return _run(
+            plant,
+            ctrl,
+            scenario,
+            controller_cfg,
+            t_end,
+            dt,
+            n_steps,
+            p_params,
+            c_params,
+            log_every,
+            progress,
+            check_finite,
+            hook,
+            wall0,
+        )
     except FMICallException as e:
         # name the FMU and quote its own error messages (fmpy's exception only has the status)
-        errs = [f"{who}: {m[2]}" for who, inst in (("plant", plant), ("controller", ctrl)) if inst is not None
-                for m in inst.messages if m[0] >= 3]
-        raise CosimError(f"{e} at {getattr(scenario, 'name', scenario)}/"
-                         f"{getattr(controller_cfg, 'name', 'plant_only')}; FMU log: {' | '.join(errs[-4:])}") from e
+        errs = [
+            f"{who}: {m[2]}"
+            for who, inst in (("plant", plant), ("controller", ctrl))
+            if inst is not None
+            for m in inst.messages
+            if m[0] >= 3
+        ]
+        raise CosimError(
+            f"{e} at {getattr(scenario, 'name', scenario)}/"
+            f"{getattr(controller_cfg, 'name', 'plant_only')}; FMU log: {' | '.join(errs[-4:])}"
+        ) from e
     finally:
         plant.free()
         if ctrl is not None:
             ctrl.free()
 
 
-def _run(plant, ctrl, scenario, controller_cfg, t_end, dt, n_steps, p_params, c_params, log_every, progress,
-         check_finite, hook, wall0) -> RunResult:
+def _run(
+    plant,
+    ctrl,
+    scenario,
+    controller_cfg,
+    t_end,
+    dt,
+    n_steps,
+    p_params,
+    c_params,
+    log_every,
+    progress,
+    check_finite,
+    hook,
+    wall0,
+) -> RunResult:
     """The body of run_closed_loop on instantiated FMUs."""
     coupled = ctrl is not None
 

@@ -52,8 +52,9 @@ REQUIRED_KEYS = (
 )
 
 
-def settling_time(t: np.ndarray, x: np.ndarray, t_on: float, band: float = LTR_BAND,
-                  hold: float = SETTLE_HOLD_S) -> tuple:
+def settling_time(
+    t: np.ndarray, x: np.ndarray, t_on: float, band: float = LTR_BAND, hold: float = SETTLE_HOLD_S
+) -> tuple:
     """(settling time after t_on, settled flag) of |x| < band; see the module docstring."""
     t = np.asarray(t, float)
     x = np.asarray(x, float)
@@ -108,8 +109,9 @@ def excursions(t: np.ndarray, x: np.ndarray, t_on: float, push_sign: float | Non
     return over, under
 
 
-def compute(run: Mapping[str, np.ndarray], scenario, controller_name: str,
-            plant_steer_rate_max: float | None = None) -> dict[str, object]:
+def compute(
+    run: Mapping[str, np.ndarray], scenario, controller_name: str, plant_steer_rate_max: float | None = None
+) -> dict[str, object]:
     """The metrics dict of one run (keys REQUIRED_KEYS plus extras)."""
     t = np.asarray(run["time"], float)
     ltr = np.asarray(run["LTR"], float)
@@ -175,15 +177,17 @@ def compute(run: Mapping[str, np.ndarray], scenario, controller_name: str,
         lc_end = scenario.lane_change_end if scenario.lane_change_end is not None else t[-1]
         after = t >= lc_end - 1e-12
         final_err = float(np.max(np.abs(yerr[after]))) if after.any() else float(abs(yerr[-1]))
-        m.update({
-            "peak_rear_steer_deg": math.degrees(float(np.max(np.abs(steer_cmd)))),
-            "peak_brake_rl_Nm": float(np.max(np.abs(tb_l))),
-            "peak_brake_rr_Nm": float(np.max(np.abs(tb_r))),
-            "min_brake_Nm": float(min(np.min(tb_l), np.min(tb_r))),
-            "max_y_err_after_lc_m": final_err,
-            "lane_kept": bool(final_err <= LANE_HALF_WIDTH_M),
-            "peak_abs_y_err_m": float(np.max(np.abs(yerr))),
-        })
+        m.update(
+            {
+                "peak_rear_steer_deg": math.degrees(float(np.max(np.abs(steer_cmd)))),
+                "peak_brake_rl_Nm": float(np.max(np.abs(tb_l))),
+                "peak_brake_rr_Nm": float(np.max(np.abs(tb_r))),
+                "min_brake_Nm": float(min(np.min(tb_l), np.min(tb_r))),
+                "max_y_err_after_lc_m": final_err,
+                "lane_kept": bool(final_err <= LANE_HALF_WIDTH_M),
+                "peak_abs_y_err_m": float(np.max(np.abs(yerr))),
+            }
+        )
     if "solver_status" in run:
         st = np.asarray(run["solver_status"])
         m["solver_failures"] = int(np.sum(st < 0))

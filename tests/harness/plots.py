@@ -59,8 +59,7 @@ def _estimates(ax, runs, true_key, est_key, scale, unit, title):
         if r is None or est_key not in r:
             continue
         if not drawn:
-            ax.plot(r["time"], np.asarray(r[true_key], float) * scale, color="k", lw=2.2, alpha=0.5,
-                    label="true")
+            ax.plot(r["time"], np.asarray(r[true_key], float) * scale, color="k", lw=2.2, alpha=0.5, label="true")
             drawn = True
         st = _style(name)
         st["label"] = f"est. ({LABEL.get(name, name)})"
@@ -97,8 +96,7 @@ def plot_afs(runs: Mapping[str, Mapping[str, np.ndarray]], scenario, path: Path)
     ax.set_ylabel("deg")
     ax.legend(fontsize=7, loc="best")
     _estimates(axes[1, 0], runs, "wind_force", "wind_force_est", 1e-3, "kN", "wind force F_w: true vs DOB")
-    _estimates(axes[1, 1], runs, "bank_angle", "bank_angle_est", 180 / math.pi, "deg",
-               "road bank theta: true vs DOB")
+    _estimates(axes[1, 1], runs, "bank_angle", "bank_angle_est", 180 / math.pi, "deg", "road bank theta: true vs DOB")
     ax = axes[2, 0]
     _signal_panels(ax, runs, "yaw_rate", 180 / math.pi)
     ax.set_title("yaw rate")
@@ -156,8 +154,7 @@ def plot_ars(runs: Mapping[str, Mapping[str, np.ndarray]], scenario, path: Path)
     ax.set_title("driver front steer (disturbance)")
     ax.set_ylabel("deg")
     _estimates(axes[3, 0], runs, "wind_force", "wind_force_est", 1e-3, "kN", "wind force F_w: true vs DOB")
-    _estimates(axes[3, 1], runs, "bank_angle", "bank_angle_est", 180 / math.pi, "deg",
-               "road bank theta: true vs DOB")
+    _estimates(axes[3, 1], runs, "bank_angle", "bank_angle_est", 180 / math.pi, "deg", "road bank theta: true vs DOB")
     _finish(fig, axes, scenario.title, path)
     return path
 

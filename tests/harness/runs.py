@@ -17,17 +17,25 @@ def _fmu_key(p) -> tuple:
     return (str(Path(p).resolve()), st.st_size, st.st_mtime_ns)
 
 
-def get(plant_fmu, controller_fmu, scenario: str, controller: str, t_end: float = 15.0,
-        plant_params: dict | None = None) -> tuple[dict, dict]:
+def get(
+    plant_fmu, controller_fmu, scenario: str, controller: str, t_end: float = 15.0, plant_params: dict | None = None
+) -> tuple[dict, dict]:
     """(run, metrics) of one scenario x controller row, computed once per process."""
-    key = (_fmu_key(plant_fmu), _fmu_key(controller_fmu), scenario, controller, t_end,
-           json.dumps(plant_params or {}, sort_keys=True))
+    key = (
+        _fmu_key(plant_fmu),
+        _fmu_key(controller_fmu),
+        scenario,
+        controller,
+        t_end,
+        json.dumps(plant_params or {}, sort_keys=True),
+    )
     hit = _CACHE.get(key)
     if hit is None:
         scen = SCENARIOS[scenario]
         t0 = time.perf_counter()
-        run = cosim.run_closed_loop(plant_fmu, controller_fmu, scen, CONTROLLER_BY_NAME[controller],
-                                    t_end=t_end, plant_params=plant_params)
+        run = cosim.run_closed_loop(
+            plant_fmu, controller_fmu, scen, CONTROLLER_BY_NAME[controller], t_end=t_end, plant_params=plant_params
+        )
         m = metrics.compute(run, scen, controller)
         m["wall_s"] = time.perf_counter() - t0
         hit = (run, m)

@@ -13,7 +13,8 @@ S2, sine wind on a random bank (paper Fig. 8): wind_profile 2 (sine) with mean 1
 S3, ARS + DBC (paper Fig. 9): actuation 2 (rear steer + rear differential braking), wind step 36 km/h at
     t = 0 and road bank 10 deg from t = 0 (the plant's bank "step" is a quintic smooth step over
     bank_rise, 0.5 s by default, so that theta' and P_b = theta'' exist); the driver's front-steer
-    pulse (driver_profile 1, raised cosine) peaks at 10 deg at t = 2 s and lasts 1 s; lateral reference Y_ref from 0 to 10 m starting at 0.5 s.
+    pulse (driver_profile 1, raised cosine) peaks at 10 deg at t = 2 s and lasts 1 s (our choice: the
+    paper gives no duration); lateral reference Y_ref from 0 to 10 m starting at 0.5 s.
     A 10 m step of Y_ref is infeasible for a truck, so it is smoothed as a minimum-jerk (quintic)
     transition over 5 s (0.5 s to 5.5 s): Y_ref = 10 m * (10 s^3 - 15 s^4 + 6 s^5), s = (t - 0.5)/5;
     its peak lateral acceleration is 5.77 * 10 / 25 = 2.3 m/s^2. Q-filters: the paper gives none for

@@ -156,8 +156,8 @@ fn variants() -> Vec<(&'static str, SolverTuning)> {
         tol: 1e-7,
         ..tuned.clone()
     };
-    let tuned_1e8 = SolverTuning {
-        tol: 1e-8,
+    let tuned_1e6 = SolverTuning {
+        tol: 1e-6,
         ..tuned.clone()
     };
     let reference = SolverTuning {
@@ -263,8 +263,39 @@ fn main() {
     let afs_dist = |t: f64| (afs_w(&p, &knots, t), DVector::zeros(2));
     let ars = ars_dbc_model(&p, 0.05);
     let ars_dist = |t: f64| ars_w(&p, t);
+    // the controller's ARS+DBC form: rear steer and one signed brake differential (T_bl = -T_br)
+    let mut ars2 = ars.clone();
+    ars2.b = ars.b.columns(0, 2).into_owned();
+    ars2.b
+        .column_mut(1)
+        .copy_from(&(ars.b.column(1) - ars.b.column(2)));
+    ars2.d = ars.d.columns(0, 2).into_owned();
+    ars2.d
+        .column_mut(1)
+        .copy_from(&(ars.d.column(1) - ars.d.column(2)));
+    let mut s2 = ars_dbc_settings();
+    for v in [&mut s2.r_du, &mut s2.u_min, &mut s2.u_max, &mut s2.du_max] {
+        v.truncate(2);
+    }
     let r = bench("AFS", &afs, &afs_settings(), steps, &afs_dist)
-        .and_then(|_| bench("ARS+DBC", &ars, &ars_dbc_settings(), steps, &ars_dist));
+        .and_then(|_| {
+            bench(
+                "ARS+DBC, 3 inputs",
+                &ars,
+                &ars_dbc_settings(),
+                steps,
+                &ars_dist,
+            )
+        })
+        .and_then(|_| {
+            bench(
+                "ARS+DBC, 2 inputs (steer, brake differential)",
+                &ars2,
+                &s2,
+                steps,
+                &ars_dist,
+            )
+        });
     if let Err(e) = r {
         eprintln!("bench_mpc: {e}");
         std::process::exit(1);

@@ -10,6 +10,33 @@
 //! form). The prediction uses `u` only; the bounds `u_min <= u + u_offset <= u_max` apply to the total
 //! and the move bounds `|du| <= du_max ts` to `u`.
 //!
+//! Clarabel settings ([`SolverTuning::default`]), measured with `bench_mpc` (2000 closed-loop solves per
+//! variant on the fixture models, 2-vCPU machine shared with other builds, load about 3; ranges over
+//! three runs):
+//!
+//! | | AFS (n 10, m 77) | ARS+DBC (n 28, m 149) |
+//! |---|---|---|
+//! | Clarabel defaults (tol 1e-8, IR on, static reg on) | 171-225 us, 9 it | 886-956 us, 12 it |
+//! | iterative refinement off | 110-118 us | 587-657 us |
+//! | + static regularization off, tol 1e-8 (default) | 98-113 us, p99 200-290 us | 527-618 us |
+//! | tol 1e-6 instead | 98-104 us, 8 it | 530-610 us, 11 it |
+//! | equilibration off | +25-40 % (2-3 more iterations) | +25 % |
+//! | setup (condense + Clarabel), a rebuild after a clone | 50-60 us | 135-190 us |
+//!
+//! Iterative refinement off saves 35-40 % for the same solution; static regularization off is kept
+//! (the difference is within the noise here, and P is positive definite; it is switched back on when
+//! P is not); equilibration stays on. The tolerance is 1e-8, not 1e-6: at 1e-6 a weakly active
+//! rate bound leaves the first move up to 4e-4 rad from the exact optimum (complementarity
+//! `s z <= tol`), at 1e-8 the first move is within 1.5e-5 rad (AFS) / 4.6e-5 (ARS+DBC, mixed units) of
+//! a 1e-10 reference over 2000 steps, for about one more iteration. Time per iteration is about 12.5 us
+//! (AFS) and 50 us (ARS+DBC); Clarabel's timers put 45 % / 65 % of it in the KKT update
+//! (refactorization) and 20 % in the KKT solves, and the dense soft-constraint rows (2 Hp rows coupled
+//! to every input) are 60 % of the ARS+DBC iteration (18 us without them). Writing the soft limits as
+//! 2-dimensional second-order cones halves those dense rows (ARS+DBC 37 us per iteration) but costs
+//! 1-3 more iterations and some `AlmostSolved` at tol 1e-8: AFS +40 %, ARS+DBC -10 %, so it was not
+//! kept. p99 values above 1 ms are preemption by the other processes (the minimum of three repeated
+//! solves of the same QP has p99 near 1 ms for ARS+DBC).
+//!
 //! Failure handling: a non-finite or mis-sized input, a failed solver setup, any Clarabel status other than
 //! `Solved`/`AlmostSolved`, or a non-finite solution gives [`SolveStatus::Failed`] with
 //! `u = clamp(u_prev)` into the input bounds (0 replaces a non-finite `u_prev`, 0 a non-finite offset):
@@ -284,7 +311,7 @@ impl Mpc {
         // leaves the KKT matrix without it only quasi-definite through Clarabel's dynamic regularization)
         let mut tuning = self.tuning.clone();
         tuning.static_regularization |= !qp.p_definite();
-        let solver = ClarabelQp::new(&qp.p, &qp.a, &q0, &b0, &qp.cones(), &tuning)?;
+        let solver = ClarabelQp::new(&qp.p, &qp.a, &q0, &b0, &tuning)?;
         Ok(Built { qp, solver })
     }
 

@@ -47,7 +47,6 @@
 //! cost, both gap tests become meaningful, the per-step `q` equals the canonical one the solver was built
 //! with (see [`super::solver`]), and `z = z_c + d`. If `P_uu` is singular the shift is zero.
 
-use clarabel::solver::SupportedConeT;
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
 use super::condense::Prediction;
@@ -156,15 +155,13 @@ impl Qp {
         a.view_mut((n_u, 0), (n_u, n_u)).copy_from(&(-&eye));
         a.view_mut((2 * n_u, 0), (n_u, n_u)).copy_from(&dl);
         a.view_mut((3 * n_u, 0), (n_u, n_u)).copy_from(&(-&dl));
-        // slack row, then one 2-dimensional second-order cone per soft row:
-        // (lim + eps, y_s) with s = b - A z: t-row A = [0, -1], b = lim; y-row A = [-G_s, 0], b = f_s
         let r0 = 4 * n_u;
-        a[(r0, n_u)] = -1.0;
-        for r in 0..nsh {
-            a[(r0 + 1 + 2 * r, n_u)] = -1.0;
-            a.view_mut((r0 + 2 + 2 * r, 0), (1, n_u))
-                .copy_from(&(-g_s.row(r)));
+        a.view_mut((r0, 0), (nsh, n_u)).copy_from(&g_s);
+        a.view_mut((r0 + nsh, 0), (nsh, n_u)).copy_from(&(-&g_s));
+        for r in 0..2 * nsh {
+            a[(r0 + r, n_u)] = -1.0;
         }
+        a[(m - 1, n_u)] = -1.0;
 
         let p_uu_chol = Cholesky::new(p.view((0, 0), (n_u, n_u)).into_owned());
         Qp {
@@ -263,19 +260,12 @@ impl Qp {
             b[3 * n_u + k] = self.du_step[j] - first;
         }
         let fs = &self.phi_s * x0 + &self.psi_s * w;
+        let nsh = self.lim_s.len();
         let r0 = 4 * n_u;
-        b[r0] = 0.0;
-        for (r, lim) in self.lim_s.iter().enumerate() {
-            b[r0 + 1 + 2 * r] = *lim;
-            b[r0 + 2 + 2 * r] = fs[r];
+        for r in 0..nsh {
+            b[r0 + r] = self.lim_s[r] - fs[r];
+            b[r0 + nsh + r] = self.lim_s[r] + fs[r];
         }
-    }
-
-    /// Clarabel cones of the rows: the bound, rate and slack rows in one nonnegative cone, then one
-    /// 2-dimensional second-order cone `lim + eps >= |y_s|` per soft row.
-    pub fn cones(&self) -> Vec<SupportedConeT<f64>> {
-        let mut c = vec![SupportedConeT::NonnegativeConeT(4 * self.n_u + 1)];
-        c.extend((0..self.lim_s.len()).map(|_| SupportedConeT::SecondOrderConeT(2)));
-        c
+        b[r0 + 2 * nsh] = 0.0;
     }
 }

@@ -10,7 +10,8 @@
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT,
+    SolverStatus,
 };
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -118,18 +119,18 @@ pub(crate) fn to_csc(m: &DMatrix<f64>, upper: bool) -> CscMatrix<f64> {
 }
 
 impl ClarabelQp {
-    /// Builds the solver for `min 1/2 z'Pz + q'z, b - A z in cones`.
+    /// Builds the solver for `min 1/2 z'Pz + q'z, A z <= b` (all rows in one nonnegative cone).
     pub fn new(
         p: &DMatrix<f64>,
         a: &DMatrix<f64>,
         q0: &[f64],
         b0: &[f64],
-        cones: &[SupportedConeT<f64>],
         tuning: &SolverTuning,
     ) -> Result<ClarabelQp, String> {
         let pc = to_csc(p, true);
         let ac = to_csc(a, false);
-        let solver = DefaultSolver::new(&pc, q0, &ac, b0, cones, tuning.settings()?)
+        let cones = [NonnegativeConeT(a.nrows())];
+        let solver = DefaultSolver::new(&pc, q0, &ac, b0, &cones, tuning.settings()?)
             .map_err(|e| format!("Clarabel setup: {e}"))?;
         if !solver.is_data_update_allowed() {
             return Err("Clarabel refuses data updates for this problem".into());

@@ -1,6 +1,8 @@
 //! Shared helpers for the physics tests.
 #![allow(dead_code)]
 
+pub mod linear;
+
 use fmu_plant::params::Params;
 use fmu_plant::TruckPlant;
 

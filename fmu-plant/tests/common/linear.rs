@@ -9,7 +9,6 @@
 //!   phi' = p,   delta' = (delta_cmd - delta) / tau
 //!   F_yf = C_f (delta - (v_y + l_f r) / v),  F_yr = C_r (-(v_y - l_r r) / v)
 //!   LTR  = 2/(m g t_w) [k phi + b p + r m_s (a_y - h p') + h_u m_u a_y - r F_w - (m_s r + m_u h_u) g theta]
-#![allow(dead_code)]
 
 use fmu_plant::params::{Params, G};
 use nalgebra::{Matrix3, Vector3};

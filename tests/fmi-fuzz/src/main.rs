@@ -1,0 +1,155 @@
+//! `fmi-fuzz`: a seeded random-sequence fuzzer for the FMI 2.0 C ABI of an FMU, and a
+//! lifecycle driver for valgrind.
+//!
+//! ```text
+//! fmi-fuzz --fmu PATH --calls N --seed S     fuzz (replays regressions/ first)
+//! fmi-fuzz --fmu PATH --replay FILE          run one saved sequence in this process
+//! fmi-fuzz --fmu PATH --lifecycle K [--steps N]   K full lifecycles (for valgrind)
+//! ```
+//! PATH is an .fmu or an unpacked FMU directory. Fuzzing runs the calls in a child process
+//! (this binary with `--child`) so that a crash or a hang is caught, attributed to an
+//! episode, minimized and written to `regressions/`.
+
+mod api;
+mod exec;
+mod gen;
+mod lifecycle;
+mod md;
+mod ops;
+mod supervisor;
+mod watchdog;
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Duration;
+
+#[derive(Debug, Clone)]
+pub struct Args {
+    pub fmu: PathBuf,
+    pub calls: u64,
+    pub seed: u64,
+    pub replay: Option<PathBuf>,
+    pub lifecycle: Option<usize>,
+    pub steps: usize,
+    pub child: bool,
+    pub start_episode: u64,
+    pub exclude: Vec<String>,
+    pub call_timeout: f64,
+    pub regressions: PathBuf,
+    pub log: bool,
+    pub no_regressions: bool,
+}
+
+fn usage() -> ! {
+    eprintln!(
+        "usage: fmi-fuzz --fmu PATH [--calls N] [--seed S] [--replay FILE] [--lifecycle K [--steps N]]\n\
+         \x20      [--call-timeout SECS] [--regressions DIR] [--no-regressions] [--exclude CLASS]... [--log]"
+    );
+    std::process::exit(2)
+}
+
+fn parse() -> Args {
+    let mut a = Args {
+        fmu: PathBuf::new(),
+        calls: 20_000,
+        seed: 1,
+        replay: None,
+        lifecycle: None,
+        steps: 1000,
+        child: false,
+        start_episode: 0,
+        exclude: Vec::new(),
+        call_timeout: 10.0,
+        regressions: PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("regressions"),
+        log: false,
+        no_regressions: false,
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(k) = it.next() {
+        let mut val = || it.next().unwrap_or_else(|| usage());
+        match k.as_str() {
+            "--fmu" => a.fmu = val().into(),
+            "--calls" => a.calls = val().parse().unwrap_or_else(|_| usage()),
+            "--seed" => a.seed = val().parse().unwrap_or_else(|_| usage()),
+            "--replay" => a.replay = Some(val().into()),
+            "--lifecycle" => a.lifecycle = Some(val().parse().unwrap_or_else(|_| usage())),
+            "--steps" => a.steps = val().parse().unwrap_or_else(|_| usage()),
+            "--child" => a.child = true,
+            "--start-episode" => a.start_episode = val().parse().unwrap_or_else(|_| usage()),
+            "--exclude" => a.exclude.push(val()),
+            "--call-timeout" => a.call_timeout = val().parse().unwrap_or_else(|_| usage()),
+            "--regressions" => a.regressions = val().into(),
+            "--no-regressions" => a.no_regressions = true,
+            "--log" => a.log = true,
+            _ => usage(),
+        }
+    }
+    if a.fmu.as_os_str().is_empty() {
+        usage()
+    }
+    a
+}
+
+/// Unpack (if needed) and open the FMU; the temporary directory is removed at exit by the
+/// caller through the returned guard.
+pub struct Unpacked {
+    pub dir: PathBuf,
+    temp: Option<PathBuf>,
+}
+
+impl Drop for Unpacked {
+    fn drop(&mut self) {
+        if let Some(t) = &self.temp {
+            let _ = std::fs::remove_dir_all(t);
+        }
+    }
+}
+
+pub fn unpack(path: &std::path::Path) -> Result<Unpacked, String> {
+    if path.is_dir() {
+        return Ok(Unpacked { dir: path.to_path_buf(), temp: None });
+    }
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let t = std::env::temp_dir().join(format!("fmi-fuzz-{}-{stem}", std::process::id()));
+    let dir = api::unpack(path, &t)?;
+    Ok(Unpacked { dir, temp: Some(t) })
+}
+
+fn main() {
+    let args = parse();
+    let code = match run(&args) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("fmi-fuzz: {e}");
+            2
+        }
+    };
+    let _ = std::io::stdout().flush();
+    std::process::exit(code);
+}
+
+fn run(args: &Args) -> Result<i32, String> {
+    let un = unpack(&args.fmu)?;
+    if let Some(k) = args.lifecycle {
+        let f = api::Fmu::open(&un.dir)?;
+        let t0 = std::time::Instant::now();
+        let calls = lifecycle::run(&f, k, args.steps)?;
+        println!(
+            "lifecycle {}: {k} iterations x {} steps, {calls} calls, all fmi2OK, {:.1} s",
+            f.md.model_identifier,
+            args.steps,
+            t0.elapsed().as_secs_f64()
+        );
+        return Ok(0);
+    }
+    if args.child || args.replay.is_some() {
+        let f = api::Fmu::open(&un.dir)?;
+        watchdog::start(Duration::from_secs_f64(args.call_timeout));
+        return Ok(if let Some(file) = &args.replay {
+            supervisor::replay_in_process(&f, file, args.log)?
+        } else {
+            supervisor::child(&f, args)
+        });
+    }
+    supervisor::parent(args, &un.dir)
+}
