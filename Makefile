@@ -74,11 +74,22 @@ pytest: venv
 	@echo "== pytest"
 	$(PY) -m pytest $(PYTEST_ARGS)
 
-## Everything, in order; stops at the first failing step.
-test: fmt-check clippy cargo-test
-	@echo "== packaging the FMUs"
-	$(MAKE) --no-print-directory fmus
-	$(MAKE) --no-print-directory pytest
+## Everything, in order. Every step runs (pytest only if the FMUs could be packaged), so one
+## run shows all failures; exits non-zero if any step failed.
+TEST_STEPS := fmt-check clippy cargo-test fmus pytest
+test:
+	@failed=""; summary=""; \
+	for step in $(TEST_STEPS); do \
+	  if [ "$$step" = pytest ] && [[ " $$failed " == *" fmus "* ]]; then \
+	    failed="$$failed pytest"; summary="$$summary\n  pytest      not run (no FMUs)"; continue; \
+	  fi; \
+	  echo; echo "=== make $$step"; start=$$SECONDS; \
+	  if $(MAKE) --no-print-directory $$step; then res=ok; else res=FAILED; failed="$$failed $$step"; fi; \
+	  summary="$$summary\n  $$(printf '%-11s %-6s %4d s' $$step $$res $$((SECONDS - start)))"; \
+	done; \
+	echo; printf "=== make test summary:$$summary\n"; \
+	if [ -n "$$failed" ]; then echo "=== FAILED:$$failed"; exit 1; fi; \
+	echo "=== all test steps passed"
 
 ## The main job: build the FMUs, run the paper's scenarios, write results/ and print the table.
 reproduce: venv fmus

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 import shutil
 import subprocess
 from pathlib import Path
@@ -195,3 +196,43 @@ def test_coupled_loop_same_in_both_importers(rust_importer, plant_fmu, controlle
     py = run_fmpy(plant_fmu, controller_fmu, tmp_path)
     assert_same(rust, py)
     assert max(abs(x) for x in rust["ctrl.delta_f_cmd"][-90:]) > 0.0, "controller never acted"
+
+
+def _valgrind() -> str:
+    exe = shutil.which("valgrind")
+    if exe is None:
+        if os.environ.get("CI"):
+            pytest.fail("valgrind is missing (.ci/run installs it)", pytrace=False)
+        pytest.skip("valgrind not installed (apt-get install valgrind)")
+    return exe
+
+
+def _memcheck(args: list[str]) -> subprocess.CompletedProcess:
+    # Errors only (invalid reads/writes, uses of uninitialised values, bad frees): the
+    # per-process model tables the FMUs cache in statics show up as "lost" once the importer
+    # unloads the library, which is not a per-instance leak.
+    return subprocess.run([_valgrind(), "-q", "--error-exitcode=99", "--leak-check=no", *args],
+                          capture_output=True, text=True, timeout=1200)
+
+
+@pytest.mark.slow
+def test_coupled_run_is_memcheck_clean(rust_importer, plant_fmu, controller_fmu, tmp_path):
+    out = tmp_path / "vg.csv"
+    proc = _memcheck([str(rust_importer), "coupled", str(plant_fmu), str(controller_fmu),
+                      str(out), "--stop", "0.5", "--step", str(H),
+                      *set_args("--set-plant", {**S1_PLANT, "wind_t0": 0.1})])
+    assert proc.returncode == 0, proc.stderr[-6000:]
+    assert len(read_csv(out)["time"]) == 51
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["TruckPlant", "RolloverController"])
+def test_refused_calls_are_memcheck_clean(rust_importer, fmu_paths, name, tmp_path):
+    """Refusals (unknown vr, NaN, bad steps, corrupted states) and the state round trip,
+    through the second importer's API, under valgrind: every refusal is an error, no memory
+    error anywhere."""
+    report = tmp_path / "abuse.txt"
+    proc = _memcheck([str(rust_importer), "abuse", str(fmu_paths[name]), str(report)])
+    assert proc.returncode == 0, proc.stderr[-6000:]
+    text = report.read_text()
+    assert "replays bit for bit" in text and text.count("refused as expected") >= 9, text

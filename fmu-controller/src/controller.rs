@@ -16,7 +16,7 @@
 use crate::c2d::c2d;
 use crate::drc::{drc_gains, Drc};
 use crate::linear_model::{input, LinearModel, NU, NX};
-use crate::lqc::{Lqc, LqcDesign};
+use crate::lqc::{Lqc, LqcDesign, Servo, ServoDesign};
 use crate::mpc::{Mpc, MpcInput, MpcSettings, PredictionModel, SolveStatus};
 use crate::observer::{Dob, ObserverDesign};
 use crate::qfilter::QFilter;
@@ -59,6 +59,7 @@ struct Designs {
     lm: LinearModel,
     drc_gains: [f64; 3],
     lqc: Option<LqcDesign>,
+    servo: Option<ServoDesign>,
     mpc: Option<Mpc>,
 }
 
@@ -70,6 +71,7 @@ pub struct Controller {
     dob: Dob,
     drc: Drc,
     lqc: Option<Lqc>,
+    servo: Option<Servo>,
     t0: f64,
     next_sample: u64,
     /// Controller part of the command, held between samples ([delta_f] or [delta_r, dT]).
@@ -219,22 +221,21 @@ impl Designs {
         let lm = LinearModel::new(&s.vehicle, vx)?;
         let obs = ObserverDesign::new(&lm, &ObserverDesign::pole_list(&s.poles))?;
         let drc_gains = drc_gains(&lm, s.drc_input())?;
-        let lqc =
-            match (s.controller, s.actuation) {
-                (ControllerKind::Lqc, Actuation::Afs) => Some(LqcDesign::new(
-                    &lm,
-                    input::DELTA_F,
-                    s.ts,
-                    s.lqc_q1,
-                    s.lqc_q2,
-                    s.lqc_r,
-                )?),
-                (ControllerKind::Lqc, Actuation::ArsDbc) => return Err(
-                    "LQC with ARS+DBC (actuation = 2) is not implemented; use controller = 2 (MPC)"
-                        .into(),
-                ),
-                _ => None,
-            };
+        let lqc = match (s.controller, s.actuation) {
+            (ControllerKind::Lqc, Actuation::Afs) => Some(LqcDesign::new(
+                &lm,
+                input::DELTA_F,
+                s.ts,
+                s.lqc_q1,
+                s.lqc_q2,
+                s.lqc_r,
+            )?),
+            _ => None,
+        };
+        let servo = match (s.controller, s.actuation) {
+            (ControllerKind::Lqc, Actuation::ArsDbc) => Some(ars_servo(&lm, s)?),
+            _ => None,
+        };
         let mpc = match s.controller {
             ControllerKind::Mpc => Some(Mpc::new(
                 prediction_model(&lm, s.actuation, s.ts),
@@ -248,6 +249,7 @@ impl Designs {
                 lm,
                 drc_gains,
                 lqc,
+                servo,
                 mpc,
             },
             obs,
@@ -271,6 +273,39 @@ fn actuator(a: f64, b: f64, rate: f64, h: f64) -> (f64, f64) {
     }
 }
 
+/// ARS+DBC LQC (LQ servo, eqs. 31-37 generalised): the extended model at Ts with inputs
+/// [delta_r, T_rl - T_rr], performance outputs [Y - Y_ref, LTR] (Table 3 LQC weights), integral
+/// action on Y - Y_ref. The reference state is [0, 0, 0, 0, Y_ref, 0] (straight driving at
+/// Y_ref, an equilibrium of the model), so the feedback acts on x - x_ref.
+pub fn ars_servo(lm: &LinearModel, s: &Settings) -> Result<ServoDesign, String> {
+    let (ae, be, _) = lm.extended();
+    let n = NX + 2;
+    let bin = be.select_columns(&[input::DELTA_R, input::T_RL]);
+    let (ad, bd) = c2d(&ae, &bin, s.ts);
+    let mut cz = DMatrix::zeros(2, n);
+    cz[(0, NX)] = 1.0;
+    cz.view_mut((1, 0), (1, NX)).copy_from(&lm.c_ltr);
+    let mut dz = DMatrix::zeros(2, 2);
+    dz[(1, 0)] = lm.d_ltr[(0, input::DELTA_R)];
+    dz[(1, 1)] = lm.d_ltr[(0, input::T_RL)];
+    let mut ci = DMatrix::zeros(1, n);
+    ci[(0, NX)] = 1.0;
+    let di = DMatrix::zeros(1, 2);
+    ServoDesign::new(
+        &ad,
+        &bd,
+        &cz,
+        &dz,
+        &[s.ars_lqc_weight_y, s.ars_lqc_weight_ltr],
+        &ci,
+        &di,
+        &[s.ars_lqc_weight_int],
+        &[s.ars_lqc_r_steer, s.ars_lqc_r_brake * 1e-6],
+        s.ts,
+    )
+    .map_err(|e| format!("ARS+DBC LQC: {e}"))
+}
+
 fn clamp(x: f64, lim: f64) -> f64 {
     x.clamp(-lim, lim)
 }
@@ -290,6 +325,7 @@ impl Controller {
             ],
         );
         let lqc = designs.lqc.clone().map(Lqc::new);
+        let servo = designs.servo.clone().map(Servo::new);
         let nuc = nu_ctrl(settings.actuation);
         let dob = Dob::new(obs, settings.pb_tau);
         Ok(Controller {
@@ -298,6 +334,7 @@ impl Controller {
             dob,
             drc,
             lqc,
+            servo,
             t0,
             next_sample: 0,
             u_ctrl: DVector::zeros(nuc),
@@ -348,6 +385,9 @@ impl Controller {
                 ));
                 self.drc.gains = d.drc_gains;
                 if let (Some(l), Some(ld)) = (self.lqc.as_mut(), d.lqc.clone()) {
+                    l.design = ld;
+                }
+                if let (Some(l), Some(ld)) = (self.servo.as_mut(), d.servo.clone()) {
                     l.design = ld;
                 }
                 self.dob.redesign(obs);
@@ -468,6 +508,18 @@ impl Controller {
                     let ltr = self.designs.lm.ltr(x_hat, &u4, w_hat);
                     lqc.integrate(ltr, saturated);
                     self.u_ctrl[0] = if u.is_finite() { u } else { 0.0 };
+                }
+                if let Some(servo) = self.servo.as_mut() {
+                    let mut e = DVector::zeros(NX + 2);
+                    e.rows_mut(0, NX).copy_from(x_hat);
+                    e[NX] = m.y_pos - m.y_ref;
+                    e[NX + 1] = m.heading;
+                    let u = servo.feedback(&e);
+                    let saturated = (0..u.len()).any(|k| (u[k] + offset[k]).abs() > umax[k]);
+                    servo.integrate(&DVector::from_element(1, m.y_pos - m.y_ref), saturated);
+                    if u.iter().all(|v| v.is_finite()) && u.len() == self.u_ctrl.len() {
+                        self.u_ctrl = u;
+                    }
                 }
                 self.out.solver_status = 0;
                 self.out.solver_iterations = 0;

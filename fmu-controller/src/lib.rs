@@ -1,11 +1,22 @@
 //! RolloverController: disturbance observer (DOB), disturbance-rejection compensation (DRC) with
-//! Q-filters, LQC or MPC, as an FMI 2.0 co-simulation model (`fmi2::Model`).
+//! Q-filters, LQC or MPC, as an FMI 2.0 co-simulation model (`fmi2::Model`), exported as the
+//! FMU `RolloverController` by `fmi2::export_fmu!`.
 //!
-//! Module map: [`variables`] (the variable table), [`vehicle`] (parameters), [`linear_model`]
-//! (lateral-yaw-roll single-track model, eqs. 20-24 re-derived), [`c2d`] (zero-order-hold
-//! discretization), [`place`] (multi-output pole placement), [`observer`] (DOB, eqs. 25-30),
-//! [`qfilter`] (eq. 43), [`drc`] (eqs. 38/40), [`dare`] + [`lqc`] (eqs. 31-37), [`mpc`]
-//! (eqs. 39-42, Clarabel), [`controller`] (the sampled loop tying them together).
+//! Module map:
+//! - [`variables`]: the variable table (NAMES.md), [`settings`]: the parameters read at init,
+//!   [`vehicle`]: the internal model's vehicle parameters;
+//! - [`linear_model`]: lateral-yaw-roll single-track model with the eq. 19 LTR output
+//!   (paper eqs. 20-24, re-derived), [`c2d`]: zero-order-hold discretization;
+//! - [`place`]: multi-output pole placement (KNV), [`observer`]: the DOB (eqs. 25-30) and the
+//!   P_b filter;
+//! - [`qfilter`] (eq. 43) and [`drc`] (eqs. 38/40): the compensation;
+//! - [`dare`] + [`lqc`]: LQ control with integral action (eqs. 31-37);
+//! - [`mpc`] (eqs. 39-42, 44-47, Clarabel; written by the MPC module's author);
+//! - [`controller`]: the sampled loop (observer every step, controller every Ts, ZOH, limits,
+//!   gain scheduling, steering actuator model);
+//! - [`cosim`]: a Rust co-simulation driver for tests and tools (generic over the plant type).
+//!
+//! Timing and the full design are documented in [`controller`].
 
 pub mod c2d;
 pub mod controller;

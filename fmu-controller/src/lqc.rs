@@ -91,6 +91,115 @@ impl LqcDesign {
     }
 }
 
+/// General discrete LQ servo, the same construction for several inputs and outputs (used for
+/// ARS+DBC): x+ = A_d x + B_d u, performance outputs e = C_z x + D_z u weighted by diag(q_z),
+/// integrated outputs zeta+ = zeta + Ts (C_i x + D_i u) weighted by diag(q_i), inputs by
+/// diag(r). Augmented xa = [x; zeta]: Q = [[C_z' Q_z C_z, 0], [0, Q_i]], S = [C_z' Q_z D_z; 0],
+/// R~ = R + D_z' Q_z D_z, K from the DARE, u = -K xa.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ServoDesign {
+    pub ts: f64,
+    pub a: DMatrix<f64>,
+    pub b: DMatrix<f64>,
+    pub q: DMatrix<f64>,
+    pub r: DMatrix<f64>,
+    pub s: DMatrix<f64>,
+    pub p: DMatrix<f64>,
+    pub k: DMatrix<f64>,
+    /// Number of integral states.
+    pub n_int: usize,
+}
+
+impl ServoDesign {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        ad: &DMatrix<f64>,
+        bd: &DMatrix<f64>,
+        cz: &DMatrix<f64>,
+        dz: &DMatrix<f64>,
+        qz: &[f64],
+        ci: &DMatrix<f64>,
+        di: &DMatrix<f64>,
+        qi: &[f64],
+        r: &[f64],
+        ts: f64,
+    ) -> Result<ServoDesign, String> {
+        let (n, m, ni) = (ad.nrows(), bd.ncols(), ci.nrows());
+        if qz.len() != cz.nrows() || qi.len() != ni || r.len() != m {
+            return Err("LQ servo: weight sizes do not match".into());
+        }
+        if qz.iter().chain(qi).any(|w| !(w.is_finite() && *w >= 0.0))
+            || r.iter().any(|w| !(w.is_finite() && *w > 0.0))
+        {
+            return Err("LQ servo: need weights >= 0 and input weights > 0".into());
+        }
+        let mut a = DMatrix::zeros(n + ni, n + ni);
+        a.view_mut((0, 0), (n, n)).copy_from(ad);
+        a.view_mut((n, 0), (ni, n)).copy_from(&(ci * ts));
+        for k in 0..ni {
+            a[(n + k, n + k)] = 1.0;
+        }
+        let mut b = DMatrix::zeros(n + ni, m);
+        b.view_mut((0, 0), (n, m)).copy_from(bd);
+        b.view_mut((n, 0), (ni, m)).copy_from(&(di * ts));
+        let qzm = DMatrix::from_diagonal(&DVector::from_column_slice(qz));
+        let mut cza = DMatrix::zeros(cz.nrows(), n + ni);
+        cza.view_mut((0, 0), (cz.nrows(), n)).copy_from(cz);
+        let mut q = cza.transpose() * &qzm * &cza;
+        for k in 0..ni {
+            q[(n + k, n + k)] += qi[k];
+        }
+        let s = cza.transpose() * &qzm * dz;
+        let rm =
+            DMatrix::from_diagonal(&DVector::from_column_slice(r)) + dz.transpose() * &qzm * dz;
+        let DareSolution { p, k, .. } =
+            solve_dare(&a, &b, &q, &rm, &s).map_err(|e| format!("LQ servo: {e}"))?;
+        Ok(ServoDesign {
+            ts,
+            a,
+            b,
+            q,
+            r: rm,
+            s,
+            p,
+            k,
+            n_int: ni,
+        })
+    }
+}
+
+/// The running LQ servo: design and integral states.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Servo {
+    pub design: ServoDesign,
+    pub z: DVector<f64>,
+}
+
+impl Servo {
+    pub fn new(design: ServoDesign) -> Servo {
+        Servo {
+            z: DVector::zeros(design.n_int),
+            design,
+        }
+    }
+
+    /// u = -K [x_err; z].
+    pub fn feedback(&self, x_err: &DVector<f64>) -> DVector<f64> {
+        let n = x_err.len();
+        let mut xa = DVector::zeros(n + self.z.len());
+        xa.rows_mut(0, n).copy_from(x_err);
+        xa.rows_mut(n, self.z.len()).copy_from(&self.z);
+        -(&self.design.k * xa)
+    }
+
+    /// Integrate the tracked errors over one sample unless saturated (anti-windup).
+    pub fn integrate(&mut self, err: &DVector<f64>, saturated: bool) {
+        if !saturated && err.iter().all(|e| e.is_finite()) && err.len() == self.z.len() {
+            self.z += err * self.design.ts;
+        }
+    }
+}
+
 /// The running LQC: design and integral state.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Lqc {
@@ -161,6 +270,36 @@ mod tests {
                 d.k[k]
             );
         }
+    }
+
+    /// The general servo with one input and LTR as both the weighted and the integrated output
+    /// is the AFS design (two constructions, one gain).
+    #[test]
+    fn general_servo_reduces_to_the_afs_design() {
+        let lm = LinearModel::new(&Vehicle::default_truck(), 55.0 / 3.6).unwrap();
+        let d = design();
+        let bu = lm.b.columns(0, 1).into_owned();
+        let (ad, bd) = c2d(&lm.a, &bu, 0.05);
+        let dz = lm.d_ltr.columns(0, 1).into_owned();
+        let sd = ServoDesign::new(
+            &ad,
+            &bd,
+            &lm.c_ltr,
+            &dz,
+            &[10.0],
+            &lm.c_ltr,
+            &dz,
+            &[5.0],
+            &[2.0],
+            0.05,
+        )
+        .unwrap();
+        assert!(
+            (&sd.k - &d.k).norm() < 1e-9 * d.k.norm(),
+            "{} vs {}",
+            sd.k,
+            d.k
+        );
     }
 
     /// Integral action: on the linear model with a constant wind (state known, no DRC) the

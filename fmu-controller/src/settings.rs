@@ -55,6 +55,12 @@ pub struct Settings {
     pub ars_weight_du_steer: f64,
     /// per (kN m)^2 as declared; converted to per (N m)^2 where used.
     pub ars_weight_du_brake: f64,
+    /// ARS+DBC LQC weights (Table 3; brake per (kN m)^2; integral: our choice).
+    pub ars_lqc_weight_y: f64,
+    pub ars_lqc_weight_ltr: f64,
+    pub ars_lqc_r_steer: f64,
+    pub ars_lqc_r_brake: f64,
+    pub ars_lqc_weight_int: f64,
     /// Observer pole pairs (re, im): re +- j im.
     pub poles: [(f64, f64); 3],
     pub vx_tolerance: f64,
@@ -124,6 +130,11 @@ impl Settings {
             ars_weight_ltr: g(R::ArsWeightLtr),
             ars_weight_du_steer: g(R::ArsWeightDuSteer),
             ars_weight_du_brake: g(R::ArsWeightDuBrake),
+            ars_lqc_weight_y: g(R::ArsLqcWeightY),
+            ars_lqc_weight_ltr: g(R::ArsLqcWeightLtr),
+            ars_lqc_r_steer: g(R::ArsLqcRSteer),
+            ars_lqc_r_brake: g(R::ArsLqcRBrake),
+            ars_lqc_weight_int: g(R::ArsLqcWeightInt),
             poles: [
                 (g(R::ObsPoleRe1), g(R::ObsPoleIm1)),
                 (g(R::ObsPoleRe2), g(R::ObsPoleIm2)),

@@ -64,7 +64,7 @@ fn main() -> Result<(), String> {
         let tr = run::<TruckPlant>(&setup)?;
         let n = tr.t.len();
         // the controller samples at the first step (t0) and at every step ending on k Ts
-        let is_sample = |k: usize| k == 0 || (k + 1) % 5 == 0;
+        let is_sample = |k: usize| k == 0 || (k + 1).is_multiple_of(5);
         let sample: Vec<f64> = (0..n)
             .filter(|&k| is_sample(k))
             .map(|k| tr.ctrl_step_s[k])

@@ -1,5 +1,6 @@
 //! Timing of the MPC QP (Clarabel) at the AFS size (1 input, Hp 20, Hc 9, outputs [LTR, phi], soft LTR)
-//! and the ARS+DBC size (3 inputs, outputs [Y, LTR], soft LTR), along a closed loop of the fixture
+//! and the ARS+DBC sizes (3 inputs `[delta_r, T_bl, T_br]`, and 2 inputs `[delta_r, T_diff]` as the
+//! controller uses them; outputs [Y, LTR], soft LTR), along a closed loop of the fixture
 //! prediction model itself with changing disturbances, for several Clarabel settings.
 //!
 //! Every variant solves the same QP at every step (the loop applies the tuned variant's input), so their

@@ -23,6 +23,9 @@
 //! | equilibration off | +25-40 % (2-3 more iterations) | +25 % |
 //! | setup (condense + Clarabel), a rebuild after a clone | 50-60 us | 135-190 us |
 //!
+//! The controller's ARS+DBC form (rear steer plus one signed brake differential, n 19, m 113) takes
+//! 327-350 us median (12 iterations, 27 us each), 298 us at tol 1e-6; setup 100-106 us.
+//!
 //! Iterative refinement off saves 35-40 % for the same solution; static regularization off is kept
 //! (the difference is within the noise here, and P is positive definite; it is switched back on when
 //! P is not); equilibration stays on. The tolerance is 1e-8, not 1e-6: at 1e-6 a weakly active

@@ -306,7 +306,12 @@ fn clone_and_serde_give_identical_solutions() {
         assert_eq!(
             a[k][0].to_bits(),
             c[k][0].to_bits(),
-            "serde differs at step {k}"
+            "serde_json differs at step {k}"
+        );
+        assert_eq!(
+            a[k][0].to_bits(),
+            d[k][0].to_bits(),
+            "postcard differs at step {k}"
         );
     }
     assert!(

@@ -32,7 +32,7 @@ pub const PENDING: Status = 5;
 pub type Logger = Option<unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, ...)>;
 
 #[repr(C)]
-pub struct Callbacks {
+pub struct CCallbacks {
     pub logger: Logger,
     pub allocate: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
     pub free: Option<unsafe extern "C" fn(*mut c_void)>,
@@ -140,7 +140,7 @@ macro_rules! api {
 api! {
     types_platform: b"fmi2GetTypesPlatform" => fn() -> *const c_char;
     version: b"fmi2GetVersion" => fn() -> *const c_char;
-    instantiate: b"fmi2Instantiate" => fn(*const c_char, c_int, *const c_char, *const c_char, *const Callbacks, c_int, c_int) -> Comp;
+    instantiate: b"fmi2Instantiate" => fn(*const c_char, c_int, *const c_char, *const c_char, *const CCallbacks, c_int, c_int) -> Comp;
     free_instance: b"fmi2FreeInstance" => fn(Comp);
     set_debug_logging: b"fmi2SetDebugLogging" => fn(Comp, c_int, usize, *const *const c_char) -> Status;
     setup_experiment: b"fmi2SetupExperiment" => fn(Comp, c_int, f64, f64, c_int, f64) -> Status;

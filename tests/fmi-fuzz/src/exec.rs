@@ -49,7 +49,7 @@ const UNKNOWN: Shadow = Shadow { st: St::Unknown, time: f64::NAN, start: f64::NA
 struct Inst {
     c: Comp,
     sink: Box<Sink>,
-    _cb: Option<Box<Callbacks>>,
+    _cb: Option<Box<CCallbacks>>,
     sh: Shadow,
 }
 
@@ -139,6 +139,9 @@ pub struct Exec<'a> {
     int_vrs: Vec<u32>,
     bool_vrs: Vec<u32>,
     pub print_log: bool,
+    /// FUZZ_TRACE=1: every op and the shadow states on stderr.
+    pub trace: bool,
+    last_status: Status,
 }
 
 fn fail(kind: &str, func: &str, msg: String) -> Failure {
@@ -179,6 +182,8 @@ impl<'a> Exec<'a> {
             int_vrs: vrs(Kind::Integer),
             bool_vrs: vrs(Kind::Boolean),
             print_log: false,
+            trace: std::env::var_os("FUZZ_TRACE").is_some(),
+            last_status: -1,
         }
     }
 
@@ -203,6 +208,7 @@ impl<'a> Exec<'a> {
     /// Record a status of a fuzzed call; oracle 1.
     fn rec(&mut self, func: &str, s: Status) -> Result<Status, Failure> {
         self.stats.calls += 1;
+        self.last_status = s;
         if !(OK..=PENDING).contains(&s) {
             return Err(fail("bad-status", func, format!("returned {s}, not an fmi2Status value")));
         }
@@ -314,6 +320,10 @@ impl<'a> Exec<'a> {
     /// Run one op.
     pub fn run(&mut self, op: &Op) -> Result<(), Failure> {
         let r = self.run_inner(op);
+        if self.trace {
+            let st: Vec<String> = self.inst.iter().map(|x| x.as_ref().map_or("-".into(), |x| format!("{:?}@{}", x.sh.st, x.sh.time))).collect();
+            eprintln!("{} -> {} {:?} [{}]", serde_json::to_string(op).unwrap_or_default(), self.last_status, r.as_ref().err().map(|f| &f.kind), st.join(" "));
+        }
         r.and_then(|()| self.check_sinks())
     }
 
@@ -331,7 +341,11 @@ impl<'a> Exec<'a> {
             }
             Op::Instantiate { i, name, guid, fmu_type, resource, cb, logging_on } => {
                 let i = *i;
-                self.free_slot(i);
+                let valid = name.is_some() && *guid == Guid::Good && *fmu_type == 1 && *resource && *cb != Callbacks::NullStruct;
+                if valid {
+                    // an invalid instantiation must return NULL: it keeps the slot's instance
+                    self.free_slot(i);
+                }
                 let g = &self.f.md.guid;
                 let gs = match guid {
                     Guid::Good => Some(g.clone()),
@@ -352,7 +366,7 @@ impl<'a> Exec<'a> {
                 let sink = self.new_sink();
                 let cbs = match cb {
                     Callbacks::NullStruct => None,
-                    k => Some(Box::new(crate::api::Callbacks {
+                    k => Some(Box::new(crate::api::CCallbacks {
                         logger: if *k == Callbacks::Logger { variadic_logger() } else { None },
                         allocate: None,
                         free: None,
@@ -361,12 +375,11 @@ impl<'a> Exec<'a> {
                     })),
                 };
                 let ptr = |c: &Option<CString>| c.as_ref().map_or(std::ptr::null(), |c| c.as_ptr());
-                let cbp = cbs.as_ref().map_or(std::ptr::null(), |b| &**b as *const crate::api::Callbacks);
+                let cbp = cbs.as_ref().map_or(std::ptr::null(), |b| &**b as *const crate::api::CCallbacks);
                 // SAFETY: NUL-terminated strings or NULL; cbp NULL or a live struct whose env
                 // outlives the instance (kept in the slot).
                 let c = unsafe { (a.instantiate)(ptr(&cname), *fmu_type, ptr(&cguid), ptr(&cres), cbp, 0, *logging_on as c_int) };
                 self.stats.calls += 1;
-                let valid = name.is_some() && *guid == Guid::Good && *fmu_type == 1 && *resource && *cb != Callbacks::NullStruct;
                 if let Ok(mut v) = sink.violation.lock() {
                     if let Some(m) = v.take() {
                         return Err(fail("logger-protocol", func, m));

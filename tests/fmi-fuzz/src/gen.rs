@@ -18,7 +18,7 @@ pub fn episode_rng(seed: u64, e: u64) -> ChaCha8Rng {
 pub fn episode(md: &Md, seed: u64, e: u64, exclude: &[String]) -> Vec<Op> {
     let mut r = episode_rng(seed, e);
     let mut ops = Vec::new();
-    if r.random_bool(0.8) {
+    if r.random_bool(0.9) {
         ops.push(good_instantiate(0, r.random_bool(0.5)));
         if r.random_bool(0.5) {
             ops.push(Op::Setup { i: 0, tol_def: false, tol: R(0.0), start: R(0.0), stop_def: false, stop: R(0.0) });
@@ -38,14 +38,12 @@ pub fn episode(md: &Md, seed: u64, e: u64, exclude: &[String]) -> Vec<Op> {
     for _ in 0..n {
         let mut op = gen_op(&mut r, md);
         for _ in 0..20 {
-            if !exclude.contains(&op.class()) {
+            if !op.iter().any(|o| exclude.contains(&o.class())) {
                 break;
             }
             op = gen_op(&mut r, md);
         }
-        if !exclude.contains(&op.class()) {
-            ops.push(op);
-        }
+        ops.extend(op.into_iter().filter(|o| !exclude.contains(&o.class())));
     }
     ops
 }
@@ -64,7 +62,7 @@ pub fn good_instantiate(i: usize, logging_on: bool) -> Op {
 
 fn slot(r: &mut ChaCha8Rng) -> usize {
     // instance 0 most of the time: deeper sequences on one instance
-    if r.random_bool(0.7) { 0 } else { r.random_range(0..N_INST) }
+    if r.random_bool(0.8) { 0 } else { r.random_range(0..N_INST) }
 }
 
 /// A Real: mostly ordinary, sometimes hostile.
@@ -201,19 +199,35 @@ fn step_size(r: &mut ChaCha8Rng) -> f64 {
 fn gen_mutation(r: &mut ChaCha8Rng) -> Mutation {
     match r.random_range(0..20) {
         0..=5 => Mutation::None,
-        6..=7 => Mutation::FlipBit { pos: r.random(), bit: r.random_range(0..8) },
-        8 => Mutation::Truncate { len: r.random() },
+        6..=7 => Mutation::FlipBit { pos: r.random::<u32>() as usize, bit: r.random_range(0..8) },
+        8 => Mutation::Truncate { len: r.random::<u32>() as usize },
         9 => Mutation::Extend { extra: (0..r.random_range(1..9)).map(|_| r.random()).collect() },
         10 => Mutation::Random { len: r.random_range(0..4096), seed: r.random() },
-        11..=14 => Mutation::FlipFixCrc { pos: r.random(), bit: r.random_range(0..8) },
-        15..=17 => Mutation::SetFixCrc { pos: r.random(), value: [0, 0xff, 0x80, 0x7f, r.random()][r.random_range(0..5)] },
+        11..=14 => Mutation::FlipFixCrc { pos: r.random::<u32>() as usize, bit: r.random_range(0..8) },
+        15..=17 => Mutation::SetFixCrc { pos: r.random::<u32>() as usize, value: [0, 0xff, 0x80, 0x7f, r.random()][r.random_range(0..5)] },
         18 => Mutation::Null,
         _ => Mutation::Empty,
     }
 }
 
-/// One random op.
-pub fn gen_op(r: &mut ChaCha8Rng, md: &Md) -> Op {
+/// One random op; a good instantiation or a reset is usually followed by initialization
+/// (so that sequences reach the stepping state often).
+pub fn gen_op(r: &mut ChaCha8Rng, md: &Md) -> Vec<Op> {
+    let op = gen_one(r, md);
+    let reinit = matches!(&op, Op::Reset { .. } | Op::Instantiate { guid: Guid::Good, .. }) && r.random_bool(0.75);
+    let i = match &op { Op::Reset { i } | Op::Instantiate { i, .. } => *i, _ => 0 };
+    let mut v = vec![op];
+    if reinit {
+        v.push(Op::EnterInit { i });
+        if r.random_bool(0.5) {
+            v.push(gen_set(r, md, i));
+        }
+        v.push(Op::ExitInit { i });
+    }
+    v
+}
+
+fn gen_one(r: &mut ChaCha8Rng, md: &Md) -> Op {
     let i = slot(r);
     let s = r.random_range(0..N_STATE);
     let b = r.random_range(0..N_BUF);
@@ -233,7 +247,8 @@ pub fn gen_op(r: &mut ChaCha8Rng, md: &Md) -> Op {
                 }
             }
         }
-        20..=29 => Op::Free { i },
+        20..=24 => Op::Free { i },
+        25..=29 => Op::Reset { i },
         30..=44 => {
             let n = r.random_range(0..4);
             let cats = (0..n)
@@ -249,10 +264,10 @@ pub fn gen_op(r: &mut ChaCha8Rng, md: &Md) -> Op {
             stop_def: r.random(),
             stop: R(if r.random_bool(0.6) { 100.0 } else { real(r) }),
         },
-        65..=89 => Op::EnterInit { i },
-        90..=114 => Op::ExitInit { i },
-        115..=129 => Op::Terminate { i },
-        130..=149 => Op::Reset { i },
+        65..=79 => Op::EnterInit { i },
+        80..=94 => Op::ExitInit { i },
+        95..=99 => Op::Terminate { i },
+        100..=149 => Op::Reset { i },
         150..=249 => {
             let (null_vr, null_val) = arr_nulls(r);
             Op::GetReal { i, vrs: vrs(r, md, Kind::Real), null_vr, null_val }

@@ -32,7 +32,7 @@ pub fn run(f: &Fmu, iterations: usize, steps: usize) -> Result<u64, String> {
     let mut calls = 0u64;
     for it in 0..iterations {
         let sink = Box::new(Sink { categories: md.categories.clone(), ..Default::default() });
-        let cb = Callbacks {
+        let cb = CCallbacks {
             logger: variadic_logger(),
             allocate: None,
             free: None,
@@ -101,10 +101,9 @@ pub fn run(f: &Fmu, iterations: usize, steps: usize) -> Result<u64, String> {
         unsafe { (a.free_instance)(c) };
         calls += 1;
         r.map_err(|e| format!("iteration {it}: {e}"))?;
-        if let Ok(v) = sink.violation.lock() {
-            if let Some(m) = v.as_ref() {
-                return Err(format!("iteration {it}: logger protocol: {m}"));
-            }
+        let violation = sink.violation.lock().ok().and_then(|v| v.clone());
+        if let Some(m) = violation {
+            return Err(format!("iteration {it}: logger protocol: {m}"));
         }
     }
     Ok(calls)

@@ -59,7 +59,7 @@ fn parse() -> Args {
         child: false,
         start_episode: 0,
         exclude: Vec::new(),
-        call_timeout: 10.0,
+        call_timeout: 5.0,
         regressions: PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("regressions"),
         log: false,
         no_regressions: false,
@@ -140,6 +140,9 @@ fn run(args: &Args) -> Result<i32, String> {
             args.steps,
             t0.elapsed().as_secs_f64()
         );
+        // Keep the library mapped: valgrind's leak report (at exit) can then name the FMU's
+        // functions; the dlopen handle shows as "still reachable" (the loader's, not a leak).
+        std::mem::forget(f);
         return Ok(0);
     }
     if args.child || args.replay.is_some() {

@@ -213,7 +213,7 @@ pub fn parent(args: &Args, dir: &Path) -> Result<i32, String> {
                 continue;
             }
             replayed += 1;
-            let r = spawn(dir, &["--replay".into(), file.display().to_string()], args.call_timeout, false)?;
+            let r = spawn(dir, &["--replay".into(), file.display().to_string()], args.call_timeout.min(3.0), false)?;
             match r.outcome {
                 Outcome::Done => say(format!("regression passes: {}", file.display())),
                 Outcome::Fail { f, .. } => {

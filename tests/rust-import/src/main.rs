@@ -7,6 +7,12 @@
 //!   rust-import plant   PLANT.fmu OUT.csv [--stop S] [--step H] [--set-plant NAME=VALUE]...
 //!   rust-import coupled PLANT.fmu CTRL.fmu OUT.csv [--stop S] [--step H]
 //!                       [--set-plant NAME=VALUE]... [--set-ctrl NAME=VALUE]...
+//!   rust-import abuse   FMU.fmu REPORT.txt
+//!
+//! `abuse` drives one FMU through refused calls (unknown value references, NaN inputs, bad
+//! step sizes and communication points, corrupted serialized states) and the FMU-state round
+//! trip, through this importer's API; each refusal must come back as an error, and the
+//! instance must reset and run again. It is meant to run under valgrind's memcheck.
 //!
 //! `coupled` wires the two FMUs as NAMES.md "Coupling" says, in this order per communication
 //! step `t -> t + h` (the Python side does exactly the same):
@@ -26,7 +32,7 @@ use std::process::ExitCode;
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::fmi2::schema::{Causality, Fmi2ModelDescription, ScalarVariableElement};
-use fmi::traits::{FmiImport, FmiInstance};
+use fmi::traits::{FmiImport, FmiInstance, FmiStatus};
 
 /// Prints the FMU's log messages (which the `fmi` crate forwards to the `log` facade) to stderr.
 struct StderrLogger;
@@ -70,6 +76,7 @@ struct Fmu {
     /// Every Real/Integer/Boolean variable by name.
     vars: HashMap<String, Var>,
     outputs: Vec<Var>,
+    inputs: Vec<String>,
 }
 
 /// The variables of a model description by name (String variables are left out).
@@ -109,6 +116,11 @@ impl Fmu {
             .filter(|v| v.causality == Causality::Output)
             .filter_map(|v| vars.get(&v.name).cloned())
             .collect();
+        let inputs = md
+            .get_model_variables()
+            .filter(|v| v.causality == Causality::Input)
+            .map(|v| v.name.clone())
+            .collect();
         let inst = check(
             "instantiate_cs",
             import.instantiate_cs(instance_name, false, true),
@@ -118,6 +130,7 @@ impl Fmu {
             inst,
             vars,
             outputs,
+            inputs,
         })
     }
 
@@ -246,6 +259,7 @@ fn parse_args() -> Res<Args> {
     let n_fmus = match mode.as_str() {
         "plant" => 1,
         "coupled" => 2,
+        "abuse" => 1,
         m => return Err(format!("unknown mode {m}")),
     };
     let mut pos = Vec::new();
@@ -288,7 +302,129 @@ fn parse_args() -> Res<Args> {
     })
 }
 
+/// Expect a refusal: `Err` from the call.
+fn refused<T, E>(what: &str, r: Result<T, E>, report: &mut String) -> Res<()> {
+    match r {
+        Err(_) => {
+            let _ = writeln!(report, "refused as expected: {what}");
+            Ok(())
+        }
+        Ok(_) => Err(format!("{what} was accepted")),
+    }
+}
+
+fn abuse(a: &Args) -> Res<()> {
+    let mut f = Fmu::load(&a.fmus[0], "abuse")?;
+    let mut report = String::new();
+    let real_in = f
+        .vars
+        .values()
+        .find(|v| v.ty == Ty::Real && f.inputs.contains(&v.name))
+        .cloned()
+        .ok_or("no Real input")?;
+    let restart = |f: &mut Fmu| -> Res<()> {
+        check("reset", Common::reset(&mut f.inst))?;
+        f.init(&[])?;
+        for k in 0..3 {
+            f.step(k as f64 * 0.01, 0.01)?;
+        }
+        Ok(())
+    };
+    f.init(&[])?;
+    for k in 0..5 {
+        f.step(k as f64 * 0.01, 0.01)?;
+    }
+    let t = 0.05;
+    refused(
+        "GetReal(unknown vr)",
+        Common::get_real(&mut f.inst, &[u32::MAX], &mut [0.0]),
+        &mut report,
+    )?;
+    restart(&mut f)?;
+    refused(
+        "SetReal(NaN)",
+        Common::set_real(&mut f.inst, &[real_in.vr], &[f64::NAN]),
+        &mut report,
+    )?;
+    restart(&mut f)?;
+    refused(
+        "DoStep(h = 0)",
+        f.inst.do_step(0.03, 0.0, true),
+        &mut report,
+    )?;
+    restart(&mut f)?;
+    refused(
+        "DoStep(h < 0)",
+        f.inst.do_step(0.03, -0.01, true),
+        &mut report,
+    )?;
+    restart(&mut f)?;
+    refused(
+        "DoStep(wrong t)",
+        f.inst.do_step(t + 1.0, 0.01, true),
+        &mut report,
+    )?;
+    restart(&mut f)?;
+
+    // FMU state: get, serialize, run, deserialize, replay; then corrupted bytes.
+    let s = check("get_fmu_state", f.inst.get_fmu_state())?;
+    let bytes = check("serialize", f.inst.serialize_fmu_state(&s))?;
+    let probe = f
+        .outputs
+        .iter()
+        .find(|v| v.ty == Ty::Real)
+        .cloned()
+        .ok_or("no Real output")?;
+    let mut first = Vec::new();
+    for k in 3..23 {
+        f.step(k as f64 * 0.01, 0.01)?;
+        first.push(f.get_real(&probe)?);
+    }
+    let s2 = check("deserialize", f.inst.deserialize_fmu_state(&bytes))?;
+    check("set_fmu_state", f.inst.set_fmu_state(&s2).ok())?;
+    for (i, k) in (3..23).enumerate() {
+        f.step(k as f64 * 0.01, 0.01)?;
+        let x = f.get_real(&probe)?;
+        if x.to_bits() != first[i].to_bits() {
+            return Err(format!(
+                "replay after deserialize differs at step {k}: {x} vs {}",
+                first[i]
+            ));
+        }
+    }
+    let _ = writeln!(
+        report,
+        "state round trip replays bit for bit ({} bytes)",
+        bytes.len()
+    );
+    for pos in [0, bytes.len() / 2, bytes.len() - 1] {
+        let mut bad = bytes.clone();
+        bad[pos] ^= 0x5a;
+        refused(
+            &format!("deserialize(byte {pos} flipped)"),
+            f.inst.deserialize_fmu_state(&bad),
+            &mut report,
+        )?;
+        restart(&mut f)?;
+    }
+    refused(
+        "deserialize(truncated)",
+        f.inst.deserialize_fmu_state(&bytes[..bytes.len() / 2]),
+        &mut report,
+    )?;
+    restart(&mut f)?;
+    std::fs::write(&a.out, report).map_err(|e| format!("{}: {e}", a.out))?;
+    eprintln!(
+        "abuse: every refusal came back as an error; report in {}",
+        a.out
+    );
+    Ok(())
+}
+
 fn run(a: &Args) -> Res<()> {
+    if a.mode == "abuse" {
+        return abuse(a);
+    }
     let mut plant = Fmu::load(&a.fmus[0], "plant")?;
     plant.init(&a.set_plant)?;
     let mut ctrl = match a.fmus.get(1) {

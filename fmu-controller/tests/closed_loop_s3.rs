@@ -1,0 +1,106 @@
+//! ARS+DBC closed loop with the real plant in scenario S3 (design.md sec. 7): 36 km/h step
+//! wind and a 10 deg bank from t = 0, the driver's 10 deg front-steer pulse at t = 2 s as a
+//! measured disturbance, lateral reference 0 -> 10 m from t = 0.5 s (smoothed: a raised-cosine
+//! ramp over 3 s, since a 10 m step is not trackable by a truck). Outputs are finite, the
+//! brake torques are never negative, and both controllers track the lane far better than the
+//! uncontrolled truck (which drifts off under the bank and wind). The LTR figures are printed
+//! (not asserted: see the report).
+
+use fmu_controller::cosim::{run, Setup, Trace, Value};
+use fmu_plant::TruckPlant;
+
+fn y_ref(t: f64) -> f64 {
+    if t < 0.5 {
+        0.0
+    } else if t > 3.5 {
+        10.0
+    } else {
+        5.0 * (1.0 - (std::f64::consts::PI * (t - 0.5) / 3.0).cos())
+    }
+}
+
+fn s3(controller: i32) -> Trace {
+    let setup = Setup {
+        plant: vec![
+            ("wind_profile", Value::Int(1)),
+            ("wind_t0", Value::Real(0.0)),
+            ("wind_v0", Value::Real(10.0)),
+            ("bank_profile", Value::Int(1)),
+            ("bank_t0", Value::Real(0.0)),
+            ("bank_mean", Value::Real(10f64.to_radians())),
+            ("driver_profile", Value::Int(1)),
+            ("driver_t0", Value::Real(2.0)),
+            ("driver_peak", Value::Real(10f64.to_radians())),
+        ],
+        ctrl: vec![
+            ("controller", Value::Int(controller)),
+            ("actuation", Value::Int(2)),
+        ],
+        h: 0.01,
+        t_end: 15.0,
+        y_ref,
+    };
+    run::<TruckPlant>(&setup).unwrap()
+}
+
+fn rms_y_err(tr: &Trace) -> f64 {
+    let y = tr.plant("Y");
+    let s: f64 =
+        tr.t.iter()
+            .zip(y)
+            .map(|(t, y)| (y - y_ref(*t)).powi(2))
+            .sum();
+    (s / y.len() as f64).sqrt()
+}
+
+#[test]
+fn s3_ars_dbc_tracks_the_lane() {
+    let mut rms = Vec::new();
+    for (name, c) in [("OFF", 0), ("LQC", 1), ("MPC", 2)] {
+        let tr = s3(c);
+        let ltr = tr.plant("LTR");
+        let (ipk, peak) =
+            ltr.iter().enumerate().fold(
+                (0, 0.0f64),
+                |a, (i, b)| if b.abs() > a.1 { (i, b.abs()) } else { a },
+            );
+        let t_peak = tr.t[ipk];
+        let e = rms_y_err(&tr);
+        let dr = tr
+            .ctrl("delta_r_cmd")
+            .iter()
+            .fold(0.0f64, |a, b| a.max(b.abs()));
+        let tb = tr
+            .ctrl("brake_torque_rl_cmd")
+            .iter()
+            .chain(tr.ctrl("brake_torque_rr_cmd"))
+            .fold(0.0f64, |a, b| a.max(*b));
+        eprintln!(
+            "S3 {name}: rms(Y - Y_ref) {e:.2} m, peak |LTR| {peak:.3} at {t_peak:.2} s, Y(15 s) {:.2} m, peak rear steer {:.2} deg, peak brake {tb:.0} N.m",
+            tr.plant("Y").last().unwrap(),
+            dr.to_degrees()
+        );
+        for name in [
+            "delta_r_cmd",
+            "brake_torque_rl_cmd",
+            "brake_torque_rr_cmd",
+            "LTR_est",
+            "wind_force_est",
+        ] {
+            assert!(tr.ctrl(name).iter().all(|x| x.is_finite()), "{name}");
+        }
+        assert!(tr
+            .ctrl("brake_torque_rl_cmd")
+            .iter()
+            .chain(tr.ctrl("brake_torque_rr_cmd"))
+            .all(|x| *x >= 0.0));
+        assert!(tr.ctrl("delta_f_cmd").iter().all(|x| *x == 0.0));
+        rms.push(e);
+    }
+    assert!(
+        rms[0] > 10.0,
+        "the uncontrolled truck should miss the lane ({})",
+        rms[0]
+    );
+    assert!(rms[1] < 0.3 * rms[0] && rms[2] < 0.3 * rms[0], "{rms:?}");
+}
