@@ -88,8 +88,10 @@ def test_s1_mpc_settles_faster_than_lqc(get):
 
 
 def test_s1_mpc_overshoots_less_than_lqc(get):
-    """Overshoot: the LTR excursion in the direction of the wind's push (metrics.excursions); the
-    excursion against it is printed too."""
+    """Overshoot: the LTR excursion in the direction the wind pushes it (metrics.excursions). That is
+    the paper's reading: in its sign convention the uncontrolled LTR goes to +1.25, so its "overshoot"
+    is the excursion with the disturbance and its "under-shoot" (which DRC is said to revise in LQC)
+    the rebound against it; both are printed."""
     _, lqc = get("S1", "LQC")
     _, mpc = get("S1", "MPC")
     msg = (

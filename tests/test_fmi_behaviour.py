@@ -32,6 +32,7 @@ fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending = range(6)
 fmi2CoSimulation = 1
 STATUS_NAME = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 H = 0.01  # communication step, as in the coupled runs
+CHILD_TIMEOUT_S = 300  # one case in its process; the slowest takes a few seconds
 
 # Parameters that make a short run exercise the dynamics (and the sensor-noise generator, so
 # that state save/restore must carry the random-number state). Unknown names are skipped here;
@@ -281,6 +282,12 @@ def recovers(inst: Instance, steps: int = 3):
     inst.start()
     inst.step(steps)
     assert inst.assert_outputs_finite() == fmi2OK
+
+
+def fresh_with(fmu: Fmu, params: dict) -> Instance:
+    inst = Instance(fmu)
+    assert inst.c, f"{fmu.name}: instantiation failed: {inst.log}"
+    return inst.start(params)
 
 
 def fresh(fmu: Fmu, steps: int = 5) -> Instance:
@@ -549,6 +556,20 @@ def case_unsupported_functions(fmu: Fmu):
 
 
 def case_debug_logging(fmu: Fmu):
+    # loggingOn = false: a normal run sends no messages; an error is still reported.
+    quiet = Instance(fmu, logging_on=False)
+    quiet.start()
+    quiet.step(5)
+    assert not [m for m in quiet.log if m[0] < fmi2Error], f"loggingOn=false: {quiet.log}"
+    n = len(quiet.log)
+    st = quiet.set_real(fmu.real_inputs[0], math.nan)
+    assert st == fmi2Error and quiet.log.since(n), "errors must be reported even when quiet"
+    quiet.free()
+    # loggingOn = true: the life cycle is reported (category logEvents).
+    loud = fresh(fmu)
+    assert [m for m in loud.log if m[0] == fmi2OK], "loggingOn=true: no messages at all"
+    loud.free()
+
     inst = fresh(fmu)
     cats = (ctypes.c_char_p * 1)(b"noSuchCategory")
     n = len(inst.log)
@@ -676,21 +697,44 @@ def case_reset_then_rerun(fmu: Fmu):
     other.free()
 
 
+# Different set-ups per instance, so that state shared between instances (a static, a
+# cache keyed on the wrong thing) shows up as a difference.
+VARIANTS = {
+    "TruckPlant": [{**RUN_PARAMS["TruckPlant"], "wind_v0": v, "seed": s}
+                   for v, s in ((220 / 3.6, 7), (30.0, 8), (45.0, 9), (10.0, 10))],
+    "RolloverController": [{"controller": c, "actuation": a}
+                           for c, a in ((2, 1), (1, 1), (2, 2), (1, 2))],
+}
+
+
 def case_instances_and_threads(fmu: Fmu):
     n_steps = 150
-    ref = fresh(fmu, steps=0).step(n_steps, record=True)
+    variants = VARIANTS[fmu.name]
 
-    # Interleaved in one thread: no shared state between instances.
-    xs = [fresh(fmu, steps=0) for _ in range(3)]
+    def run_alone(params):
+        x = fresh_with(fmu, params)
+        rows = x.step(n_steps, record=True)
+        x.free()
+        return rows
+
+    refs = [run_alone(p) for p in variants]
+    assert len({tuple(r[-1][0]) for r in refs}) > 1, "the variants do not differ: weak test"
+    assert run_alone(variants[0]) == refs[0], "the same run twice differs"
+
+    # Interleaved in one thread, each instance with its own set-up.
+    xs = [fresh_with(fmu, p) for p in variants]
     rows = [[] for _ in xs]
     for _ in range(n_steps):
         for i, x in enumerate(xs):
             rows[i] += x.step(1, record=True)
     for i, r in enumerate(rows):
-        assert r == ref, f"interleaved instance {i} differs"
+        assert r == refs[i], f"interleaved instance {i} ({variants[i]}) differs from alone"
+    for x in xs:
+        x.free()
 
-    # Concurrently from several threads (ctypes releases the GIL during the calls).
-    n_threads = 4
+    # Concurrently from several threads (ctypes releases the GIL during the calls), twice
+    # as many threads as cores, each with its own set-up.
+    n_threads = 2 * len(variants)
     results: list = [None] * n_threads
     errors: list = []
     barrier = threading.Barrier(n_threads)
@@ -699,7 +743,7 @@ def case_instances_and_threads(fmu: Fmu):
         try:
             x = Instance(fmu, name=f"thread{j}")
             barrier.wait()
-            x.start()
+            x.start(variants[j % len(variants)])
             results[j] = x.step(n_steps, record=True)
             x.free()
         except BaseException as e:  # noqa: BLE001 - reported below
@@ -712,7 +756,7 @@ def case_instances_and_threads(fmu: Fmu):
         t.join(timeout=300)
     assert not errors, errors
     for j, r in enumerate(results):
-        assert r == ref, f"thread {j} differs from the single-instance run"
+        assert r == refs[j % len(variants)], f"thread {j} differs from the single-instance run"
 
 
 CASES = {name[len("case_"):]: fn for name, fn in list(globals().items())
@@ -738,9 +782,13 @@ if __name__ != "__main__":
     @pytest.mark.parametrize("case", sorted(CASES))
     @pytest.mark.parametrize("fmu_name", ["TruckPlant", "RolloverController"])
     def test_fmi_boundary(fmu_paths, child_env, fmu_name, case):
-        proc = subprocess.run(
-            [sys.executable, os.path.abspath(__file__), case, str(fmu_paths[fmu_name])],
-            env=child_env, capture_output=True, text=True, timeout=600)
+        try:
+            proc = subprocess.run(
+                [sys.executable, os.path.abspath(__file__), case, str(fmu_paths[fmu_name])],
+                env=child_env, capture_output=True, text=True, timeout=CHILD_TIMEOUT_S)
+        except subprocess.TimeoutExpired as e:
+            pytest.fail(f"{fmu_name} {case}: HUNG (no exit within {CHILD_TIMEOUT_S} s)\n"
+                        f"{(e.stderr or b'')[-3000:]!r}", pytrace=False)
         out = (proc.stdout[-3000:] + "\n" + proc.stderr[-6000:]).strip()
         if proc.returncode < 0:
             pytest.fail(f"{fmu_name} {case}: the process CRASHED with signal "

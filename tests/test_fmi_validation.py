@@ -9,6 +9,7 @@ by how their names are spelled.
 from __future__ import annotations
 
 import math
+import re
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -127,13 +128,12 @@ EXPECTED_DIMENSIONS = {
         "k_f": {**NM, "rad": -1}, "S_w": {"m": 2}, "rho_air": {"kg": 1, "m": -3},
     },
 }
-# Real variables that are dimensionless by nature (a unit is optional for them). Every other
-# Real variable must carry a unit.
-DIMENSIONLESS_PREFIXES = ("LTR", "mu", "C_y", "ltr_limit", "mpc_weight", "lqc_", "slack",
-                          "obs_pole", "noise_power", "mpc_slack", "ars_weight",
-                          "Cx_norm",  # longitudinal slip stiffness per unit load
-                          "f_roll")   # rolling-resistance coefficient
-DIMENSIONLESS_SUFFIXES = ("_gain",)
+# Real variables that are dimensionless by nature (a unit is optional for them): LTR, friction
+# and aerodynamic coefficients, cost weights, filter gains, slack weights. Every other Real
+# variable must carry a unit.
+DIMENSIONLESS = re.compile(
+    r"^LTR|^mu$|^C_y$|^Cx_norm$|^f_roll$|^ltr_limit$|weight|^lqc_|_gain$|slack|^obs_pole"
+    r"|^noise_power")
 
 # Defaults from design.md sec. 5 (the truck), sec. 7 (Tables 1-3) and NAMES.md.
 VEHICLE_DEFAULTS = {
@@ -289,7 +289,7 @@ def test_every_physical_real_has_a_defined_unit(fmu_paths, name):
         if typ.tag != "Real":
             continue
         unit = typ.get("unit")
-        dimensionless = n.startswith(DIMENSIONLESS_PREFIXES) or n.endswith(DIMENSIONLESS_SUFFIXES)
+        dimensionless = DIMENSIONLESS.search(n) is not None
         if unit is None:
             if not dimensionless:
                 errors.append(f"{n}: no unit")

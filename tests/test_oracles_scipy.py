@@ -3,7 +3,9 @@
 - Disturbance observer: the Rust pole placement (fmu-controller/src/place.rs, KNV-type) gives
   eig(A - L C) equal to the requested poles, and scipy.signal.place_poles on the same pair gives
   the same eigenvalues (continuous design with Table 1's poles, and the discrete predictor
-  observer of the 0.01 s communication step with poles exp(lambda h)).
+  observer of the 0.01 s communication step with poles exp(lambda h)); for the paper's
+  6-state observer, the default 8-state one with the bank model (extra pair -11 +- 3j) and the
+  optional one with the roll-rate bias state (extra pole -10).
 - LQC: the Rust DARE solver (structured doubling, fmu-controller/src/dare.rs) agrees with
   scipy.linalg.solve_discrete_are to 1e-8 relative, and so does the gain K.
 
@@ -54,23 +56,30 @@ def _match(got, want):
     return worst
 
 
-@pytest.mark.parametrize("form", ["continuous", "discrete"])
-def test_observer_eigenvalues_equal_requested_poles(dob, form):
-    d = dob[form]
+VARIANTS = [
+    (v, f) for v in ("paper", "bank_model", "gyro_bias") for f in ("continuous", "discrete")
+]
+
+
+@pytest.mark.parametrize("variant,form", VARIANTS)
+def test_observer_eigenvalues_equal_requested_poles(dob, variant, form):
+    d = dob[variant]["design"][form]
     A, C, L = (np.array(d[k]) for k in ("A", "C", "L"))
     poles = np.array([complex(re, im) for re, im in d["poles"]])
-    assert A.shape == (6, 6) and C.shape == (4, 6) and L.shape == (6, 4)
-    # the pair is observable
-    obs = np.vstack([C @ np.linalg.matrix_power(A, k) for k in range(6)])
-    assert np.linalg.matrix_rank(obs) == 6
+    n = len(dob[variant]["state"])
+    assert A.shape == (n, n) and C.shape == (4, n) and L.shape == (n, 4) and len(poles) == n
+    # the pair is observable (rank on the scaled pair: A / ||A|| keeps the powers in range)
+    As = A / np.linalg.norm(A, 2)
+    obs = np.vstack([C @ np.linalg.matrix_power(As, k) for k in range(n)])
+    assert np.linalg.matrix_rank(obs) == n
     eig = np.linalg.eigvals(A - L @ C)
     scale = np.abs(poles).max()
     assert _match(eig, poles) <= 1e-6 * scale, (eig, poles)
 
 
-@pytest.mark.parametrize("form", ["continuous", "discrete"])
-def test_scipy_place_poles_gives_the_same_eigenvalues(dob, form):
-    d = dob[form]
+@pytest.mark.parametrize("variant,form", VARIANTS)
+def test_scipy_place_poles_gives_the_same_eigenvalues(dob, variant, form):
+    d = dob[variant]["design"][form]
     A, C, L = (np.array(d[k]) for k in ("A", "C", "L"))
     poles = np.array([complex(re, im) for re, im in d["poles"]])
     res = place_poles(A.T, C.T, poles, method="YT", maxiter=100)

@@ -18,7 +18,7 @@ use crate::drc::{drc_gains, Drc};
 use crate::linear_model::{input, LinearModel, NU, NX};
 use crate::lqc::{Lqc, LqcDesign, Servo, ServoDesign};
 use crate::mpc::{Mpc, MpcInput, MpcSettings, PredictionModel, SolveStatus};
-use crate::observer::{Dob, ObserverDesign};
+use crate::observer::{Dob, ObsOptions, ObserverDesign};
 use crate::qfilter::QFilter;
 use crate::settings::{Actuation, ControllerKind, Settings};
 use nalgebra::{DMatrix, DVector};
@@ -219,7 +219,15 @@ pub fn mpc_settings(s: &Settings) -> MpcSettings {
 impl Designs {
     fn build(s: &Settings, vx: f64) -> Result<(Designs, ObserverDesign), String> {
         let lm = LinearModel::new(&s.vehicle, vx)?;
-        let obs = ObserverDesign::new(&lm, &ObserverDesign::pole_list(&s.poles))?;
+        let opts = ObsOptions {
+            bank_model: s.obs_bank_model,
+            gyro_bias: s.obs_roll_rate_bias,
+        };
+        let obs = ObserverDesign::new(
+            &lm,
+            &ObserverDesign::pole_list(&s.poles, opts, s.obs_pole_bank, s.obs_pole_bias),
+            opts,
+        )?;
         let drc_gains = drc_gains(&lm, s.drc_input())?;
         let lqc = match (s.controller, s.actuation) {
             (ControllerKind::Lqc, Actuation::Afs) => Some(LqcDesign::new(

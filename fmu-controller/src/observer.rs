@@ -26,10 +26,22 @@
 //! per step size). `u_y` is the input in effect when y was measured (the previous command), since
 //! a_y has a direct feedthrough from the steer.
 //!
-//! P_b = theta'' (eq. 6): not an observer state (a third integrator chain would need two more
-//! poles and amplifies the sensor noise twice more inside the observer). It is formed outside
-//! as the filtered second derivative of the bank estimate, P_b_hat = s^2 / (tau s + 1)^2
-//! theta_hat ([`PbFilter`]), and enters only the compensation (qf_pb_gain, eqs. 38/40).
+//! P_b = theta'' (eq. 6), two treatments ([`ObsOptions::bank_model`]):
+//! - constant bank (the paper's 6 states, Table 1 exactly): P_b is not a state; it is formed
+//!   outside as the filtered second derivative of the bank estimate, P_b_hat = s^2 /
+//!   (tau s + 1)^2 theta_hat ([`PbFilter`]), and enters only the compensation (qf_pb_gain);
+//! - P_b state ([`ObsOptions::pb_state`], optional): a third disturbance state with a
+//!   first-order Gauss-Markov model P_b' = -P_b / tau_pb (parameter obs_pb_tau, 0.25 s: the
+//!   correlation time of a bank that changes at 2 Hz), entering the model through its
+//!   roll-inertia term -(I_xx + m_s h^2) P_b. On a bumpy road that term is several times the
+//!   bank's gravity moment. Not kinematically tied to theta'' (a triple integrator
+//!   theta''' = 0 turns the sensors' constant biases into estimate errors of tens of degrees);
+//!   one extra real pole, obs_pole_pb (-11).
+//!
+//! Optional ([`ObsOptions::gyro_bias`], default off): a constant roll-rate sensor bias state
+//! (p_meas = p + b_p; extra real pole obs_pole_bias). A roll-angle bias is not observable next
+//! to F_w and theta with these sensors (rank 7 of 8), so the paper's 0.1 deg mean on the roll
+//! angle remains in the estimates.
 
 use crate::c2d::c2d;
 use crate::linear_model::{LinearModel, NU, NX, NY};
@@ -39,8 +51,32 @@ use serde::{Deserialize, Serialize};
 
 /// Scale of the wind-force state: the observer state holds F_w / S_F [kN].
 pub const FW_SCALE: f64 = 1000.0;
-/// Augmented state dimension.
+/// Augmented state dimension of the paper's observer.
 pub const NZ: usize = NX + 2;
+
+/// Which disturbance states the observer carries beyond [x; F_w; theta].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct ObsOptions {
+        /// P_b as a third (Gauss-Markov) disturbance state.
+    pub pb_state: bool,
+    /// Constant roll-rate sensor bias b_p.
+    pub gyro_bias: bool,
+}
+
+impl ObsOptions {
+    /// Augmented state dimension.
+    pub fn nz(&self) -> usize {
+        NZ + self.pb_state as usize + self.gyro_bias as usize
+    }
+    /// Index of the P_b state.
+    pub fn i_pb(&self) -> Option<usize> {
+        self.pb_state.then_some(NZ)
+    }
+    /// Index of the gyro bias state.
+    pub fn i_bias(&self) -> Option<usize> {
+        self.gyro_bias.then_some(NZ + self.pb_state as usize)
+    }
+}
 
 /// Observability matrix [C; C A; ...; C A^{n-1}].
 pub fn observability_matrix(a: &DMatrix<f64>, c: &DMatrix<f64>) -> DMatrix<f64> {
@@ -58,35 +94,59 @@ pub struct ObserverDesign {
     pub l: DMatrix<f64>,
     /// The requested poles (re, im).
     pub poles: Vec<(f64, f64)>,
+    pub opts: ObsOptions,
 }
 
 impl ObserverDesign {
-    /// The augmented pair of eqs. 26-27 for the model `lm`.
-    pub fn augmented(lm: &LinearModel) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
-        let mut a = DMatrix::zeros(NZ, NZ);
+    /// The augmented pair of eqs. 26-27 for the model `lm` with the states of `opts`: the P_b
+    /// state (P_b' = -P_b / tau_pb, driving the model through B_w,P and D_w,P), the gyro bias (a
+    /// constant b_p on the roll-rate measurement, p_meas = p + b_p).
+    pub fn augmented(
+        lm: &LinearModel,
+        opts: ObsOptions,
+        tau_pb: f64,
+    ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+        let nz = opts.nz();
+        let mut a = DMatrix::zeros(nz, nz);
         a.view_mut((0, 0), (NX, NX)).copy_from(&lm.a);
         a.view_mut((0, NX), (NX, 1))
             .copy_from(&(lm.bw.column(0) * FW_SCALE));
         a.view_mut((0, NX + 1), (NX, 1)).copy_from(&lm.bw.column(1));
-        let mut b = DMatrix::zeros(NZ, NU);
+        let mut b = DMatrix::zeros(nz, NU);
         b.view_mut((0, 0), (NX, NU)).copy_from(&lm.b);
-        let mut c = DMatrix::zeros(NY, NZ);
+        let mut c = DMatrix::zeros(NY, nz);
         c.view_mut((0, 0), (NY, NX)).copy_from(&lm.c_meas);
         c.view_mut((0, NX), (NY, 1))
             .copy_from(&(lm.dw_meas.column(0) * FW_SCALE));
         c.view_mut((0, NX + 1), (NY, 1))
             .copy_from(&lm.dw_meas.column(1));
+        if let Some(i) = opts.i_thd() {
+            a[(NX + 1, i)] = 1.0; // theta' = theta_d
+            a[(i, i + 1)] = 1.0; // theta_d' = theta_dd
+            a.view_mut((0, i + 1), (NX, 1)).copy_from(&lm.bw.column(2));
+            c.view_mut((0, i + 1), (NY, 1))
+                .copy_from(&lm.dw_meas.column(2));
+        }
+        if let Some(i) = opts.i_bias() {
+            c[(0, i)] = 1.0;
+        }
         (a, b, c, lm.d_meas.clone())
     }
 
     /// Design the observer: observability check, then pole placement.
-    pub fn new(lm: &LinearModel, poles: &[(f64, f64)]) -> Result<ObserverDesign, String> {
-        let (a, b, c, d) = Self::augmented(lm);
+    /// `poles` must hold one pole per augmented state (`opts.nz()`).
+    pub fn new(
+        lm: &LinearModel,
+        poles: &[(f64, f64)],
+        opts: ObsOptions,
+    ) -> Result<ObserverDesign, String> {
+        let (a, b, c, d) = Self::augmented(lm, opts);
+        let nz = a.nrows();
         let r = controllability_rank(&a.transpose(), &c.transpose());
-        if r < NZ {
+        if r < nz {
             return Err(format!(
                 "disturbance observer: the augmented pair (A_a, C_a) with measurements \
-                 [p, phi, r, a_y] is not observable (rank {r} < {NZ})"
+                 [p, phi, r, a_y] is not observable (rank {r} < {nz})"
             ));
         }
         let pc: Vec<Complex<f64>> = poles.iter().map(|&(re, im)| Complex::new(re, im)).collect();
@@ -99,15 +159,30 @@ impl ObserverDesign {
             d,
             l: k.transpose(),
             poles: poles.to_vec(),
+            opts,
         })
     }
 
-    /// Table 1 poles from three (re, im) pairs: re +- j im each.
-    pub fn pole_list(pairs: &[(f64, f64); 3]) -> Vec<(f64, f64)> {
-        pairs
+    /// The observer poles for `opts`: Table 1's three (re, im) pairs (re +- j im each), the
+    /// bank-model pair (re +- j im) if used, the real gyro-bias pole if used.
+    pub fn pole_list(
+        pairs: &[(f64, f64); 3],
+        opts: ObsOptions,
+        bank_pair: (f64, f64),
+        bias_pole: f64,
+    ) -> Vec<(f64, f64)> {
+        let mut v: Vec<(f64, f64)> = pairs
             .iter()
             .flat_map(|&(re, im)| [(re, im), (re, -im)])
-            .collect()
+            .collect();
+        if opts.bank_model {
+            v.push(bank_pair);
+            v.push((bank_pair.0, -bank_pair.1));
+        }
+        if opts.gyro_bias {
+            v.push((bias_pole, 0.0));
+        }
+        v
     }
 
     /// Discrete predictor observer for the step h: (A_d, B_d, L_h) with
@@ -118,7 +193,8 @@ impl ObserverDesign {
         // eig((A_d - I)/h - (L/h) C) = (z - 1)/h. For small h the z's cluster near 1 and a direct
         // placement loses digits to that cluster; (A_d - I)/h = A_a (1/h) int_0^h e^{A_a s} ds is
         // close to A_a, as well conditioned as the continuous problem.
-        let (_, gam) = c2d(&self.a, &DMatrix::identity(NZ, NZ), h);
+        let nz = self.a.nrows();
+        let (_, gam) = c2d(&self.a, &DMatrix::identity(nz, nz), h);
         let a_delta = &self.a * gam / h;
         let pd: Vec<Complex<f64>> = self
             .poles
@@ -229,9 +305,10 @@ pub struct Dob {
 
 impl Dob {
     pub fn new(design: ObserverDesign, pb_tau: f64) -> Dob {
+        let nz = design.a.nrows();
         Dob {
             design,
-            z: DVector::zeros(NZ),
+            z: DVector::zeros(nz),
             cache: Vec::new(),
             pb: PbFilter::new(pb_tau),
         }
@@ -239,8 +316,16 @@ impl Dob {
 
     /// Replace the design (gain scheduling) and keep the estimate.
     pub fn redesign(&mut self, design: ObserverDesign) {
+        if design.a.nrows() != self.z.len() {
+            self.z = DVector::zeros(design.a.nrows());
+        }
         self.design = design;
         self.cache.clear();
+    }
+
+    /// Estimated roll-rate sensor bias (0 without the bias state) [rad/s].
+    pub fn gyro_bias(&self) -> f64 {
+        self.design.opts.i_bias().map(|i| self.z[i]).unwrap_or(0.0)
     }
 
     /// The discrete observer for step h (designed on first use, then cached).
@@ -288,9 +373,14 @@ impl Dob {
         self.z.rows(0, NX).into_owned()
     }
 
-    /// Estimated disturbances [F_w (N), theta (rad), P_b (rad/s^2)].
+    /// Estimated disturbances [F_w (N), theta (rad), P_b (rad/s^2)] (P_b: the observer state
+    /// with the bank model, else the filtered second derivative of theta_hat).
     pub fn w_hat(&self) -> DVector<f64> {
-        DVector::from_column_slice(&[self.z[NX] * FW_SCALE, self.z[NX + 1], self.pb.value()])
+        let pb = match self.design.opts.i_thd() {
+            Some(i) => self.z[i + 1],
+            None => self.pb.value(),
+        };
+        DVector::from_column_slice(&[self.z[NX] * FW_SCALE, self.z[NX + 1], pb])
     }
 
     /// The raw augmented estimate.
@@ -305,8 +395,37 @@ mod tests {
     use crate::place::{eigenvalues, max_eig_mismatch, rank};
     use crate::vehicle::Vehicle;
 
+    const PAPER: ObsOptions = ObsOptions {
+        bank_model: false,
+        gyro_bias: false,
+    };
+    const ALL: [ObsOptions; 4] = [
+        PAPER,
+        ObsOptions {
+            bank_model: true,
+            gyro_bias: false,
+        },
+        ObsOptions {
+            bank_model: false,
+            gyro_bias: true,
+        },
+        ObsOptions {
+            bank_model: true,
+            gyro_bias: true,
+        },
+    ];
+
+    fn poles(o: ObsOptions) -> Vec<(f64, f64)> {
+        ObserverDesign::pole_list(
+            &[(-18.0, 6.0), (-15.0, 5.0), (-13.0, 4.0)],
+            o,
+            (-11.0, 3.0),
+            -10.0,
+        )
+    }
+
     fn table1() -> Vec<(f64, f64)> {
-        ObserverDesign::pole_list(&[(-18.0, 6.0), (-15.0, 5.0), (-13.0, 4.0)])
+        poles(PAPER)
     }
 
     fn lm() -> LinearModel {
@@ -315,7 +434,7 @@ mod tests {
 
     #[test]
     fn augmented_pair_is_observable_and_drops_rank_without_ay_and_yaw() {
-        let (a, _, c, _) = ObserverDesign::augmented(&lm());
+        let (a, _, c, _) = ObserverDesign::augmented(&lm(), ObsOptions::default());
         assert_eq!(rank(&observability_matrix(&a, &c), 1e-10), NZ);
         // with the roll sensors only the constant wind and bank cannot be told apart
         let c2 = c.rows(0, 2).into_owned();
@@ -332,14 +451,21 @@ mod tests {
         m.c_meas.row_mut(3).fill(0.0);
         m.d_meas.fill(0.0);
         m.dw_meas.fill(0.0);
-        let err = ObserverDesign::new(&m, &table1()).unwrap_err();
+        let err = ObserverDesign::new(&m, &table1(), PAPER).unwrap_err();
         assert!(err.contains("not observable"), "{err}");
     }
 
     #[test]
     fn observer_eigenvalues_equal_table1_poles() {
-        let d = ObserverDesign::new(&lm(), &table1()).unwrap();
-        let want: Vec<Complex<f64>> = table1().iter().map(|&(r, i)| Complex::new(r, i)).collect();
+        for o in ALL {
+            check_eigenvalues(&poles(o), o);
+        }
+    }
+
+    fn check_eigenvalues(poles: &[(f64, f64)], o: ObsOptions) {
+        let d = ObserverDesign::new(&lm(), poles, o).unwrap();
+        assert_eq!(d.a.nrows(), poles.len());
+        let want: Vec<Complex<f64>> = poles.iter().map(|&(r, i)| Complex::new(r, i)).collect();
         let eig = eigenvalues(&(&d.a - &d.l * &d.c));
         for w in &want {
             let best = eig
@@ -376,9 +502,20 @@ mod tests {
     /// whole chain: augmented model, gain, discretization, state update).
     #[test]
     fn converges_on_the_linear_model() {
+        for o in ALL {
+            converges(o);
+        }
+    }
+
+    fn converges(o: ObsOptions) {
         let m = lm();
-        let d = ObserverDesign::new(&m, &table1()).unwrap();
+        let d = ObserverDesign::new(&m, &poles(o), o).unwrap();
         let mut dob = Dob::new(d, 0.05);
+        let gyro = if o.gyro_bias {
+            0.1f64.to_radians()
+        } else {
+            0.0
+        };
         let h = 0.01;
         let (ad, bd) = c2d(&m.a, &m.bw, h);
         let (_, bu) = c2d(&m.a, &m.b, h);
@@ -387,7 +524,8 @@ mod tests {
         let mut x = DVector::zeros(NX);
         for k in 0..300 {
             // y at t_k is measured with the input of the previous step in effect
-            let y = &m.c_meas * &x + &m.d_meas * &u_old + &m.dw_meas * &w;
+            let mut y = &m.c_meas * &x + &m.d_meas * &u_old + &m.dw_meas * &w;
+            y[0] += gyro;
             let mut u = DVector::zeros(NU);
             u[0] = 0.01 * ((k as f64) * 0.05).sin();
             dob.step(&u, &u_old, &y, h).unwrap();
@@ -403,6 +541,55 @@ mod tests {
         );
         assert!((wh[1] - w[1]).abs() < 1e-5, "theta {} vs {}", wh[1], w[1]);
         assert!((dob.x_hat() - &x).norm() < 1e-6);
+        assert!(
+            (dob.gyro_bias() - gyro).abs() < 1e-8,
+            "bias {}",
+            dob.gyro_bias()
+        );
+    }
+
+    /// With the bank model the observer tracks a bank that accelerates (theta = c t^2 / 2, so
+    /// P_b = c) on the linear model, P_b included (simulated with 0.1 ms substeps).
+    #[test]
+    fn bank_model_tracks_an_accelerating_bank() {
+        let m = lm();
+        let o = ObsOptions {
+            bank_model: true,
+            gyro_bias: false,
+        };
+        let d = ObserverDesign::new(&m, &poles(o), o).unwrap();
+        let mut dob = Dob::new(d, 0.05);
+        let (h, sub) = (0.01, 100);
+        let (ad, bw) = c2d(&m.a, &m.bw, h / sub as f64);
+        let c = 0.05;
+        let w_at = |t: f64| DVector::from_column_slice(&[5000.0, c * t * t / 2.0, c]);
+        let u = DVector::zeros(NU);
+        let mut x = DVector::zeros(NX);
+        let mut t = 0.0;
+        for _ in 0..300 {
+            let y = &m.c_meas * &x + &m.dw_meas * w_at(t);
+            dob.step(&u, &u, &y, h).unwrap();
+            for k in 0..sub {
+                let tm = t + (k as f64 + 0.5) * h / sub as f64;
+                x = &ad * &x + &bw * w_at(tm);
+            }
+            t += h;
+        }
+        let wh = dob.w_hat();
+        let w = w_at(t);
+        assert!((wh[2] - c).abs() < 0.02 * c, "P_b {} vs {c}", wh[2]);
+        assert!(
+            (wh[1] - w[1]).abs() < 1e-3 * w[1],
+            "theta {} vs {}",
+            wh[1],
+            w[1]
+        );
+        assert!(
+            (wh[0] - w[0]).abs() < 0.01 * w[0],
+            "F_w {} vs {}",
+            wh[0],
+            w[0]
+        );
     }
 
     /// P_b filter: for theta = c t^2 / 2 (theta'' = c) the output settles at c.

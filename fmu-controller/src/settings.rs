@@ -63,6 +63,12 @@ pub struct Settings {
     pub ars_lqc_weight_int: f64,
     /// Observer pole pairs (re, im): re +- j im.
     pub poles: [(f64, f64); 3],
+    /// Roll-rate bias state in the observer, and its (real) pole.
+    pub obs_roll_rate_bias: bool,
+    pub obs_pole_bias: f64,
+    /// Bank model in the observer (theta, theta', theta''), and its pole pair (re, im).
+    pub obs_bank_model: bool,
+    pub obs_pole_bank: (f64, f64),
     pub vx_tolerance: f64,
     pub vx_min: f64,
     pub vehicle: Vehicle,
@@ -140,6 +146,10 @@ impl Settings {
                 (g(R::ObsPoleRe2), g(R::ObsPoleIm2)),
                 (g(R::ObsPoleRe3), g(R::ObsPoleIm3)),
             ],
+            obs_roll_rate_bias: bools[Bo::ObsRollRateBias as usize],
+            obs_pole_bias: g(R::ObsPoleBias),
+            obs_bank_model: bools[Bo::ObsBankModel as usize],
+            obs_pole_bank: (g(R::ObsPoleBankRe), g(R::ObsPoleBankIm)),
             vx_tolerance: g(R::VxTolerance),
             vx_min: g(R::VxMin),
             vehicle: Vehicle::from_reals(reals),

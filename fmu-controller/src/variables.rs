@@ -83,6 +83,9 @@ pub enum R {
     ObsPoleIm2,
     ObsPoleRe3,
     ObsPoleIm3,
+    ObsPoleBias,
+    ObsPoleBankRe,
+    ObsPoleBankIm,
     VxTolerance,
     VxMin,
     // internal-model vehicle parameters (same names and defaults as TruckPlant)
@@ -139,9 +142,11 @@ pub const N_INT: usize = I::SolverIterations as usize + 1;
 #[repr(u32)]
 pub enum Bo {
     Drc,
+    ObsRollRateBias,
+    ObsBankModel,
 }
 /// Number of Boolean variables.
-pub const N_BOOL: usize = Bo::Drc as usize + 1;
+pub const N_BOOL: usize = Bo::ObsBankModel as usize + 1;
 
 impl R {
     pub const fn vr(self) -> u32 {
@@ -276,6 +281,9 @@ fn real_specs() -> Vec<RealSpec> {
         param(ObsPoleIm2, "obs_pole_im_2", Some("1/s"), 5.0, 0.0, 1e4, "Observer pole pair 2, imaginary part (Table 1: +-5)"),
         param(ObsPoleRe3, "obs_pole_re_3", Some("1/s"), -13.0, -1e4, -1e-3, "Observer pole pair 3, real part (Table 1: -13)"),
         param(ObsPoleIm3, "obs_pole_im_3", Some("1/s"), 4.0, 0.0, 1e4, "Observer pole pair 3, imaginary part (Table 1: -4, its conjugate +4 completed)"),
+        param(ObsPoleBias, "obs_pole_bias", Some("1/s"), -10.0, -1e4, -1e-3, "Observer pole of the roll-rate sensor bias state (extra, real; used when obs_roll_rate_bias is true)"),
+        param(ObsPoleBankRe, "obs_pole_bank_re", Some("1/s"), -11.0, -1e4, -1e-3, "Observer pole pair of the bank-model states theta', theta'' (extra), real part (used when obs_bank_model is true)"),
+        param(ObsPoleBankIm, "obs_pole_bank_im", Some("1/s"), 3.0, 0.0, 1e4, "Observer pole pair of the bank-model states (extra), imaginary part: re +- j im"),
         param(VxTolerance, "vx_tolerance", Some("m/s"), 0.5, 1e-6, 100.0, "Gain scheduling: the models are rebuilt when |vx - vx_design| exceeds this"),
         param(VxMin, "vx_min", Some("m/s"), 2.0, 0.1, 100.0, "Lowest speed the linear models are built for (vx below it is clamped)"),
         param(Ms, "m_s", Some("kg"), 12487.0, 1.0, 1e6, "Sprung mass (Gaspar et al. 2005)"),
@@ -321,7 +329,7 @@ pub fn int_starts() -> Vec<i32> {
 
 /// Start values of all Booleans.
 pub fn bool_starts() -> Vec<bool> {
-    vec![true]
+    vec![true, false, true]
 }
 
 fn units() -> Vec<Unit> {
@@ -482,6 +490,24 @@ pub fn model_description() -> ModelDescription {
         name: "drc",
         value_reference: Bo::Drc.vr(),
         description: "Disturbance-rejection compensation (eqs. 38/40) on: adds the Q-filtered DC-inverse of the disturbance estimate to the command (not used by the offset-free MPC)",
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        initial: Some(Initial::Exact),
+        var_type: VarType::Boolean { start: Some(true) },
+    });
+    variables.push(Variable {
+        name: "obs_roll_rate_bias",
+        value_reference: Bo::ObsRollRateBias.vr(),
+        description: "Observer also estimates a constant roll-rate sensor bias (7th state, pole obs_pole_bias); default off: the paper's 6-state observer",
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        initial: Some(Initial::Exact),
+        var_type: VarType::Boolean { start: Some(false) },
+    });
+    variables.push(Variable {
+        name: "obs_bank_model",
+        value_reference: Bo::ObsBankModel.vr(),
+        description: "Observer models the bank as a triple integrator (states theta, theta', theta'' = P_b; poles obs_pole_bank_re +- j obs_pole_bank_im), so P_b is estimated and its roll-inertia term is in the model; off: the paper's constant bank (P_b from the filtered second derivative of theta_hat)",
         causality: Causality::Parameter,
         variability: Variability::Fixed,
         initial: Some(Initial::Exact),

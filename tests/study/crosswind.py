@@ -32,6 +32,7 @@ import os
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 from harness import cosim
 from harness.scenarios import CONTROLLER_BY_NAME, KMH, SCENARIOS
@@ -200,34 +201,100 @@ def critical_point(
     )
 
 
-def grid(speeds_kmh: Iterable[float], controllers: Sequence[str]) -> list[tuple[float, str]]:
-    """The study's points, controller-major within each speed (the order of the outputs)."""
-    return [(float(v), c) for v in speeds_kmh for c in controllers]
+def grid(speeds_kmh: Iterable[float], controllers: Sequence[str], criteria: Sequence[str] = ("lift",)) -> list[tuple]:
+    """The study's points (vx_kmh, controller, criterion): criterion-major, then speed, then controller."""
+    return [(float(v), c, k) for k in criteria for v in speeds_kmh for c in controllers]
 
 
 def run_serial(plant_fmu, controller_fmu, points, **kw) -> list[PointResult]:
-    """Every point in this process, in order."""
-    return [critical_point(plant_fmu, controller_fmu, vx, c, **kw) for vx, c in points]
+    """Every point (vx_kmh, controller, criterion) in this process, in order."""
+    return [critical_point(plant_fmu, controller_fmu, vx, c, criterion=k, **kw) for vx, c, k in points]
+
+
+#: The Dask tasks go through one trampoline. Recent dask schedulers unpickle the task graph, and an
+#: existing scheduler (or worker) need not have tests/ on its path, so a task function must not be
+#: pickled as a reference to this module. The trampoline is compiled into a namespace that is no
+#: importable module, which makes cloudpickle ship it by value; on the worker it puts tests/ on
+#: sys.path, imports this module and calls one of its functions (results: plain data).
+_TRAMPOLINE_SRC = """
+def call_in_study(tests_dir, func_name, args, kwargs):
+    import sys
+    if tests_dir not in sys.path:
+        sys.path.insert(0, tests_dir)
+    import study.crosswind
+    return getattr(study.crosswind, func_name)(*args, **kwargs)
+"""
+_trampoline_ns: dict = {"__name__": "crosswind_trampoline"}
+exec(compile(_TRAMPOLINE_SRC, "<crosswind_trampoline>", "exec"), _trampoline_ns)
+_call_in_study = _trampoline_ns["call_in_study"]
+
+
+def _tests_dir() -> str:
+    return str(Path(__file__).resolve().parents[1])
+
+
+def critical_point_dict(*args, **kwargs) -> dict:
+    """asdict(critical_point(...)): what a Dask task returns."""
+    return asdict(critical_point(*args, **kwargs))
+
+
+def point_from_dict(d: dict) -> PointResult:
+    """The PointResult of asdict(PointResult)."""
+    d = dict(d)
+    d["runs"] = [RunRecord(**r) for r in d["runs"]]
+    return PointResult(**d)
 
 
 def run_dask(client, plant_fmu, controller_fmu, points, **kw) -> list[PointResult]:
-    """Every point as one task on the Dask cluster of `client`, results in the order of `points`.
-
-    The workers must be able to import `study` and `harness` (tests/ on their path): the caller
-    adds it with `client.run(site.addsitedir, tests_dir)` (see crosswind_study.py)."""
+    """Every point (vx_kmh, controller, criterion) as one task on the cluster of `client`, results in
+    the order of `points`. FMU paths go as absolute strings (the workers must see the same files);
+    each worker process unzips them once (harness.cosim.unpack's per-process cache)."""
+    plant, ctrl = str(Path(plant_fmu).resolve()), str(Path(controller_fmu).resolve())
     futures = [
         client.submit(
-            critical_point, str(plant_fmu), str(controller_fmu), vx, c, key=f"crosswind-{c}-{vx:g}-{i}", pure=False, **kw
+            _call_in_study,
+            _tests_dir(),
+            "critical_point_dict",
+            (plant, ctrl, vx, c),
+            dict(kw, criterion=k),
+            key=f"crosswind-{k}-{c}-{vx:g}-{i}",
+            pure=False,
         )
-        for i, (vx, c) in enumerate(points)
+        for i, (vx, c, k) in enumerate(points)
     ]
-    return client.gather(futures)
+    return [point_from_dict(d) for d in client.gather(futures)]
 
 
 def extracted_fmus() -> int:
     """How many FMUs this process has unzipped (harness.cosim's cache): a diagnostic for the
-    "each worker extracts the FMUs once" property, run on workers with `client.run`."""
+    "each worker extracts the FMUs once" property, run on workers with `client.run` (which, like
+    the tasks, needs this module importable there: see `extracted_per_worker`)."""
     return len(cosim._EXTRACTED)
+
+
+def extracted_per_worker(client) -> dict[str, int]:
+    """worker address -> number of FMUs that worker process has unzipped."""
+    return client.run(_call_in_study, _tests_dir(), "extracted_fmus", (), {})
+
+
+def release_extracted_fmus() -> int:
+    """Delete this process's unzipped FMUs and forget them; returns how many were released.
+
+    harness.cosim removes its unzip directories at interpreter exit (atexit), which a Dask worker
+    process that its nanny terminates never reaches, so each study would leave its workers' copies
+    in the temp directory. This reaches into harness.cosim's private cache (`_EXTRACTED`,
+    `_TMPDIRS`, `_cleanup`): the harness has no public call for it."""
+    n = len(cosim._EXTRACTED)
+    cosim._cleanup()
+    cosim._TMPDIRS.clear()
+    cosim._EXTRACTED.clear()
+    return n
+
+
+def release_worker_fmus(client) -> dict[str, int]:
+    """`release_extracted_fmus` on every worker of `client`: call it when the cluster is yours and
+    the study is done (a later task would unzip again, nothing breaks)."""
+    return client.run(_call_in_study, _tests_dir(), "release_extracted_fmus", (), {})
 
 
 def quasi_static_curve(vx_ref_kmh: float, vw_ref_kmh: float, vx_kmh: float) -> float | None:

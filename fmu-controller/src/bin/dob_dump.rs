@@ -1,15 +1,18 @@
 //! JSON dump of the disturbance-observer design for the scipy oracle
-//! (tests/test_oracles_scipy.py): the continuous augmented pair (A_a, C_a) of eqs. 26-27 with
-//! its gain and Table 1 poles, and the discrete predictor observer for h = 0.01 s
-//! (A_d, C_a, requested poles exp(lambda h), gain L_h). Default truck at 55 km/h.
+//! (tests/test_oracles_scipy.py), default truck at 55 km/h, for three observer variants: the
+//! paper's 6-state observer (Table 1 poles), the default 8-state one with the bank model
+//! (theta, theta', theta''; extra pair -11 +- 3j) and the 7-state one with the roll-rate bias
+//! state (extra pole -10). For each: the continuous augmented pair (A_a, C_a) of
+//! eqs. 26-27 with its gain and poles, and the discrete predictor observer for h = 0.01 s
+//! (A_d, C_a, requested poles exp(lambda h), gain L_h).
 //! Run: cargo run --release -p fmu-controller --bin dob_dump
 
 use fmu_controller::linear_model::LinearModel;
-use fmu_controller::observer::ObserverDesign;
+use fmu_controller::observer::{ObsOptions, ObserverDesign};
 use fmu_controller::place::place;
 use fmu_controller::vehicle::Vehicle;
 use nalgebra::{Complex, DMatrix};
-use serde_json::json;
+use serde_json::{json, Value};
 
 fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
     (0..m.nrows())
@@ -17,14 +20,13 @@ fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
         .collect()
 }
 
-fn main() -> Result<(), String> {
-    let h = 0.01;
-    let lm = LinearModel::new(&Vehicle::default_truck(), 55.0 / 3.6)?;
-    let poles = ObserverDesign::pole_list(&[(-18.0, 6.0), (-15.0, 5.0), (-13.0, 4.0)]);
-    let d = ObserverDesign::new(&lm, &poles)?;
+fn variant(lm: &LinearModel, opts: ObsOptions, h: f64) -> Result<Value, String> {
+    let pairs = [(-18.0, 6.0), (-15.0, 5.0), (-13.0, 4.0)];
+    let poles = ObserverDesign::pole_list(&pairs, opts, (-11.0, 3.0), -10.0);
+    let d = ObserverDesign::new(lm, &poles, opts)?;
     let dd = d.discretize(h)?;
     let pc: Vec<Complex<f64>> = poles.iter().map(|&(r, i)| Complex::new(r, i)).collect();
-    // continuous gain: eig(A_a - L_c C_a) = Table 1
+    // continuous gain: eig(A_a - L_c C_a) = the poles
     let lc = place(&d.a.transpose(), &d.c.transpose(), &pc)?.transpose();
     let zp: Vec<[f64; 2]> = pc
         .iter()
@@ -33,17 +35,35 @@ fn main() -> Result<(), String> {
             [z.re, z.im]
         })
         .collect();
-    let out = json!({
-        "vx": lm.vx,
-        "h": h,
-        "state": ["beta", "r", "phi", "p", "F_w [kN]", "theta"],
-        "measurements": ["p", "phi", "r", "a_y"],
+    Ok(json!({
         "continuous": {
             "A": rows(&d.a), "C": rows(&d.c), "L": rows(&lc),
             "poles": poles.iter().map(|&(r, i)| [r, i]).collect::<Vec<_>>(),
         },
         "discrete": {
             "A": rows(&dd.ad), "C": rows(&d.c), "L": rows(&dd.l), "poles": zp,
+        },
+    }))
+}
+
+fn main() -> Result<(), String> {
+    let h = 0.01;
+    let lm = LinearModel::new(&Vehicle::default_truck(), 55.0 / 3.6)?;
+    let out = json!({
+        "vx": lm.vx,
+        "h": h,
+        "measurements": ["p", "phi", "r", "a_y"],
+        "paper": {
+            "state": ["beta", "r", "phi", "p", "F_w [kN]", "theta"],
+            "design": variant(&lm, ObsOptions { bank_model: false, gyro_bias: false }, h)?,
+        },
+        "bank_model": {
+            "state": ["beta", "r", "phi", "p", "F_w [kN]", "theta", "theta'", "theta''"],
+            "design": variant(&lm, ObsOptions { bank_model: true, gyro_bias: false }, h)?,
+        },
+        "gyro_bias": {
+            "state": ["beta", "r", "phi", "p", "F_w [kN]", "theta", "b_p"],
+            "design": variant(&lm, ObsOptions { bank_model: false, gyro_bias: true }, h)?,
         },
     });
     println!("{out}");

@@ -181,7 +181,6 @@ api! {
 pub struct Fmu {
     pub md: crate::md::Md,
     pub api: Api,
-    pub dir: PathBuf,
     /// `file://` URI of `dir/resources`.
     pub resource_uri: String,
 }
@@ -210,7 +209,6 @@ impl Fmu {
         Ok(Fmu {
             md,
             api,
-            dir: abs.clone(),
             resource_uri: format!("file://{}/resources", abs.display()),
         })
     }

@@ -940,7 +940,8 @@ impl<'a> Exec<'a> {
         for (k, v) in vrs.iter().enumerate() {
             let got = if kind == Kind::Real { r[k] } else { n[k] as f64 };
             if got != want[v] {
-                return Err(fail("readback", op.function(), format!("vr {v}: set {:?}, read back {got:?}", want[v])));
+                let name = self.f.md.typed(*v, kind).map_or("?", |x| x.name.as_str());
+                return Err(fail("readback", op.function(), format!("'{name}' (vr {v}): set {:?}, read back {got:?}", want[v])));
             }
         }
         Ok(())

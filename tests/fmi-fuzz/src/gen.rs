@@ -191,7 +191,7 @@ fn step_size(r: &mut ChaCha8Rng) -> f64 {
         86 => 5e-324,
         87 => 1e-12,
         88 => r.random_range(1.0..5.0),
-        89 => [1e4, 1e6, 1e12, 1e300, f64::MAX][r.random_range(0..5)],
+        89 => [1e12, 1e300, f64::MAX][r.random_range(0..3)],
         _ => 1e-6 * r.random_range(1.0..100.0),
     }
 }

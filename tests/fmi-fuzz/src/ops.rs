@@ -180,7 +180,7 @@ impl Op {
             Op::DoStep { h, .. } => {
                 let c = if !h.0.is_finite() || h.0 <= 0.0 {
                     "invalid"
-                } else if h.0 > 1e3 {
+                } else if h.0 > 1e9 {
                     "huge"
                 } else if h.0 > 1.0 {
                     "large"
@@ -189,6 +189,15 @@ impl Op {
                 };
                 format!("fmi2DoStep:{c}")
             }
+            Op::SetReal { vals, .. } => {
+                if vals.iter().any(|v| !v.0.is_finite()) {
+                    "fmi2SetReal:nonfinite".into()
+                } else if vals.iter().any(|v| v.0.abs() > 1e100) {
+                    "fmi2SetReal:huge".into()
+                } else {
+                    "fmi2SetReal".into()
+                }
+            }
             Op::Deserialize { m, .. } => match m {
                 Mutation::FlipFixCrc { .. } | Mutation::SetFixCrc { .. } => "fmi2DeSerializeFMUstate:fixcrc".into(),
                 _ => "fmi2DeSerializeFMUstate".into(),
@@ -196,6 +205,30 @@ impl Op {
             o => o.function().into(),
         }
     }
+}
+
+/// Classes that ordinary sequences need (instantiate, initialize, step, set): never excluded.
+const BOILERPLATE: &[&str] = &[
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Reset",
+    "fmi2DoStep:normal",
+    "fmi2SetReal",
+];
+
+/// What to exclude from further generation after `min` (a minimized failing sequence)
+/// failed: the classes of its ops that are not boilerplate (each op of a minimized sequence
+/// is needed for the failure), or, if all are, the class of its last op.
+pub fn exclusion_classes(min: &[Op]) -> Vec<String> {
+    let mut v: Vec<String> = min.iter().map(Op::class).filter(|c| !BOILERPLATE.contains(&c.as_str())).collect();
+    v.dedup();
+    if v.is_empty() {
+        v.extend(min.last().map(Op::class));
+    }
+    v
 }
 
 /// A sequence as text: `#` comment lines, then one op per line.

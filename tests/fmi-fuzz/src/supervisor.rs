@@ -219,9 +219,7 @@ pub fn parent(args: &Args, dir: &Path) -> Result<i32, String> {
                 Outcome::Fail { f, .. } => {
                     still_failing += 1;
                     say(format!("REGRESSION STILL FAILS: {}: {} in {}: {}", file.display(), f.kind, f.func, f.msg));
-                    if let Some(last) = ops.last() {
-                        exclude.push(last.class());
-                    }
+                    exclude.extend(crate::ops::exclusion_classes(&ops));
                     failures.push((file.display().to_string(), f));
                 }
             }
@@ -280,9 +278,8 @@ pub fn parent(args: &Args, dir: &Path) -> Result<i32, String> {
                 for o in &min {
                     say(format!("    {}", serde_json::to_string(o).unwrap_or_default()));
                 }
-                if let Some(l) = last {
-                    exclude.push(l.class());
-                }
+                exclude.extend(crate::ops::exclusion_classes(&min));
+                say(format!("excluded from further generation: {exclude:?}"));
                 failures.push((path.display().to_string(), mf));
                 start = e + 1;
             }
