@@ -16,6 +16,7 @@ import csv
 import json
 import sys
 import time
+from dataclasses import asdict
 from pathlib import Path
 
 TESTS = Path(__file__).resolve().parent
@@ -131,8 +132,6 @@ def write(results, info, args) -> dict[str, Path]:
         w.writeheader()
         for r in results:
             w.writerow(r.row())
-    from dataclasses import asdict
-
     doc = {
         "description": "critical crosswind speed (step wind at 2 s) vs vehicle speed; see tests/study/crosswind.py",
         "config": {
@@ -161,7 +160,13 @@ def plot(results, path: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    colors = {"OFF": "tab:gray", "LQC": "tab:blue", "LQC_noDRC": "tab:cyan", "MPC": "tab:red", "MPC_paper": "tab:orange"}
+    colors = {
+        "OFF": "tab:gray",
+        "LQC": "tab:blue",
+        "LQC_noDRC": "tab:cyan",
+        "MPC": "tab:red",
+        "MPC_paper": "tab:orange",
+    }
     styles = {"lift": ("-", "o"), "ltr": ("--", "s")}
     fig, ax = plt.subplots(figsize=(10, 5.5))
     groups: dict[tuple, list] = {}
@@ -176,13 +181,15 @@ def plot(results, path: Path) -> Path:
         for r in rs:
             if r.v_crit_kmh is None:
                 ax.annotate(f"> {r.hi_kmh:g}", (r.vx_kmh, r.hi_kmh), color=colors.get(c), ha="center", va="bottom")
-    off = sorted((r for r in results if r.controller == "OFF" and r.criterion == "lift" and r.v_crit_kmh), key=lambda r: r.vx_kmh)
+    off = [r for r in results if r.controller == "OFF" and r.criterion == "lift" and r.v_crit_kmh]
+    off.sort(key=lambda r: r.vx_kmh)
     if len(off) >= 2:
         import numpy as np
 
         v = np.linspace(off[0].vx_kmh, off[-1].vx_kmh, 50)
-        q = [cw.quasi_static_curve(off[0].vx_kmh, off[0].v_crit_kmh, x) for x in v]
-        ax.plot(v, q, ":", color="k", lw=1, label="OFF, force-only reference:\nsame $v_x^2+v_w^2$ as at the first speed")
+        q = [cw.quasi_static_curve(off[0].vx_kmh, off[0].v_crit_kmh, x) or np.nan for x in v]
+        label = "OFF, force-only reference:\nsame $v_x^2+v_w^2$ as at the first speed"
+        ax.plot(v, q, ":", color="k", lw=1, label=label)
     ax.set_xlabel("vehicle speed $v_{x0}$ [km/h]")
     ax.set_ylabel("critical crosswind speed $v_w$ [km/h]")
     ax.set_title("Critical crosswind: lowest step wind (at 2 s) that lifts a wheel / reaches |LTR| = 1")

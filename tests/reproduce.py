@@ -55,6 +55,7 @@ S3_COLUMNS = [
     ("Tb_rl_Nm", "peak_brake_rl_Nm", "{:.0f}", 8),
     ("Tb_rr_Nm", "peak_brake_rr_Nm", "{:.0f}", 8),
     ("maxYerr_after_lc_m", "max_y_err_after_lc_m", "{:.2f}", 18),
+    ("finalYerr_m", "final_y_err_m", "{:.2f}", 11),
     ("lane_kept", "lane_kept", "{}", 9),
     ("final_Y_m", "final_Y_m", "{:.2f}", 9),
 ]

@@ -11,7 +11,7 @@ Tolerances, stated once and not tuned:
   theta| within 0.5 deg, over the window from 2 s after the disturbance onset to the end. These are
   what a wind-force/bank estimate for a rollover controller must achieve to be useful (the paper's
   "within the accuracy of the wind measurement"), with the sensor noise of paper sec. 3.5 on.
-- S3 "misses the lane": max |Y - Y_ref| after the lane change (t >= 5.5 s) beyond half a 3.5 m lane.
+- S3 "misses the lane": |Y - Y_ref| beyond half a 3.5 m lane at some time in the last 2 s of the run.
 """
 
 from __future__ import annotations
@@ -152,7 +152,7 @@ def test_dob_bank_estimate_converges(get, scenario, ctrl):
 
 def test_s3_uncontrolled_truck_misses_the_lane(get):
     _, m = get("S3", "OFF")
-    msg = _fig(m, "max_y_err_after_lc_m", "final_Y_m", "rms_y_err", "peak_abs_ltr")
+    msg = _fig(m, "final_y_err_m", "max_y_err_after_lc_m", "final_Y_m", "rms_y_err", "peak_abs_ltr")
     print("S3 OFF:", msg)
     assert not m["lane_kept"], msg
 

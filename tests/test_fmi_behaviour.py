@@ -22,7 +22,7 @@ import subprocess
 import sys
 import tempfile
 import threading
-from ctypes import POINTER, byref, c_double, c_int, c_size_t, c_uint, c_void_p
+from ctypes import byref, c_double, c_int, c_size_t, c_uint, c_void_p
 
 # -------------------------------------------------------------------------------------------
 # Child side: the harness and the cases. Imported by the child only (and by pytest, which

@@ -65,6 +65,12 @@ def test_fuzz_random_call_sequences(model, fuzz_bin, fmu_paths):
     ok, _warning, discard, error, fatal, pending = s["statuses"]
     assert ok > 0 and error > 0 and discard > 0
     assert fatal == 0 and pending == 0
+    # the sequences reach deep states: each of these calls both succeeded and was refused
+    hist = s["histogram"]
+    for fn in ["fmi2DoStep", "fmi2GetReal", "fmi2SetReal", "fmi2ExitInitializationMode", "fmi2GetFMUstate",
+               "fmi2SetFMUstate", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate", "fmi2Reset"]:
+        assert hist[fn][0] > 0 and hist[fn][3] > 0, f"{fn}: statuses {hist[fn]} (OK and Error both expected)"
+    assert hist["fmi2DoStep"][0] >= CALLS // 50, f"only {hist['fmi2DoStep'][0]} successful steps"
     problems = "\n".join(f"  {f['kind']} in {f['func']} ({f['file']}): {f['msg'][:500]}" for f in s["failures"])
     assert proc.returncode == 0 and not s["failures"], (
         f"{model}: {len(s['failures'])} failure(s) "

@@ -141,7 +141,12 @@ def test_compute_s3_extras():
     assert metrics.all_finite(m)
     assert m["peak_brake_rl_Nm"] == pytest.approx(900.0)
     assert m["max_y_err_after_lc_m"] == pytest.approx(3.0)
+    assert m["final_y_err_m"] == pytest.approx(3.0)
     assert m["lane_kept"] is False
+    run["Y"] = run["Y_ref"] - 3.0 * ((t > 4.0) & (t < 12.0))  # late, then in the lane
+    m = metrics.compute(run, SCENARIOS["S3"], "TEST")
+    assert m["max_y_err_after_lc_m"] == pytest.approx(3.0)
+    assert m["final_y_err_m"] == 0.0 and m["lane_kept"] is True
 
 
 def test_min_jerk_reference():
@@ -233,3 +238,14 @@ def test_unpack_once_per_process(plant_fmu):
     a = cosim.unpack(plant_fmu)
     b = cosim.unpack(plant_fmu)
     assert a[0] == b[0] and a[1] is b[1]
+
+
+def test_release_unpacked_removes_and_forgets(plant_fmu):
+    import os
+
+    d, _ = cosim.unpack(plant_fmu)
+    assert os.path.isdir(d)
+    assert cosim.release_unpacked() >= 1
+    assert not os.path.exists(d)
+    d2, md = cosim.unpack(plant_fmu)  # unzips again
+    assert os.path.isdir(d2) and md.coSimulation.modelIdentifier == "TruckPlant"

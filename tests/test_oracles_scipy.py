@@ -4,8 +4,8 @@
   eig(A - L C) equal to the requested poles, and scipy.signal.place_poles on the same pair gives
   the same eigenvalues (continuous design with Table 1's poles, and the discrete predictor
   observer of the 0.01 s communication step with poles exp(lambda h)); for the paper's
-  6-state observer, the default 8-state one with the bank model (extra pair -11 +- 3j) and the
-  optional one with the roll-rate bias state (extra pole -10).
+  6-state observer (the default) and the optional one with the roll-rate bias state (extra
+  pole -10).
 - LQC: the Rust DARE solver (structured doubling, fmu-controller/src/dare.rs) agrees with
   scipy.linalg.solve_discrete_are to 1e-8 relative, and so does the gain K.
 
@@ -57,7 +57,7 @@ def _match(got, want):
 
 
 VARIANTS = [
-    (v, f) for v in ("paper", "bank_model", "gyro_bias") for f in ("continuous", "discrete")
+    (v, f) for v in ("paper", "gyro_bias") for f in ("continuous", "discrete")
 ]
 
 

@@ -12,6 +12,7 @@ differ by up to 3e-13 s, and the difference is bounded, not zero.
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -29,9 +30,17 @@ T_END = 15.0
 
 
 @pytest.fixture(scope="module")
-def package(tmp_path_factory, plant_fmu, controller_fmu):
+def snapshot(tmp_path_factory, plant_fmu, controller_fmu):
+    """A copy of both FMUs, so the package and the scripted runs use the same files even if the
+    packaged ones are rebuilt meanwhile (other sessions may run `cargo run -p packaging`)."""
+    d = tmp_path_factory.mktemp("fmus")
+    return shutil.copy2(plant_fmu, d / "TruckPlant.fmu"), shutil.copy2(controller_fmu, d / "RolloverController.fmu")
+
+
+@pytest.fixture(scope="module")
+def package(tmp_path_factory, snapshot):
     out = tmp_path_factory.mktemp("ssp") / "ClosedLoop.ssp"
-    return ssp.write_ssp(out, plant_fmu, controller_fmu)
+    return ssp.write_ssp(out, *snapshot)
 
 
 def _harness(plant_fmu, controller_fmu, dt, first_step_as_fmpy):
@@ -43,6 +52,18 @@ def _harness(plant_fmu, controller_fmu, dt, first_step_as_fmpy):
         t_end=T_END,
         dt=dt,
         hook=ssp.fmpy_first_step_hook if first_step_as_fmpy else None,
+    )
+
+
+def _require_stable_loop(h):
+    """The 0.01-s comparisons bound how far communication points 3e-13 s apart drive two runs apart.
+    That bound is only meaningful for a closed loop that keeps its wheels down: past a lift (or an
+    unstable controller) any difference grows, and only the bit-for-bit test below is informative."""
+    peak = float(np.max(np.abs(h["LTR"])))
+    lifted = float(np.sum(h["wheel_lift"])) * (h["time"][1] - h["time"][0])
+    assert peak < 1.0 and lifted == 0.0, (
+        f"the scripted S1/MPC loop itself is not stable (peak |LTR| {peak:.3f}, wheel lifted {lifted:.2f} s):"
+        " see test_closed_loop; the SSP package is checked bit for bit by test_bit_for_bit_with_exact_step"
     )
 
 
@@ -105,11 +126,11 @@ def test_bindings_are_the_s1_parameters(package):
     assert want["plant.wind_v0"] == pytest.approx(220.0 / 3.6, rel=1e-15) and want["controller.controller"] == 2
 
 
-def test_false_boolean_binding_is_refused(plant_fmu, controller_fmu):
+def test_false_boolean_binding_is_refused(snapshot):
     _, ctrl = ssp.s1_parameters()
     ctrl["drc"] = False
     with pytest.raises(ValueError, match="Boolean"):
-        ssp.build_ssd(plant_fmu, controller_fmu, controller_params=ctrl)
+        ssp.build_ssd(*snapshot, controller_params=ctrl)
 
 
 def test_fmpy_applies_only_the_parameter_set_argument(package):
@@ -123,7 +144,8 @@ def test_fmpy_applies_only_the_parameter_set_argument(package):
     assert np.all(bound["plant.wind_force"][late] > 1e4)
 
 
-def test_make_ssp_cli(tmp_path, plant_fmu, controller_fmu, repo_root):
+def test_make_ssp_cli(tmp_path, snapshot, repo_root):
+    plant_fmu, controller_fmu = snapshot
     out = tmp_path / "x" / "ClosedLoop.ssp"
     cmd = [sys.executable, str(repo_root / "tests" / "make_ssp.py"), "--out", str(out)]
     cmd += ["--plant", str(plant_fmu), "--controller", str(controller_fmu)]
@@ -138,9 +160,10 @@ def test_make_ssp_cli(tmp_path, plant_fmu, controller_fmu, repo_root):
 # --------------------------------------------------------------------------------------------------
 
 
-def test_bit_for_bit_with_exact_step(tmp_path, plant_fmu, controller_fmu):
+def test_bit_for_bit_with_exact_step(tmp_path, snapshot):
     """Step 2^-7 s: the accumulated and the multiplied times are the same doubles, and the
     harness's first step sees fmpy's zeros; then every recorded signal is identical over 15 s."""
+    plant_fmu, controller_fmu = snapshot
     dt = 2.0**-7
     pkg = ssp.write_ssp(tmp_path / "exact.ssp", plant_fmu, controller_fmu, dt=dt, t_end=T_END)
     r = ssp.simulate(pkg)
@@ -158,23 +181,25 @@ def ssp_run(package):
     return ssp.simulate(package)
 
 
-def test_contract_step_same_first_step(ssp_run, plant_fmu, controller_fmu):
+def test_contract_step_same_first_step(ssp_run, snapshot):
     """Step 0.01 s: only the communication points differ (<= 3e-13 s, by accumulation). Bound:
     |dLTR| <= 1e-9 (measured about 2e-11; a time shift of 3e-13 s times LTR rates of order 10 1/s
     gives 3e-12 per step, which the loop may amplify a few times)."""
-    h = _harness(plant_fmu, controller_fmu, 0.01, first_step_as_fmpy=True)
+    h = _harness(*snapshot, 0.01, first_step_as_fmpy=True)
+    _require_stable_loop(h)
     a, b = _aligned(h, ssp_run, "LTR")
     assert np.max(np.abs(a - b)) <= 1e-9
     la, lb = _aligned(h, ssp_run, "wheel_lift")
     assert np.array_equal(la, lb)
 
 
-def test_contract_step_plain_harness(ssp_run, plant_fmu, controller_fmu):
+def test_contract_step_plain_harness(ssp_run, snapshot):
     """The plain harness (first step with the initialized outputs) against fmpy (zeros): the
     difference is a start-up transient (the controller's first step sees vx = 0 and measurements 0)
     that decays: each later window's max |dLTR| is below the earlier one's, and S1's figures
     (peak |LTR|, wheel lift) agree."""
-    h = _harness(plant_fmu, controller_fmu, 0.01, first_step_as_fmpy=False)
+    h = _harness(*snapshot, 0.01, first_step_as_fmpy=False)
+    _require_stable_loop(h)
     a, b = _aligned(h, ssp_run, "LTR")
     t = h["time"][1:]
     d = np.abs(a - b)

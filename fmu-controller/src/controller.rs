@@ -220,12 +220,11 @@ impl Designs {
     fn build(s: &Settings, vx: f64) -> Result<(Designs, ObserverDesign), String> {
         let lm = LinearModel::new(&s.vehicle, vx)?;
         let opts = ObsOptions {
-            bank_model: s.obs_bank_model,
             gyro_bias: s.obs_roll_rate_bias,
         };
         let obs = ObserverDesign::new(
             &lm,
-            &ObserverDesign::pole_list(&s.poles, opts, s.obs_pole_bank, s.obs_pole_bias),
+            &ObserverDesign::pole_list(&s.poles, opts, s.obs_pole_bias),
             opts,
         )?;
         let drc_gains = drc_gains(&lm, s.drc_input())?;
@@ -510,6 +509,8 @@ impl Controller {
                 if let Some(lqc) = self.lqc.as_mut() {
                     let u = lqc.feedback(x_hat);
                     let total = u + offset[0];
+                    // anti-windup on the magnitude limit (freezing it on the rate limit as well was
+                    // tried: it delays the integral action and raised the S1 overshoot 0.66 -> 0.75)
                     let saturated = total.abs() > umax[0];
                     let mut u4 = self.u_act.clone();
                     u4[input::DELTA_F] = clamp(total, umax[0]) + m.delta_f_driver;

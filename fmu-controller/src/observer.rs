@@ -26,17 +26,11 @@
 //! per step size). `u_y` is the input in effect when y was measured (the previous command), since
 //! a_y has a direct feedthrough from the steer.
 //!
-//! P_b = theta'' (eq. 6), two treatments ([`ObsOptions::bank_model`]):
-//! - constant bank (the paper's 6 states, Table 1 exactly): P_b is not a state; it is formed
-//!   outside as the filtered second derivative of the bank estimate, P_b_hat = s^2 /
-//!   (tau s + 1)^2 theta_hat ([`PbFilter`]), and enters only the compensation (qf_pb_gain);
-//! - P_b state ([`ObsOptions::pb_state`], optional): a third disturbance state with a
-//!   first-order Gauss-Markov model P_b' = -P_b / tau_pb (parameter obs_pb_tau, 0.25 s: the
-//!   correlation time of a bank that changes at 2 Hz), entering the model through its
-//!   roll-inertia term -(I_xx + m_s h^2) P_b. On a bumpy road that term is several times the
-//!   bank's gravity moment. Not kinematically tied to theta'' (a triple integrator
-//!   theta''' = 0 turns the sensors' constant biases into estimate errors of tens of degrees);
-//!   one extra real pole, obs_pole_pb (-11).
+//! P_b = theta'' (eq. 6): not an observer state. It is formed outside as the filtered second
+//! derivative of the bank estimate, P_b_hat = s^2 / (tau s + 1)^2 theta_hat ([`PbFilter`]), and
+//! enters only the compensation (qf_pb_gain, eqs. 38/40). (Tried and dropped: theta as a triple
+//! integrator theta''' = 0, which turns the sensors' constant biases into bank errors of tens of
+//! degrees, and P_b as a Gauss-Markov state, which separated it from theta worse than no model.)
 //!
 //! Optional ([`ObsOptions::gyro_bias`], default off): a constant roll-rate sensor bias state
 //! (p_meas = p + b_p; extra real pole obs_pole_bias). A roll-angle bias is not observable next
@@ -57,8 +51,6 @@ pub const NZ: usize = NX + 2;
 /// Which disturbance states the observer carries beyond [x; F_w; theta].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct ObsOptions {
-        /// P_b as a third (Gauss-Markov) disturbance state.
-    pub pb_state: bool,
     /// Constant roll-rate sensor bias b_p.
     pub gyro_bias: bool,
 }
@@ -66,15 +58,11 @@ pub struct ObsOptions {
 impl ObsOptions {
     /// Augmented state dimension.
     pub fn nz(&self) -> usize {
-        NZ + self.pb_state as usize + self.gyro_bias as usize
-    }
-    /// Index of the P_b state.
-    pub fn i_pb(&self) -> Option<usize> {
-        self.pb_state.then_some(NZ)
+        NZ + self.gyro_bias as usize
     }
     /// Index of the gyro bias state.
     pub fn i_bias(&self) -> Option<usize> {
-        self.gyro_bias.then_some(NZ + self.pb_state as usize)
+        self.gyro_bias.then_some(NZ)
     }
 }
 
@@ -98,13 +86,11 @@ pub struct ObserverDesign {
 }
 
 impl ObserverDesign {
-    /// The augmented pair of eqs. 26-27 for the model `lm` with the states of `opts`: the P_b
-    /// state (P_b' = -P_b / tau_pb, driving the model through B_w,P and D_w,P), the gyro bias (a
-    /// constant b_p on the roll-rate measurement, p_meas = p + b_p).
+    /// The augmented pair of eqs. 26-27 for the model `lm` with the states of `opts` (the gyro
+    /// bias: a constant b_p on the roll-rate measurement, p_meas = p + b_p).
     pub fn augmented(
         lm: &LinearModel,
         opts: ObsOptions,
-        tau_pb: f64,
     ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
         let nz = opts.nz();
         let mut a = DMatrix::zeros(nz, nz);
@@ -120,13 +106,6 @@ impl ObserverDesign {
             .copy_from(&(lm.dw_meas.column(0) * FW_SCALE));
         c.view_mut((0, NX + 1), (NY, 1))
             .copy_from(&lm.dw_meas.column(1));
-        if let Some(i) = opts.i_thd() {
-            a[(NX + 1, i)] = 1.0; // theta' = theta_d
-            a[(i, i + 1)] = 1.0; // theta_d' = theta_dd
-            a.view_mut((0, i + 1), (NX, 1)).copy_from(&lm.bw.column(2));
-            c.view_mut((0, i + 1), (NY, 1))
-                .copy_from(&lm.dw_meas.column(2));
-        }
         if let Some(i) = opts.i_bias() {
             c[(0, i)] = 1.0;
         }
@@ -163,22 +142,13 @@ impl ObserverDesign {
         })
     }
 
-    /// The observer poles for `opts`: Table 1's three (re, im) pairs (re +- j im each), the
-    /// bank-model pair (re +- j im) if used, the real gyro-bias pole if used.
-    pub fn pole_list(
-        pairs: &[(f64, f64); 3],
-        opts: ObsOptions,
-        bank_pair: (f64, f64),
-        bias_pole: f64,
-    ) -> Vec<(f64, f64)> {
+    /// The observer poles for `opts`: Table 1's three (re, im) pairs (re +- j im each) and the
+    /// real gyro-bias pole if used.
+    pub fn pole_list(pairs: &[(f64, f64); 3], opts: ObsOptions, bias_pole: f64) -> Vec<(f64, f64)> {
         let mut v: Vec<(f64, f64)> = pairs
             .iter()
             .flat_map(|&(re, im)| [(re, im), (re, -im)])
             .collect();
-        if opts.bank_model {
-            v.push(bank_pair);
-            v.push((bank_pair.0, -bank_pair.1));
-        }
         if opts.gyro_bias {
             v.push((bias_pole, 0.0));
         }
@@ -373,13 +343,10 @@ impl Dob {
         self.z.rows(0, NX).into_owned()
     }
 
-    /// Estimated disturbances [F_w (N), theta (rad), P_b (rad/s^2)] (P_b: the observer state
-    /// with the bank model, else the filtered second derivative of theta_hat).
+    /// Estimated disturbances [F_w (N), theta (rad), P_b (rad/s^2)] (P_b: the filtered second
+    /// derivative of theta_hat).
     pub fn w_hat(&self) -> DVector<f64> {
-        let pb = match self.design.opts.i_thd() {
-            Some(i) => self.z[i + 1],
-            None => self.pb.value(),
-        };
+        let pb = self.pb.value();
         DVector::from_column_slice(&[self.z[NX] * FW_SCALE, self.z[NX + 1], pb])
     }
 
@@ -395,33 +362,11 @@ mod tests {
     use crate::place::{eigenvalues, max_eig_mismatch, rank};
     use crate::vehicle::Vehicle;
 
-    const PAPER: ObsOptions = ObsOptions {
-        bank_model: false,
-        gyro_bias: false,
-    };
-    const ALL: [ObsOptions; 4] = [
-        PAPER,
-        ObsOptions {
-            bank_model: true,
-            gyro_bias: false,
-        },
-        ObsOptions {
-            bank_model: false,
-            gyro_bias: true,
-        },
-        ObsOptions {
-            bank_model: true,
-            gyro_bias: true,
-        },
-    ];
+    const PAPER: ObsOptions = ObsOptions { gyro_bias: false };
+    const ALL: [ObsOptions; 2] = [PAPER, ObsOptions { gyro_bias: true }];
 
     fn poles(o: ObsOptions) -> Vec<(f64, f64)> {
-        ObserverDesign::pole_list(
-            &[(-18.0, 6.0), (-15.0, 5.0), (-13.0, 4.0)],
-            o,
-            (-11.0, 3.0),
-            -10.0,
-        )
+        ObserverDesign::pole_list(&[(-18.0, 6.0), (-15.0, 5.0), (-13.0, 4.0)], o, -10.0)
     }
 
     fn table1() -> Vec<(f64, f64)> {
@@ -545,50 +490,6 @@ mod tests {
             (dob.gyro_bias() - gyro).abs() < 1e-8,
             "bias {}",
             dob.gyro_bias()
-        );
-    }
-
-    /// With the bank model the observer tracks a bank that accelerates (theta = c t^2 / 2, so
-    /// P_b = c) on the linear model, P_b included (simulated with 0.1 ms substeps).
-    #[test]
-    fn bank_model_tracks_an_accelerating_bank() {
-        let m = lm();
-        let o = ObsOptions {
-            bank_model: true,
-            gyro_bias: false,
-        };
-        let d = ObserverDesign::new(&m, &poles(o), o).unwrap();
-        let mut dob = Dob::new(d, 0.05);
-        let (h, sub) = (0.01, 100);
-        let (ad, bw) = c2d(&m.a, &m.bw, h / sub as f64);
-        let c = 0.05;
-        let w_at = |t: f64| DVector::from_column_slice(&[5000.0, c * t * t / 2.0, c]);
-        let u = DVector::zeros(NU);
-        let mut x = DVector::zeros(NX);
-        let mut t = 0.0;
-        for _ in 0..300 {
-            let y = &m.c_meas * &x + &m.dw_meas * w_at(t);
-            dob.step(&u, &u, &y, h).unwrap();
-            for k in 0..sub {
-                let tm = t + (k as f64 + 0.5) * h / sub as f64;
-                x = &ad * &x + &bw * w_at(tm);
-            }
-            t += h;
-        }
-        let wh = dob.w_hat();
-        let w = w_at(t);
-        assert!((wh[2] - c).abs() < 0.02 * c, "P_b {} vs {c}", wh[2]);
-        assert!(
-            (wh[1] - w[1]).abs() < 1e-3 * w[1],
-            "theta {} vs {}",
-            wh[1],
-            w[1]
-        );
-        assert!(
-            (wh[0] - w[0]).abs() < 0.01 * w[0],
-            "F_w {} vs {}",
-            wh[0],
-            w[0]
         );
     }
 

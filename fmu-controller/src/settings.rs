@@ -66,9 +66,6 @@ pub struct Settings {
     /// Roll-rate bias state in the observer, and its (real) pole.
     pub obs_roll_rate_bias: bool,
     pub obs_pole_bias: f64,
-    /// Bank model in the observer (theta, theta', theta''), and its pole pair (re, im).
-    pub obs_bank_model: bool,
-    pub obs_pole_bank: (f64, f64),
     pub vx_tolerance: f64,
     pub vx_min: f64,
     pub vehicle: Vehicle,
@@ -148,8 +145,6 @@ impl Settings {
             ],
             obs_roll_rate_bias: bools[Bo::ObsRollRateBias as usize],
             obs_pole_bias: g(R::ObsPoleBias),
-            obs_bank_model: bools[Bo::ObsBankModel as usize],
-            obs_pole_bank: (g(R::ObsPoleBankRe), g(R::ObsPoleBankIm)),
             vx_tolerance: g(R::VxTolerance),
             vx_min: g(R::VxMin),
             vehicle: Vehicle::from_reals(reals),

@@ -84,8 +84,6 @@ pub enum R {
     ObsPoleRe3,
     ObsPoleIm3,
     ObsPoleBias,
-    ObsPoleBankRe,
-    ObsPoleBankIm,
     VxTolerance,
     VxMin,
     // internal-model vehicle parameters (same names and defaults as TruckPlant)
@@ -143,10 +141,9 @@ pub const N_INT: usize = I::SolverIterations as usize + 1;
 pub enum Bo {
     Drc,
     ObsRollRateBias,
-    ObsBankModel,
 }
 /// Number of Boolean variables.
-pub const N_BOOL: usize = Bo::ObsBankModel as usize + 1;
+pub const N_BOOL: usize = Bo::ObsRollRateBias as usize + 1;
 
 impl R {
     pub const fn vr(self) -> u32 {
@@ -282,8 +279,6 @@ fn real_specs() -> Vec<RealSpec> {
         param(ObsPoleRe3, "obs_pole_re_3", Some("1/s"), -13.0, -1e4, -1e-3, "Observer pole pair 3, real part (Table 1: -13)"),
         param(ObsPoleIm3, "obs_pole_im_3", Some("1/s"), 4.0, 0.0, 1e4, "Observer pole pair 3, imaginary part (Table 1: -4, its conjugate +4 completed)"),
         param(ObsPoleBias, "obs_pole_bias", Some("1/s"), -10.0, -1e4, -1e-3, "Observer pole of the roll-rate sensor bias state (extra, real; used when obs_roll_rate_bias is true)"),
-        param(ObsPoleBankRe, "obs_pole_bank_re", Some("1/s"), -11.0, -1e4, -1e-3, "Observer pole pair of the bank-model states theta', theta'' (extra), real part (used when obs_bank_model is true)"),
-        param(ObsPoleBankIm, "obs_pole_bank_im", Some("1/s"), 3.0, 0.0, 1e4, "Observer pole pair of the bank-model states (extra), imaginary part: re +- j im"),
         param(VxTolerance, "vx_tolerance", Some("m/s"), 0.5, 1e-6, 100.0, "Gain scheduling: the models are rebuilt when |vx - vx_design| exceeds this"),
         param(VxMin, "vx_min", Some("m/s"), 2.0, 0.1, 100.0, "Lowest speed the linear models are built for (vx below it is clamped)"),
         param(Ms, "m_s", Some("kg"), 12487.0, 1.0, 1e6, "Sprung mass (Gaspar et al. 2005)"),
@@ -329,7 +324,7 @@ pub fn int_starts() -> Vec<i32> {
 
 /// Start values of all Booleans.
 pub fn bool_starts() -> Vec<bool> {
-    vec![true, false, true]
+    vec![true, false]
 }
 
 fn units() -> Vec<Unit> {
@@ -503,15 +498,6 @@ pub fn model_description() -> ModelDescription {
         variability: Variability::Fixed,
         initial: Some(Initial::Exact),
         var_type: VarType::Boolean { start: Some(false) },
-    });
-    variables.push(Variable {
-        name: "obs_bank_model",
-        value_reference: Bo::ObsBankModel.vr(),
-        description: "Observer models the bank as a triple integrator (states theta, theta', theta'' = P_b; poles obs_pole_bank_re +- j obs_pole_bank_im), so P_b is estimated and its roll-inertia term is in the model; off: the paper's constant bank (P_b from the filtered second derivative of theta_hat)",
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        initial: Some(Initial::Exact),
-        var_type: VarType::Boolean { start: Some(true) },
     });
     ModelDescription {
         model_name: "RolloverController",

@@ -102,6 +102,18 @@ def _cleanup() -> None:
         shutil.rmtree(d, ignore_errors=True)
 
 
+def release_unpacked() -> int:
+    """Delete this process's unzipped FMUs and forget them; returns how many were released.
+
+    The directories are also removed at interpreter exit; this is for long-lived worker processes
+    (a Dask worker that its nanny terminates never reaches atexit). A later `unpack` unzips again."""
+    n = len(_EXTRACTED)
+    _cleanup()
+    _TMPDIRS.clear()
+    _EXTRACTED.clear()
+    return n
+
+
 def unpack(fmu_path) -> tuple:
     """(unzip directory, fmpy ModelDescription) of an .fmu, extracted once per process.
 

@@ -22,6 +22,9 @@ Definitions (t_on: the scenario's disturbance onset; all windows are closed on t
   converged window; obs_settle = 2 s, > 25 observer time constants of Table 1's slowest pole -13 1/s);
   bank_est_err_deg: mean |theta_hat - theta| in deg over the same window.
   The denominator is floored at 1 N so a wind-free window gives a finite figure.
+- S3 extras: peak rear steer and brake torques (commands), max |Y - Y_ref| after the lane change
+  (t >= 5.5 s), final_y_err_m = max |Y - Y_ref| over the last 2 s, lane_kept = final_y_err_m <= 1.75 m
+  (half a 3.5 m lane): where the truck ends up, not how fast it caught up.
 Every value is finite (floats, ints, bools and the two name strings).
 """
 
@@ -35,6 +38,7 @@ import numpy as np
 LTR_BAND = 0.05
 SETTLE_HOLD_S = 1.0
 LANE_HALF_WIDTH_M = 1.75  # half of a 3.5 m lane
+LANE_FINAL_WINDOW_S = 2.0  # "in the lane": |Y - Y_ref| <= half a lane over the last 2 s of the run
 
 #: the keys design.md sec. 9 requires in metrics.json
 REQUIRED_KEYS = (
@@ -176,14 +180,17 @@ def compute(
         tb_r = np.asarray(run.get("cmd_brake_torque_rr", np.zeros_like(t)), float)
         lc_end = scenario.lane_change_end if scenario.lane_change_end is not None else t[-1]
         after = t >= lc_end - 1e-12
-        final_err = float(np.max(np.abs(yerr[after]))) if after.any() else float(abs(yerr[-1]))
+        after_err = float(np.max(np.abs(yerr[after]))) if after.any() else float(abs(yerr[-1]))
+        last = t >= t[-1] - LANE_FINAL_WINDOW_S - 1e-12
+        final_err = float(np.max(np.abs(yerr[last])))
         m.update(
             {
                 "peak_rear_steer_deg": math.degrees(float(np.max(np.abs(steer_cmd)))),
                 "peak_brake_rl_Nm": float(np.max(np.abs(tb_l))),
                 "peak_brake_rr_Nm": float(np.max(np.abs(tb_r))),
                 "min_brake_Nm": float(min(np.min(tb_l), np.min(tb_r))),
-                "max_y_err_after_lc_m": final_err,
+                "max_y_err_after_lc_m": after_err,
+                "final_y_err_m": final_err,
                 "lane_kept": bool(final_err <= LANE_HALF_WIDTH_M),
                 "peak_abs_y_err_m": float(np.max(np.abs(yerr))),
             }

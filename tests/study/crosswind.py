@@ -278,17 +278,9 @@ def extracted_per_worker(client) -> dict[str, int]:
 
 
 def release_extracted_fmus() -> int:
-    """Delete this process's unzipped FMUs and forget them; returns how many were released.
-
-    harness.cosim removes its unzip directories at interpreter exit (atexit), which a Dask worker
-    process that its nanny terminates never reaches, so each study would leave its workers' copies
-    in the temp directory. This reaches into harness.cosim's private cache (`_EXTRACTED`,
-    `_TMPDIRS`, `_cleanup`): the harness has no public call for it."""
-    n = len(cosim._EXTRACTED)
-    cosim._cleanup()
-    cosim._TMPDIRS.clear()
-    cosim._EXTRACTED.clear()
-    return n
+    """Delete this process's unzipped FMUs and forget them (harness.cosim.release_unpacked): a Dask
+    worker that its nanny terminates never reaches the harness's atexit clean-up."""
+    return cosim.release_unpacked()
 
 
 def release_worker_fmus(client) -> dict[str, int]:

@@ -36,8 +36,10 @@ What fmpy 0.3.32 supports (read from fmpy/ssp/ssd.py and fmpy/ssp/simulation.py)
 
 Where fmpy is silent the package keeps to SSP 1.0: the bindings are one system-level ParameterBinding
 with an inline ssv:ParameterSet whose names are the hierarchical names `plant.<var>` /
-`controller.<var>` (SSP 1.0 sec. on ParameterBindings), and every bound variable is also a connector
-of kind "parameter" of its component. DefaultExperiment gives 0..15 s; the communication step
+`controller.<var>` (the SSD schema's ParameterBinding documentation: names of the elements'
+variables, element name and a dot prepended). The bound variables are not declared as connectors:
+SSP requires connectors only for what connections use, and fmpy would record a "parameter"
+connector as a constant 0.0 column in its results, which misleads. DefaultExperiment gives 0..15 s; the communication step
 (0.01 s, NAMES.md "Coupling") is in an Annotation of DefaultExperiment (SSP 1.0 has no standard
 place for a master step), which `read_experiment` reads back.
 """
@@ -132,26 +134,26 @@ def _variables(fmu_path) -> dict[str, object]:
     return {v.name: v for v in md.modelVariables}
 
 
-def _connector(parent, name: str, kind: str, typ: str, unit: str | None = None) -> None:
+def _connector(parent, name: str, kind: str, typ: str) -> None:
     c = ET.SubElement(parent, _q("ssd", "Connector"), {"name": name, "kind": kind})
     tag = {"Enumeration": "Integer"}.get(typ, typ)
     ET.SubElement(c, _q("ssc", tag))
 
 
-def _component(elements, name: str, source: str, variables, inputs, outputs, params) -> None:
+def _component(elements, name: str, source: str, variables, inputs, outputs) -> None:
     comp = ET.SubElement(
         elements,
         _q("ssd", "Component"),
         {"name": name, "type": "application/x-fmu-sharedlibrary", "source": source, "implementation": "CoSimulation"},
     )
     conns = ET.SubElement(comp, _q("ssd", "Connectors"))
-    for kind, names, want in (("input", inputs, "input"), ("output", outputs, "output"), ("parameter", params, "parameter")):
+    for kind, names in (("input", inputs), ("output", outputs)):
         for n in names:
             v = variables.get(n)
             if v is None:
                 raise ValueError(f"{source}: no variable {n!r}")
-            if v.causality != want:
-                raise ValueError(f"{source}: {n!r} has causality {v.causality}, expected {want}")
+            if v.causality != kind:
+                raise ValueError(f"{source}: {n!r} has causality {v.causality}, expected {kind}")
             _connector(conns, n, kind, v.type)
 
 
@@ -201,10 +203,8 @@ def build_ssd(
     elements = ET.SubElement(system, _q("ssd", "Elements"))
     plant_out = list(PLANT_TO_CTRL) + [n for n in PLANT_LOGGED if n not in PLANT_TO_CTRL]
     ctrl_out = list(CTRL_TO_PLANT) + [n for n in CONTROLLER_LOGGED if n not in CTRL_TO_PLANT]
-    _component(elements, PLANT, PLANT_SOURCE, pv, list(CTRL_TO_PLANT.values()), plant_out, list(plant_params))
-    _component(
-        elements, CONTROLLER, CONTROLLER_SOURCE, cv, list(PLANT_TO_CTRL.values()), ctrl_out, list(controller_params)
-    )
+    _component(elements, PLANT, PLANT_SOURCE, pv, list(CTRL_TO_PLANT.values()), plant_out)
+    _component(elements, CONTROLLER, CONTROLLER_SOURCE, cv, list(PLANT_TO_CTRL.values()), ctrl_out)
 
     # --- connections ---------------------------------------------------------------------------
     connections = ET.SubElement(system, _q("ssd", "Connections"))

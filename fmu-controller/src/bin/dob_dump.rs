@@ -1,8 +1,7 @@
 //! JSON dump of the disturbance-observer design for the scipy oracle
-//! (tests/test_oracles_scipy.py), default truck at 55 km/h, for three observer variants: the
-//! paper's 6-state observer (Table 1 poles), the default 8-state one with the bank model
-//! (theta, theta', theta''; extra pair -11 +- 3j) and the 7-state one with the roll-rate bias
-//! state (extra pole -10). For each: the continuous augmented pair (A_a, C_a) of
+//! (tests/test_oracles_scipy.py), default truck at 55 km/h, for both observer variants: the
+//! paper's 6-state observer (Table 1 poles, the default) and the 7-state one with the roll-rate
+//! bias state (extra pole -10). For each: the continuous augmented pair (A_a, C_a) of
 //! eqs. 26-27 with its gain and poles, and the discrete predictor observer for h = 0.01 s
 //! (A_d, C_a, requested poles exp(lambda h), gain L_h).
 //! Run: cargo run --release -p fmu-controller --bin dob_dump
@@ -22,7 +21,7 @@ fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
 
 fn variant(lm: &LinearModel, opts: ObsOptions, h: f64) -> Result<Value, String> {
     let pairs = [(-18.0, 6.0), (-15.0, 5.0), (-13.0, 4.0)];
-    let poles = ObserverDesign::pole_list(&pairs, opts, (-11.0, 3.0), -10.0);
+    let poles = ObserverDesign::pole_list(&pairs, opts, -10.0);
     let d = ObserverDesign::new(lm, &poles, opts)?;
     let dd = d.discretize(h)?;
     let pc: Vec<Complex<f64>> = poles.iter().map(|&(r, i)| Complex::new(r, i)).collect();
@@ -55,15 +54,11 @@ fn main() -> Result<(), String> {
         "measurements": ["p", "phi", "r", "a_y"],
         "paper": {
             "state": ["beta", "r", "phi", "p", "F_w [kN]", "theta"],
-            "design": variant(&lm, ObsOptions { bank_model: false, gyro_bias: false }, h)?,
-        },
-        "bank_model": {
-            "state": ["beta", "r", "phi", "p", "F_w [kN]", "theta", "theta'", "theta''"],
-            "design": variant(&lm, ObsOptions { bank_model: true, gyro_bias: false }, h)?,
+            "design": variant(&lm, ObsOptions { gyro_bias: false }, h)?,
         },
         "gyro_bias": {
             "state": ["beta", "r", "phi", "p", "F_w [kN]", "theta", "b_p"],
-            "design": variant(&lm, ObsOptions { bank_model: false, gyro_bias: true }, h)?,
+            "design": variant(&lm, ObsOptions { gyro_bias: true }, h)?,
         },
     });
     println!("{out}");

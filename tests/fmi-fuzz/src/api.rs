@@ -29,7 +29,9 @@ pub const ERROR: Status = 3;
 pub const FATAL: Status = 4;
 pub const PENDING: Status = 5;
 
-pub type Logger = Option<unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, ...)>;
+pub type Logger = Option<
+    unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, ...),
+>;
 
 #[repr(C)]
 pub struct CCallbacks {
@@ -106,10 +108,29 @@ unsafe extern "C" fn logger(
 
 /// The logger as the standard's (variadic) callback type.
 pub fn variadic_logger() -> Logger {
-    type Plain = unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, *const c_char);
+    type Plain = unsafe extern "C" fn(
+        *mut c_void,
+        *const c_char,
+        Status,
+        *const c_char,
+        *const c_char,
+        *const c_char,
+    );
     let f: Plain = logger;
     // SAFETY: x86_64 System V calling convention, see the module documentation.
-    Some(unsafe { std::mem::transmute::<Plain, unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, ...)>(f) })
+    Some(unsafe {
+        std::mem::transmute::<
+            Plain,
+            unsafe extern "C" fn(
+                *mut c_void,
+                *const c_char,
+                Status,
+                *const c_char,
+                *const c_char,
+                ...
+            ),
+        >(f)
+    })
 }
 
 macro_rules! api {
@@ -193,7 +214,8 @@ pub fn unpack(path: &Path, dest: &Path) -> Result<PathBuf, String> {
     let f = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut z = zip::ZipArchive::new(f).map_err(|e| format!("{}: {e}", path.display()))?;
     std::fs::create_dir_all(dest).map_err(|e| e.to_string())?;
-    z.extract(dest).map_err(|e| format!("unzip {}: {e}", path.display()))?;
+    z.extract(dest)
+        .map_err(|e| format!("unzip {}: {e}", path.display()))?;
     Ok(dest.to_path_buf())
 }
 
@@ -203,7 +225,9 @@ impl Fmu {
         let xml = std::fs::read_to_string(dir.join("modelDescription.xml"))
             .map_err(|e| format!("{}/modelDescription.xml: {e}", dir.display()))?;
         let md = crate::md::Md::parse(&xml)?;
-        let so = dir.join("binaries/linux64").join(format!("{}.so", md.model_identifier));
+        let so = dir
+            .join("binaries/linux64")
+            .join(format!("{}.so", md.model_identifier));
         let api = Api::load(&so)?;
         let abs = std::fs::canonicalize(dir).map_err(|e| e.to_string())?;
         Ok(Fmu {

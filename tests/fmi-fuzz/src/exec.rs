@@ -43,8 +43,16 @@ pub struct Shadow {
     pub start: f64,
 }
 
-const FRESH: Shadow = Shadow { st: St::Instantiated, time: 0.0, start: 0.0 };
-const UNKNOWN: Shadow = Shadow { st: St::Unknown, time: f64::NAN, start: f64::NAN };
+const FRESH: Shadow = Shadow {
+    st: St::Instantiated,
+    time: 0.0,
+    start: 0.0,
+};
+const UNKNOWN: Shadow = Shadow {
+    st: St::Unknown,
+    time: f64::NAN,
+    start: f64::NAN,
+};
 
 struct Inst {
     c: Comp,
@@ -145,7 +153,11 @@ pub struct Exec<'a> {
 }
 
 fn fail(kind: &str, func: &str, msg: String) -> Failure {
-    Failure { kind: kind.into(), func: func.into(), msg }
+    Failure {
+        kind: kind.into(),
+        func: func.into(),
+        msg,
+    }
 }
 
 fn known(st: St) -> bool {
@@ -163,10 +175,18 @@ fn status_state(st: St) -> bool {
 
 /// `ptr` or NULL.
 fn p<T>(v: &[T], null: bool) -> *const T {
-    if null { std::ptr::null() } else { v.as_ptr() }
+    if null {
+        std::ptr::null()
+    } else {
+        v.as_ptr()
+    }
 }
 fn pm<T>(v: &mut [T], null: bool) -> *mut T {
-    if null { std::ptr::null_mut() } else { v.as_mut_ptr() }
+    if null {
+        std::ptr::null_mut()
+    } else {
+        v.as_mut_ptr()
+    }
 }
 
 impl<'a> Exec<'a> {
@@ -210,11 +230,19 @@ impl<'a> Exec<'a> {
         self.stats.calls += 1;
         self.last_status = s;
         if !(OK..=PENDING).contains(&s) {
-            return Err(fail("bad-status", func, format!("returned {s}, not an fmi2Status value")));
+            return Err(fail(
+                "bad-status",
+                func,
+                format!("returned {s}, not an fmi2Status value"),
+            ));
         }
         self.stats.hist.entry(func.into()).or_default()[s as usize] += 1;
         if s == FATAL {
-            return Err(fail("fatal", func, "returned fmi2Fatal (an internal panic of the FMI layer)".into()));
+            return Err(fail(
+                "fatal",
+                func,
+                "returned fmi2Fatal (an internal panic of the FMI layer)".into(),
+            ));
         }
         Ok(s)
     }
@@ -224,12 +252,18 @@ impl<'a> Exec<'a> {
             Exp::Ok if s != OK && s != WARNING => Err(fail(
                 "refused-valid-call",
                 func,
-                format!("returned {} for a valid call ({why})", STATUS_NAMES[s as usize]),
+                format!(
+                    "returned {} for a valid call ({why})",
+                    STATUS_NAMES[s as usize]
+                ),
             )),
             Exp::Error if s != ERROR => Err(fail(
                 "accepted-invalid-call",
                 func,
-                format!("returned {} for an invalid call ({why}); expected fmi2Error", STATUS_NAMES[s as usize]),
+                format!(
+                    "returned {} for an invalid call ({why}); expected fmi2Error",
+                    STATUS_NAMES[s as usize]
+                ),
             )),
             _ => Ok(()),
         }
@@ -255,8 +289,16 @@ impl<'a> Exec<'a> {
         if !ok {
             return None;
         }
-        let time = status_state(sh.st).then(|| self.time_of(i)).flatten().map(f64::to_bits);
-        Some(Snap { reals: reals.iter().map(|x| x.to_bits()).collect(), ints, bools, time })
+        let time = status_state(sh.st)
+            .then(|| self.time_of(i))
+            .flatten()
+            .map(f64::to_bits);
+        Some(Snap {
+            reals: reals.iter().map(|x| x.to_bits()).collect(),
+            ints,
+            bools,
+            time,
+        })
     }
 
     fn time_of(&mut self, i: usize) -> Option<f64> {
@@ -268,7 +310,13 @@ impl<'a> Exec<'a> {
     }
 
     /// Oracle 3 after an fmi2Error: nothing changed.
-    fn unchanged(&mut self, i: usize, before: Option<Snap>, func: &str, why: &str) -> Result<(), Failure> {
+    fn unchanged(
+        &mut self,
+        i: usize,
+        before: Option<Snap>,
+        func: &str,
+        why: &str,
+    ) -> Result<(), Failure> {
         let Some(b) = before else { return Ok(()) };
         let Some(a) = self.snap(i) else {
             return Err(fail("changed-on-error", func, format!("after fmi2Error ({why}) the instance no longer answers fmi2GetReal/Integer/Boolean")));
@@ -277,17 +325,33 @@ impl<'a> Exec<'a> {
             let mut what = Vec::new();
             for (k, (x, y)) in b.reals.iter().zip(&a.reals).enumerate() {
                 if x != y {
-                    what.push(format!("Real vr {} {} -> {}", self.real_vrs[k], f64::from_bits(*x), f64::from_bits(*y)));
+                    what.push(format!(
+                        "Real vr {} {} -> {}",
+                        self.real_vrs[k],
+                        f64::from_bits(*x),
+                        f64::from_bits(*y)
+                    ));
                 }
             }
             if a.ints != b.ints || a.bools != b.bools {
                 what.push("an Integer or Boolean".into());
             }
             if a.time != b.time {
-                what.push(format!("time {:?} -> {:?}", b.time.map(f64::from_bits), a.time.map(f64::from_bits)));
+                what.push(format!(
+                    "time {:?} -> {:?}",
+                    b.time.map(f64::from_bits),
+                    a.time.map(f64::from_bits)
+                ));
             }
             what.truncate(5);
-            return Err(fail("changed-on-error", func, format!("fmi2Error ({why}) but the instance changed: {}", what.join("; "))));
+            return Err(fail(
+                "changed-on-error",
+                func,
+                format!(
+                    "fmi2Error ({why}) but the instance changed: {}",
+                    what.join("; ")
+                ),
+            ));
         }
         Ok(())
     }
@@ -305,7 +369,11 @@ impl<'a> Exec<'a> {
     }
 
     fn new_sink(&self) -> Box<Sink> {
-        Box::new(Sink { categories: self.f.md.categories.clone(), print: self.print_log, ..Default::default() })
+        Box::new(Sink {
+            categories: self.f.md.categories.clone(),
+            print: self.print_log,
+            ..Default::default()
+        })
     }
 
     fn free_slot(&mut self, i: usize) {
@@ -321,8 +389,21 @@ impl<'a> Exec<'a> {
     pub fn run(&mut self, op: &Op) -> Result<(), Failure> {
         let r = self.run_inner(op);
         if self.trace {
-            let st: Vec<String> = self.inst.iter().map(|x| x.as_ref().map_or("-".into(), |x| format!("{:?}@{}", x.sh.st, x.sh.time))).collect();
-            eprintln!("{} -> {} {:?} [{}]", serde_json::to_string(op).unwrap_or_default(), self.last_status, r.as_ref().err().map(|f| &f.kind), st.join(" "));
+            let st: Vec<String> = self
+                .inst
+                .iter()
+                .map(|x| {
+                    x.as_ref()
+                        .map_or("-".into(), |x| format!("{:?}@{}", x.sh.st, x.sh.time))
+                })
+                .collect();
+            eprintln!(
+                "{} -> {} {:?} [{}]",
+                serde_json::to_string(op).unwrap_or_default(),
+                self.last_status,
+                r.as_ref().err().map(|f| &f.kind),
+                st.join(" ")
+            );
         }
         r.and_then(|()| self.check_sinks())
     }
@@ -333,15 +414,36 @@ impl<'a> Exec<'a> {
         match op {
             Op::Info => {
                 // SAFETY: no arguments; static strings.
-                let (tp, v) = unsafe { (CStr::from_ptr((a.types_platform)()), CStr::from_ptr((a.version)())) };
+                let (tp, v) = unsafe {
+                    (
+                        CStr::from_ptr((a.types_platform)()),
+                        CStr::from_ptr((a.version)()),
+                    )
+                };
                 self.stats.calls += 2;
                 if tp.to_bytes() != b"default" || v.to_bytes() != b"2.0" {
-                    return Err(fail("info", func, format!("types platform {tp:?}, version {v:?}")));
+                    return Err(fail(
+                        "info",
+                        func,
+                        format!("types platform {tp:?}, version {v:?}"),
+                    ));
                 }
             }
-            Op::Instantiate { i, name, guid, fmu_type, resource, cb, logging_on } => {
+            Op::Instantiate {
+                i,
+                name,
+                guid,
+                fmu_type,
+                resource,
+                cb,
+                logging_on,
+            } => {
                 let i = *i;
-                let valid = name.is_some() && *guid == Guid::Good && *fmu_type == 1 && *resource && *cb != Callbacks::NullStruct;
+                let valid = name.is_some()
+                    && *guid == Guid::Good
+                    && *fmu_type == 1
+                    && *resource
+                    && *cb != Callbacks::NullStruct;
                 if valid {
                     // an invalid instantiation must return NULL: it keeps the slot's instance
                     self.free_slot(i);
@@ -360,14 +462,22 @@ impl<'a> Exec<'a> {
                         Some(b.into_iter().collect())
                     }
                 };
-                let cs = |s: &Option<String>| s.as_ref().map(|s| CString::new(s.replace('\0', "")).unwrap_or_default());
+                let cs = |s: &Option<String>| {
+                    s.as_ref()
+                        .map(|s| CString::new(s.replace('\0', "")).unwrap_or_default())
+                };
                 let (cname, cguid) = (cs(name), cs(&gs));
-                let cres = resource.then(|| CString::new(self.f.resource_uri.clone()).unwrap_or_default());
+                let cres =
+                    resource.then(|| CString::new(self.f.resource_uri.clone()).unwrap_or_default());
                 let sink = self.new_sink();
                 let cbs = match cb {
                     Callbacks::NullStruct => None,
                     k => Some(Box::new(crate::api::CCallbacks {
-                        logger: if *k == Callbacks::Logger { variadic_logger() } else { None },
+                        logger: if *k == Callbacks::Logger {
+                            variadic_logger()
+                        } else {
+                            None
+                        },
                         allocate: None,
                         free: None,
                         step_finished: None,
@@ -375,10 +485,22 @@ impl<'a> Exec<'a> {
                     })),
                 };
                 let ptr = |c: &Option<CString>| c.as_ref().map_or(std::ptr::null(), |c| c.as_ptr());
-                let cbp = cbs.as_ref().map_or(std::ptr::null(), |b| &**b as *const crate::api::CCallbacks);
+                let cbp = cbs
+                    .as_ref()
+                    .map_or(std::ptr::null(), |b| &**b as *const crate::api::CCallbacks);
                 // SAFETY: NUL-terminated strings or NULL; cbp NULL or a live struct whose env
                 // outlives the instance (kept in the slot).
-                let c = unsafe { (a.instantiate)(ptr(&cname), *fmu_type, ptr(&cguid), ptr(&cres), cbp, 0, *logging_on as c_int) };
+                let c = unsafe {
+                    (a.instantiate)(
+                        ptr(&cname),
+                        *fmu_type,
+                        ptr(&cguid),
+                        ptr(&cres),
+                        cbp,
+                        0,
+                        *logging_on as c_int,
+                    )
+                };
                 self.stats.calls += 1;
                 if let Ok(mut v) = sink.violation.lock() {
                     if let Some(m) = v.take() {
@@ -386,7 +508,13 @@ impl<'a> Exec<'a> {
                     }
                 }
                 let tag = if c.is_null() { "NULL" } else { "instance" };
-                *self.stats.hist.entry(format!("{func} -> {tag}")).or_default().get_mut(0).unwrap_or(&mut 0) += 1;
+                *self
+                    .stats
+                    .hist
+                    .entry(format!("{func} -> {tag}"))
+                    .or_default()
+                    .get_mut(0)
+                    .unwrap_or(&mut 0) += 1;
                 if c.is_null() == valid {
                     let m = format!(
                         "returned {tag} for name {name:?}, guid {guid:?}, fmuType {fmu_type}, resource {resource}, callbacks {cb:?}"
@@ -395,11 +523,24 @@ impl<'a> Exec<'a> {
                         // SAFETY: just created.
                         unsafe { (a.free_instance)(c) };
                     }
-                    return Err(fail(if valid { "refused-valid-call" } else { "accepted-invalid-call" }, func, m));
+                    return Err(fail(
+                        if valid {
+                            "refused-valid-call"
+                        } else {
+                            "accepted-invalid-call"
+                        },
+                        func,
+                        m,
+                    ));
                 }
                 if !c.is_null() {
                     self.stats.instances += 1;
-                    self.inst[i] = Some(Inst { c, sink, _cb: cbs, sh: FRESH });
+                    self.inst[i] = Some(Inst {
+                        c,
+                        sink,
+                        _cb: cbs,
+                        sh: FRESH,
+                    });
                 }
             }
             Op::Free { i } => {
@@ -411,24 +552,33 @@ impl<'a> Exec<'a> {
                     self.rec(func, OK)?;
                 }
             }
-            Op::DebugLogging { i, on, cats, null_array } => {
+            Op::DebugLogging {
+                i,
+                on,
+                cats,
+                null_array,
+            } => {
                 let names: Vec<CString> = cats
                     .iter()
                     .map(|c| match c {
-                        Some(k) if !self.f.md.categories.is_empty() => {
-                            CString::new(self.f.md.categories[k % self.f.md.categories.len()].clone()).unwrap_or_default()
-                        }
+                        Some(k) if !self.f.md.categories.is_empty() => CString::new(
+                            self.f.md.categories[k % self.f.md.categories.len()].clone(),
+                        )
+                        .unwrap_or_default(),
                         _ => c"noSuchCategory".to_owned(),
                     })
                     .collect();
                 let ptrs: Vec<*const c_char> = names.iter().map(|c| c.as_ptr()).collect();
-                let all_known = cats.iter().all(|c| c.is_some()) && !self.f.md.categories.is_empty();
+                let all_known =
+                    cats.iter().all(|c| c.is_some()) && !self.f.md.categories.is_empty();
                 let valid_args = all_known && (!null_array || cats.is_empty());
                 let (i, c) = (*i, self.comp(*i));
                 let sh = self.shadow(i);
                 let before = self.snap(i);
                 // SAFETY: ptrs has cats.len() entries.
-                let s = unsafe { (a.set_debug_logging)(c, *on as c_int, ptrs.len(), p(&ptrs, *null_array)) };
+                let s = unsafe {
+                    (a.set_debug_logging)(c, *on as c_int, ptrs.len(), p(&ptrs, *null_array))
+                };
                 let s = self.rec(func, s)?;
                 let exp = match sh {
                     None => Exp::Error,
@@ -441,7 +591,14 @@ impl<'a> Exec<'a> {
                     self.unchanged(i, before, func, "categories")?;
                 }
             }
-            Op::Setup { i, tol_def, tol, start, stop_def, stop } => {
+            Op::Setup {
+                i,
+                tol_def,
+                tol,
+                start,
+                stop_def,
+                stop,
+            } => {
                 let (i, c) = (*i, self.comp(*i));
                 let sh = self.shadow(i);
                 let args_ok = start.0.is_finite()
@@ -449,7 +606,16 @@ impl<'a> Exec<'a> {
                     && (!stop_def || (stop.0.is_finite() && stop.0 >= start.0));
                 let before = self.snap(i);
                 // SAFETY: plain values.
-                let s = unsafe { (a.setup_experiment)(c, *tol_def as c_int, tol.0, start.0, *stop_def as c_int, stop.0) };
+                let s = unsafe {
+                    (a.setup_experiment)(
+                        c,
+                        *tol_def as c_int,
+                        tol.0,
+                        start.0,
+                        *stop_def as c_int,
+                        stop.0,
+                    )
+                };
                 let s = self.rec(func, s)?;
                 let exp = match sh {
                     None => Exp::Error,
@@ -457,9 +623,21 @@ impl<'a> Exec<'a> {
                     Some(sh) if sh.st == St::Instantiated && args_ok => Exp::Ok,
                     _ => Exp::Error,
                 };
-                self.check(func, s, exp, &format!("state {:?}, start {:?}", sh.map(|x| x.st), start.0))?;
+                self.check(
+                    func,
+                    s,
+                    exp,
+                    &format!("state {:?}, start {:?}", sh.map(|x| x.st), start.0),
+                )?;
                 if s == OK {
-                    self.set_shadow(i, Shadow { st: St::Instantiated, time: start.0, start: start.0 });
+                    self.set_shadow(
+                        i,
+                        Shadow {
+                            st: St::Instantiated,
+                            time: start.0,
+                            start: start.0,
+                        },
+                    );
                 } else if s == ERROR {
                     self.unchanged(i, before, func, "setup")?;
                 }
@@ -495,10 +673,22 @@ impl<'a> Exec<'a> {
                 let (i, c) = (*i, self.comp(*i));
                 let sh = self.shadow(i);
                 let is_exit = matches!(op, Op::ExitInit { .. });
-                let valid = sh.is_some_and(|x| if is_exit { x.st == St::Init } else { known(x.st) });
+                let valid = sh.is_some_and(|x| {
+                    if is_exit {
+                        x.st == St::Init
+                    } else {
+                        known(x.st)
+                    }
+                });
                 let before = if valid { None } else { self.snap(i) };
                 // SAFETY: c is NULL or live.
-                let s = self.rec(func, unsafe { if is_exit { (a.exit_init)(c) } else { (a.reset)(c) } })?;
+                let s = self.rec(func, unsafe {
+                    if is_exit {
+                        (a.exit_init)(c)
+                    } else {
+                        (a.reset)(c)
+                    }
+                })?;
                 let exp = match sh {
                     None => Exp::Error,
                     Some(sh) if !known(sh.st) => Exp::Any,
@@ -523,10 +713,30 @@ impl<'a> Exec<'a> {
                     }
                 }
             }
-            Op::GetReal { i, vrs, null_vr, null_val }
-            | Op::GetInteger { i, vrs, null_vr, null_val }
-            | Op::GetBoolean { i, vrs, null_vr, null_val }
-            | Op::GetString { i, vrs, null_vr, null_val } => {
+            Op::GetReal {
+                i,
+                vrs,
+                null_vr,
+                null_val,
+            }
+            | Op::GetInteger {
+                i,
+                vrs,
+                null_vr,
+                null_val,
+            }
+            | Op::GetBoolean {
+                i,
+                vrs,
+                null_vr,
+                null_val,
+            }
+            | Op::GetString {
+                i,
+                vrs,
+                null_vr,
+                null_val,
+            } => {
                 let kind = match op {
                     Op::GetReal { .. } => Kind::Real,
                     Op::GetInteger { .. } => Kind::Integer,
@@ -535,7 +745,8 @@ impl<'a> Exec<'a> {
                 };
                 let (i, c, n) = (*i, self.comp(*i), vrs.len());
                 let sh = self.shadow(i);
-                let args_ok = (n == 0 || (!null_vr && !null_val)) && vrs.iter().all(|&v| self.f.md.typed(v, kind).is_some());
+                let args_ok = (n == 0 || (!null_vr && !null_val))
+                    && vrs.iter().all(|&v| self.f.md.typed(v, kind).is_some());
                 let before = if args_ok { None } else { self.snap(i) };
                 let mut reals = vec![-7.7e77f64; n];
                 let mut ints = vec![-77_777i32; n];
@@ -543,10 +754,18 @@ impl<'a> Exec<'a> {
                 // SAFETY: arrays of n elements or NULL.
                 let s = unsafe {
                     match kind {
-                        Kind::Real => (a.get_real)(c, p(vrs, *null_vr), n, pm(&mut reals, *null_val)),
-                        Kind::Integer => (a.get_integer)(c, p(vrs, *null_vr), n, pm(&mut ints, *null_val)),
-                        Kind::Boolean => (a.get_boolean)(c, p(vrs, *null_vr), n, pm(&mut ints, *null_val)),
-                        Kind::String => (a.get_string)(c, p(vrs, *null_vr), n, pm(&mut strs, *null_val)),
+                        Kind::Real => {
+                            (a.get_real)(c, p(vrs, *null_vr), n, pm(&mut reals, *null_val))
+                        }
+                        Kind::Integer => {
+                            (a.get_integer)(c, p(vrs, *null_vr), n, pm(&mut ints, *null_val))
+                        }
+                        Kind::Boolean => {
+                            (a.get_boolean)(c, p(vrs, *null_vr), n, pm(&mut ints, *null_val))
+                        }
+                        Kind::String => {
+                            (a.get_string)(c, p(vrs, *null_vr), n, pm(&mut strs, *null_val))
+                        }
                     }
                 };
                 let s = self.rec(func, s)?;
@@ -554,33 +773,80 @@ impl<'a> Exec<'a> {
                     None => Exp::Error,
                     Some(sh) if !known(sh.st) => Exp::Any,
                     Some(sh) if gettable(sh.st) && args_ok => {
-                        if sh.st == St::Error { Exp::Any } else { Exp::Ok }
+                        if sh.st == St::Error {
+                            Exp::Any
+                        } else {
+                            Exp::Ok
+                        }
                     }
                     _ => Exp::Error,
                 };
-                self.check(func, s, exp, &format!("state {:?}, vrs {:?}", sh.map(|x| x.st), &vrs[..n.min(6)]))?;
+                self.check(
+                    func,
+                    s,
+                    exp,
+                    &format!("state {:?}, vrs {:?}", sh.map(|x| x.st), &vrs[..n.min(6)]),
+                )?;
                 if s == OK || s == WARNING {
                     if let Some(k) = reals.iter().position(|x| !x.is_finite()) {
-                        return Err(fail("non-finite-output", func, format!("vr {} = {} returned with status {s}", vrs[k], reals[k])));
+                        return Err(fail(
+                            "non-finite-output",
+                            func,
+                            format!("vr {} = {} returned with status {s}", vrs[k], reals[k]),
+                        ));
                     }
                     if kind == Kind::Boolean {
                         if let Some(k) = ints.iter().position(|x| *x != 0 && *x != 1) {
-                            return Err(fail("bad-boolean", func, format!("vr {} = {}", vrs[k], ints[k])));
+                            return Err(fail(
+                                "bad-boolean",
+                                func,
+                                format!("vr {} = {}", vrs[k], ints[k]),
+                            ));
                         }
                     }
                 } else if s == ERROR {
                     if exp == Exp::Any && sh.is_some_and(|x| known(x.st)) {
                         // a model failure in a get: the layer puts the instance in the error state
-                        self.set_shadow(i, Shadow { st: St::Error, ..sh.unwrap_or(UNKNOWN) });
+                        self.set_shadow(
+                            i,
+                            Shadow {
+                                st: St::Error,
+                                ..sh.unwrap_or(UNKNOWN)
+                            },
+                        );
                     } else {
                         self.unchanged(i, before, func, "bad get arguments or state")?;
                     }
                 }
             }
-            Op::SetReal { i, vrs, null_vr, null_val, .. }
-            | Op::SetInteger { i, vrs, null_vr, null_val, .. }
-            | Op::SetBoolean { i, vrs, null_vr, null_val, .. }
-            | Op::SetString { i, vrs, null_vr, null_val, .. } => {
+            Op::SetReal {
+                i,
+                vrs,
+                null_vr,
+                null_val,
+                ..
+            }
+            | Op::SetInteger {
+                i,
+                vrs,
+                null_vr,
+                null_val,
+                ..
+            }
+            | Op::SetBoolean {
+                i,
+                vrs,
+                null_vr,
+                null_val,
+                ..
+            }
+            | Op::SetString {
+                i,
+                vrs,
+                null_vr,
+                null_val,
+                ..
+            } => {
                 let (i, c, n) = (*i, self.comp(*i), vrs.len());
                 let sh = self.shadow(i);
                 let st = sh.map_or(St::Unknown, |x| x.st);
@@ -590,7 +856,9 @@ impl<'a> Exec<'a> {
                         Kind::Real,
                         vrs.iter().zip(vals).all(|(&v, x)| {
                             md.typed(v, Kind::Real).is_some_and(|var| {
-                                x.0.is_finite() && var.min.is_none_or(|m| x.0 >= m) && var.max.is_none_or(|m| x.0 <= m)
+                                x.0.is_finite()
+                                    && var.min.is_none_or(|m| x.0 >= m)
+                                    && var.max.is_none_or(|m| x.0 <= m)
                             })
                         }),
                     ),
@@ -598,7 +866,8 @@ impl<'a> Exec<'a> {
                         Kind::Integer,
                         vrs.iter().zip(vals).all(|(&v, x)| {
                             md.typed(v, Kind::Integer).is_some_and(|var| {
-                                var.min.is_none_or(|m| *x as f64 >= m) && var.max.is_none_or(|m| *x as f64 <= m)
+                                var.min.is_none_or(|m| *x as f64 >= m)
+                                    && var.max.is_none_or(|m| *x as f64 <= m)
                             })
                         }),
                     ),
@@ -607,7 +876,9 @@ impl<'a> Exec<'a> {
                 };
                 let args_ok = (n == 0 || (!null_vr && !null_val))
                     && vals_ok
-                    && vrs.iter().all(|&v| md.typed(v, kind).is_some_and(|var| var.settable(st)));
+                    && vrs
+                        .iter()
+                        .all(|&v| md.typed(v, kind).is_some_and(|var| var.settable(st)));
                 let before = self.snap(i);
                 let strs: Vec<CString>;
                 // SAFETY: arrays of n elements or NULL.
@@ -617,12 +888,30 @@ impl<'a> Exec<'a> {
                             let v: Vec<f64> = vals.iter().map(|x| x.0).collect();
                             (a.set_real)(c, p(vrs, *null_vr), n, p(&v, *null_val))
                         }
-                        Op::SetInteger { vals, .. } => (a.set_integer)(c, p(vrs, *null_vr), n, p(vals, *null_val)),
-                        Op::SetBoolean { vals, .. } => (a.set_boolean)(c, p(vrs, *null_vr), n, p(vals, *null_val)),
+                        Op::SetInteger { vals, .. } => {
+                            (a.set_integer)(c, p(vrs, *null_vr), n, p(vals, *null_val))
+                        }
+                        Op::SetBoolean { vals, .. } => {
+                            (a.set_boolean)(c, p(vrs, *null_vr), n, p(vals, *null_val))
+                        }
                         Op::SetString { vals, .. } => {
-                            strs = vals.iter().map(|s| CString::new(s.clone().unwrap_or_default()).unwrap_or_default()).collect();
-                            let ptrs: Vec<*const c_char> =
-                                vals.iter().zip(&strs).map(|(v, c)| if v.is_some() { c.as_ptr() } else { std::ptr::null() }).collect();
+                            strs = vals
+                                .iter()
+                                .map(|s| {
+                                    CString::new(s.clone().unwrap_or_default()).unwrap_or_default()
+                                })
+                                .collect();
+                            let ptrs: Vec<*const c_char> = vals
+                                .iter()
+                                .zip(&strs)
+                                .map(|(v, c)| {
+                                    if v.is_some() {
+                                        c.as_ptr()
+                                    } else {
+                                        std::ptr::null()
+                                    }
+                                })
+                                .collect();
                             (a.set_string)(c, p(vrs, *null_vr), n, p(&ptrs, *null_val))
                         }
                         _ => ERROR,
@@ -635,7 +924,12 @@ impl<'a> Exec<'a> {
                     Some(sh) if settable_state(sh.st) && args_ok => Exp::Any,
                     _ => Exp::Error,
                 };
-                self.check(func, s, exp, &format!("state {st:?}, vrs {:?}", &vrs[..n.min(6)]))?;
+                self.check(
+                    func,
+                    s,
+                    exp,
+                    &format!("state {st:?}, vrs {:?}", &vrs[..n.min(6)]),
+                )?;
                 if s == ERROR && exp == Exp::Error {
                     self.unchanged(i, before, func, "bad set arguments, variable or state")?;
                 } else if s == ERROR {
@@ -657,7 +951,10 @@ impl<'a> Exec<'a> {
                     Time::Abs(x) => x.0,
                 };
                 let h = h.0;
-                let args_ok = h.is_finite() && h > 0.0 && tc.is_finite() && (tc - now).abs() <= 1e-9 * now.abs().max(1.0);
+                let args_ok = h.is_finite()
+                    && h > 0.0
+                    && tc.is_finite()
+                    && (tc - now).abs() <= 1e-9 * now.abs().max(1.0);
                 let before = if args_ok { None } else { self.snap(i) };
                 // SAFETY: plain values.
                 let s = self.rec(func, unsafe { (a.do_step)(c, tc, h, *no_prior as c_int) })?;
@@ -667,7 +964,15 @@ impl<'a> Exec<'a> {
                     Some(sh) if sh.st == St::StepComplete && args_ok => Exp::Any,
                     _ => Exp::Error,
                 };
-                self.check(func, s, exp, &format!("state {:?}, t {tc:?} (instance at {now:?}), h {h:?}", sh.map(|x| x.st)))?;
+                self.check(
+                    func,
+                    s,
+                    exp,
+                    &format!(
+                        "state {:?}, t {tc:?} (instance at {now:?}), h {h:?}",
+                        sh.map(|x| x.st)
+                    ),
+                )?;
                 if let Some(mut sh) = sh {
                     if s == OK && known(sh.st) {
                         let want = tc + h;
@@ -687,7 +992,12 @@ impl<'a> Exec<'a> {
                     }
                 }
             }
-            Op::GetStatus { i, which, kind, null_out } => {
+            Op::GetStatus {
+                i,
+                which,
+                kind,
+                null_out,
+            } => {
                 let (i, c) = (*i, self.comp(*i));
                 let sh = self.shadow(i);
                 let mut st_out: Status = -99;
@@ -698,11 +1008,51 @@ impl<'a> Exec<'a> {
                 // SAFETY: one writable element or NULL.
                 let s = unsafe {
                     match which {
-                        0 => (a.get_status)(c, *kind, if *null_out { std::ptr::null_mut() } else { &mut st_out }),
-                        1 => (a.get_real_status)(c, *kind, if *null_out { std::ptr::null_mut() } else { &mut r_out }),
-                        2 => (a.get_integer_status)(c, *kind, if *null_out { std::ptr::null_mut() } else { &mut i_out }),
-                        3 => (a.get_boolean_status)(c, *kind, if *null_out { std::ptr::null_mut() } else { &mut i_out }),
-                        _ => (a.get_string_status)(c, *kind, if *null_out { std::ptr::null_mut() } else { &mut s_out }),
+                        0 => (a.get_status)(
+                            c,
+                            *kind,
+                            if *null_out {
+                                std::ptr::null_mut()
+                            } else {
+                                &mut st_out
+                            },
+                        ),
+                        1 => (a.get_real_status)(
+                            c,
+                            *kind,
+                            if *null_out {
+                                std::ptr::null_mut()
+                            } else {
+                                &mut r_out
+                            },
+                        ),
+                        2 => (a.get_integer_status)(
+                            c,
+                            *kind,
+                            if *null_out {
+                                std::ptr::null_mut()
+                            } else {
+                                &mut i_out
+                            },
+                        ),
+                        3 => (a.get_boolean_status)(
+                            c,
+                            *kind,
+                            if *null_out {
+                                std::ptr::null_mut()
+                            } else {
+                                &mut i_out
+                            },
+                        ),
+                        _ => (a.get_string_status)(
+                            c,
+                            *kind,
+                            if *null_out {
+                                std::ptr::null_mut()
+                            } else {
+                                &mut s_out
+                            },
+                        ),
                     }
                 };
                 let s = self.rec(func, s)?;
@@ -711,20 +1061,45 @@ impl<'a> Exec<'a> {
                     None => Exp::Error,
                     Some(sh) if !known(sh.st) => Exp::Any,
                     Some(sh) if status_state(sh.st) && !null_out && answer => Exp::Ok,
-                    Some(sh) if status_state(sh.st) && !null_out && (0..=3).contains(kind) => Exp::Any,
+                    Some(sh) if status_state(sh.st) && !null_out && (0..=3).contains(kind) => {
+                        Exp::Any
+                    }
                     _ => Exp::Error,
                 };
-                self.check(func, s, exp, &format!("state {:?}, kind {kind}", sh.map(|x| x.st)))?;
+                self.check(
+                    func,
+                    s,
+                    exp,
+                    &format!("state {:?}, kind {kind}", sh.map(|x| x.st)),
+                )?;
                 if exp == Exp::Any && sh.is_some_and(|x| known(x.st)) && s != DISCARD {
-                    return Err(fail("status-query", func, format!("kind {kind} has no answer here but returned {}", STATUS_NAMES[s as usize])));
+                    return Err(fail(
+                        "status-query",
+                        func,
+                        format!(
+                            "kind {kind} has no answer here but returned {}",
+                            STATUS_NAMES[s as usize]
+                        ),
+                    ));
                 }
                 if s == OK {
                     if let Some(sh) = sh.filter(|x| known(x.st)) {
                         if *which == 1 && r_out.to_bits() != sh.time.to_bits() {
-                            return Err(fail("time", func, format!("fmi2LastSuccessfulTime = {r_out:?}, the fuzzer expects {:?}", sh.time)));
+                            return Err(fail(
+                                "time",
+                                func,
+                                format!(
+                                    "fmi2LastSuccessfulTime = {r_out:?}, the fuzzer expects {:?}",
+                                    sh.time
+                                ),
+                            ));
                         }
                         if *which == 3 && i_out != 0 {
-                            return Err(fail("status-query", func, format!("fmi2Terminated = {i_out}")));
+                            return Err(fail(
+                                "status-query",
+                                func,
+                                format!("fmi2Terminated = {i_out}"),
+                            ));
                         }
                     }
                 }
@@ -735,9 +1110,20 @@ impl<'a> Exec<'a> {
             Op::GetState { i, s, null_ptr } => {
                 let (i, c, si) = (*i, self.comp(*i), *s);
                 let sh = self.shadow(i);
-                let mut ptr = self.states[si].as_ref().map_or(std::ptr::null_mut(), |x| x.ptr);
+                let mut ptr = self.states[si]
+                    .as_ref()
+                    .map_or(std::ptr::null_mut(), |x| x.ptr);
                 // SAFETY: &mut ptr is writable; ptr NULL or a live state.
-                let st = unsafe { (a.get_state)(c, if *null_ptr { std::ptr::null_mut() } else { &mut ptr }) };
+                let st = unsafe {
+                    (a.get_state)(
+                        c,
+                        if *null_ptr {
+                            std::ptr::null_mut()
+                        } else {
+                            &mut ptr
+                        },
+                    )
+                };
                 let st = self.rec(func, st)?;
                 let exp = match sh {
                     None => Exp::Error,
@@ -748,9 +1134,16 @@ impl<'a> Exec<'a> {
                 self.check(func, st, exp, "")?;
                 if st == OK {
                     if ptr.is_null() {
-                        return Err(fail("fmu-state", func, "fmi2OK but *FMUstate is NULL".into()));
+                        return Err(fail(
+                            "fmu-state",
+                            func,
+                            "fmi2OK but *FMUstate is NULL".into(),
+                        ));
                     }
-                    self.states[si] = Some(Saved { ptr, sh: sh.unwrap_or(UNKNOWN) });
+                    self.states[si] = Some(Saved {
+                        ptr,
+                        sh: sh.unwrap_or(UNKNOWN),
+                    });
                 }
             }
             Op::SetState { i, s } => {
@@ -777,9 +1170,20 @@ impl<'a> Exec<'a> {
             Op::FreeState { i, s, null_ptr } => {
                 let (i, c, si) = (*i, self.comp(*i), *s);
                 let sh = self.shadow(i);
-                let mut ptr = self.states[si].as_ref().map_or(std::ptr::null_mut(), |x| x.ptr);
+                let mut ptr = self.states[si]
+                    .as_ref()
+                    .map_or(std::ptr::null_mut(), |x| x.ptr);
                 // SAFETY: &mut ptr writable; ptr NULL or live.
-                let st = unsafe { (a.free_state)(c, if *null_ptr { std::ptr::null_mut() } else { &mut ptr }) };
+                let st = unsafe {
+                    (a.free_state)(
+                        c,
+                        if *null_ptr {
+                            std::ptr::null_mut()
+                        } else {
+                            &mut ptr
+                        },
+                    )
+                };
                 let st = self.rec(func, st)?;
                 let exp = match sh {
                     None => Exp::Error,
@@ -790,7 +1194,11 @@ impl<'a> Exec<'a> {
                 self.check(func, st, exp, "")?;
                 if st == OK {
                     if !ptr.is_null() {
-                        return Err(fail("fmu-state", func, "fmi2OK but *FMUstate was not set to NULL".into()));
+                        return Err(fail(
+                            "fmu-state",
+                            func,
+                            "fmi2OK but *FMUstate was not set to NULL".into(),
+                        ));
                     }
                     self.states[si] = None;
                 }
@@ -798,10 +1206,22 @@ impl<'a> Exec<'a> {
             Op::StateSize { i, s, null_size } => {
                 let (i, c) = (*i, self.comp(*i));
                 let sh = self.shadow(i);
-                let ptr = self.states[*s].as_ref().map_or(std::ptr::null_mut(), |x| x.ptr);
+                let ptr = self.states[*s]
+                    .as_ref()
+                    .map_or(std::ptr::null_mut(), |x| x.ptr);
                 let mut size = 0usize;
                 // SAFETY: &mut size writable or NULL.
-                let st = unsafe { (a.state_size)(c, ptr, if *null_size { std::ptr::null_mut() } else { &mut size }) };
+                let st = unsafe {
+                    (a.state_size)(
+                        c,
+                        ptr,
+                        if *null_size {
+                            std::ptr::null_mut()
+                        } else {
+                            &mut size
+                        },
+                    )
+                };
                 let st = self.rec(func, st)?;
                 let exp = match sh {
                     None => Exp::Error,
@@ -811,10 +1231,20 @@ impl<'a> Exec<'a> {
                 };
                 self.check(func, st, exp, "")?;
                 if st == OK && size < 32 {
-                    return Err(fail("fmu-state", func, format!("size {size} is below the frame size")));
+                    return Err(fail(
+                        "fmu-state",
+                        func,
+                        format!("size {size} is below the frame size"),
+                    ));
                 }
             }
-            Op::Serialize { i, s, b, delta, null_buf } => {
+            Op::Serialize {
+                i,
+                s,
+                b,
+                delta,
+                null_buf,
+            } => {
                 let (i, c) = (*i, self.comp(*i));
                 let sh = self.shadow(i);
                 let saved = self.states[*s].as_ref().map(|x| (x.ptr, x.sh));
@@ -826,24 +1256,43 @@ impl<'a> Exec<'a> {
                 let claim = (need as i64 + delta).clamp(0, 1 << 24) as usize;
                 let mut buf = vec![0u8; claim];
                 // SAFETY: buf has `claim` bytes (or NULL is passed).
-                let st = unsafe { (a.serialize)(c, ptr, pm(&mut buf, *null_buf) as *mut c_char, claim) };
+                let st =
+                    unsafe { (a.serialize)(c, ptr, pm(&mut buf, *null_buf) as *mut c_char, claim) };
                 let st = self.rec(func, st)?;
                 let exp = match sh {
                     None => Exp::Error,
-                    Some(_) if ptr.is_null() || *null_buf || (ok_size && claim < need) => Exp::Error,
+                    Some(_) if ptr.is_null() || *null_buf || (ok_size && claim < need) => {
+                        Exp::Error
+                    }
                     Some(sh) if !known(sh.st) || !ok_size => Exp::Any,
                     _ => Exp::Ok,
                 };
-                self.check(func, st, exp, &format!("buffer {claim} bytes, state needs {need}"))?;
+                self.check(
+                    func,
+                    st,
+                    exp,
+                    &format!("buffer {claim} bytes, state needs {need}"),
+                )?;
                 if st == OK {
                     buf.truncate(need);
-                    self.bufs[*b] = Some(Buf { bytes: buf, sh: saved.map_or(UNKNOWN, |x| x.1) });
+                    self.bufs[*b] = Some(Buf {
+                        bytes: buf,
+                        sh: saved.map_or(UNKNOWN, |x| x.1),
+                    });
                 }
             }
-            Op::Deserialize { i, b, s, m, null_ptr } => {
+            Op::Deserialize {
+                i,
+                b,
+                s,
+                m,
+                null_ptr,
+            } => {
                 let (i, c, si) = (*i, self.comp(*i), *s);
                 let sh = self.shadow(i);
-                let (orig, bsh) = self.bufs[*b].as_ref().map_or((Vec::new(), UNKNOWN), |x| (x.bytes.clone(), x.sh));
+                let (orig, bsh) = self.bufs[*b]
+                    .as_ref()
+                    .map_or((Vec::new(), UNKNOWN), |x| (x.bytes.clone(), x.sh));
                 let (bytes, must_fail, clean) = mutate(&orig, m);
                 let old = self.states[si].as_ref().map(|x| (x.ptr, x.sh));
                 let mut ptr = old.map_or(std::ptr::null_mut(), |x| x.0);
@@ -852,7 +1301,18 @@ impl<'a> Exec<'a> {
                     _ => (bytes.as_ptr(), bytes.len()),
                 };
                 // SAFETY: bp has n readable bytes (or is NULL); &mut ptr writable.
-                let st = unsafe { (a.deserialize)(c, bp as *const c_char, n, if *null_ptr { std::ptr::null_mut() } else { &mut ptr }) };
+                let st = unsafe {
+                    (a.deserialize)(
+                        c,
+                        bp as *const c_char,
+                        n,
+                        if *null_ptr {
+                            std::ptr::null_mut()
+                        } else {
+                            &mut ptr
+                        },
+                    )
+                };
                 let st = self.rec(func, st)?;
                 let exp = match sh {
                     None => Exp::Error,
@@ -861,16 +1321,29 @@ impl<'a> Exec<'a> {
                     _ if clean && !orig.is_empty() => Exp::Ok,
                     _ => Exp::Any,
                 };
-                self.check(func, st, exp, &format!("{} bytes after mutation {m:?}", bytes.len()))?;
+                self.check(
+                    func,
+                    st,
+                    exp,
+                    &format!("{} bytes after mutation {m:?}", bytes.len()),
+                )?;
                 if st == OK {
                     if ptr.is_null() {
-                        return Err(fail("fmu-state", func, "fmi2OK but *FMUstate is NULL".into()));
+                        return Err(fail(
+                            "fmu-state",
+                            func,
+                            "fmi2OK but *FMUstate is NULL".into(),
+                        ));
                     }
                     let sh = if clean { bsh } else { UNKNOWN };
                     self.states[si] = Some(Saved { ptr, sh });
                 } else if let Some((p0, _)) = old {
                     if ptr != p0 {
-                        return Err(fail("fmu-state", func, "fmi2Error but *FMUstate was changed".into()));
+                        return Err(fail(
+                            "fmu-state",
+                            func,
+                            "fmi2Error but *FMUstate was changed".into(),
+                        ));
                     }
                 }
             }
@@ -881,7 +1354,9 @@ impl<'a> Exec<'a> {
                 // SAFETY: the functions refuse without touching the (NULL, 0) arguments.
                 let s = unsafe {
                     match which {
-                        0 => (a.get_directional_derivative)(c, null, 0, null, 0, null as _, null as _),
+                        0 => (a.get_directional_derivative)(
+                            c, null, 0, null, 0, null as _, null as _,
+                        ),
                         1 => (a.set_real_input_derivatives)(c, null, 0, null as _, null as _),
                         2 => (a.get_real_output_derivatives)(c, null, 0, null as _, null as _),
                         3 => (a.enter_event_mode)(c),
@@ -935,13 +1410,25 @@ impl<'a> Exec<'a> {
             }
         };
         if s != OK {
-            return Err(fail("readback", op.function(), format!("get after an OK set returned {s}")));
+            return Err(fail(
+                "readback",
+                op.function(),
+                format!("get after an OK set returned {s}"),
+            ));
         }
         for (k, v) in vrs.iter().enumerate() {
-            let got = if kind == Kind::Real { r[k] } else { n[k] as f64 };
+            let got = if kind == Kind::Real {
+                r[k]
+            } else {
+                n[k] as f64
+            };
             if got != want[v] {
                 let name = self.f.md.typed(*v, kind).map_or("?", |x| x.name.as_str());
-                return Err(fail("readback", op.function(), format!("'{name}' (vr {v}): set {:?}, read back {got:?}", want[v])));
+                return Err(fail(
+                    "readback",
+                    op.function(),
+                    format!("'{name}' (vr {v}): set {:?}, read back {got:?}", want[v]),
+                ));
             }
         }
         Ok(())

@@ -21,11 +21,21 @@ pub fn episode(md: &Md, seed: u64, e: u64, exclude: &[String]) -> Vec<Op> {
     if r.random_bool(0.9) {
         ops.push(good_instantiate(0, r.random_bool(0.5)));
         if r.random_bool(0.5) {
-            ops.push(Op::Setup { i: 0, tol_def: false, tol: R(0.0), start: R(0.0), stop_def: false, stop: R(0.0) });
+            ops.push(Op::Setup {
+                i: 0,
+                tol_def: false,
+                tol: R(0.0),
+                start: R(0.0),
+                stop_def: false,
+                stop: R(0.0),
+            });
         }
         // a few parameter/input sets before initialization
         for _ in 0..r.random_range(0..4) {
-            ops.push(gen_set(&mut r, md, 0));
+            let op = gen_set(&mut r, md, 0);
+            if !exclude.contains(&op.class()) {
+                ops.push(op);
+            }
         }
         ops.push(Op::EnterInit { i: 0 });
         ops.push(Op::ExitInit { i: 0 });
@@ -62,7 +72,11 @@ pub fn good_instantiate(i: usize, logging_on: bool) -> Op {
 
 fn slot(r: &mut ChaCha8Rng) -> usize {
     // instance 0 most of the time: deeper sequences on one instance
-    if r.random_bool(0.8) { 0 } else { r.random_range(0..N_INST) }
+    if r.random_bool(0.8) {
+        0
+    } else {
+        r.random_range(0..N_INST)
+    }
 }
 
 /// A Real: mostly ordinary, sometimes hostile.
@@ -71,7 +85,13 @@ fn real(r: &mut ChaCha8Rng) -> f64 {
         0 => f64::NAN,
         1 => f64::INFINITY,
         2 => f64::NEG_INFINITY,
-        3 => if r.random_bool(0.5) { 1e300 } else { -1e300 },
+        3 => {
+            if r.random_bool(0.5) {
+                1e300
+            } else {
+                -1e300
+            }
+        }
         4 => f64::MIN_POSITIVE / 4.0,
         5 => -0.0,
         6 => 0.0,
@@ -108,15 +128,17 @@ fn vrs(r: &mut ChaCha8Rng, md: &Md, kind: Kind) -> Vec<u32> {
 
 /// A value for variable `vr` (in range most of the time).
 fn real_for(r: &mut ChaCha8Rng, md: &Md, vr: u32) -> f64 {
-    let Some(v) = md.typed(vr, Kind::Real) else { return real(r) };
+    let Some(v) = md.typed(vr, Kind::Real) else {
+        return real(r);
+    };
     let (lo, hi) = (v.min, v.max);
     let start = v.start.unwrap_or(0.0);
     match r.random_range(0..20) {
         0..=1 => real(r),
         2 => lo.unwrap_or(-1e6),
         3 => hi.unwrap_or(1e6),
-        4 => lo.map_or(-1e300, |l| next_down(l)),
-        5 => hi.map_or(1e300, |h| next_up(h)),
+        4 => lo.map_or(-1e300, next_down),
+        5 => hi.map_or(1e300, next_up),
         6..=8 => start,
         _ => {
             // near the start value, clipped into [min, max]
@@ -128,7 +150,13 @@ fn real_for(r: &mut ChaCha8Rng, md: &Md, vr: u32) -> f64 {
 }
 
 fn next_up(x: f64) -> f64 {
-    if x == 0.0 { f64::MIN_POSITIVE } else if x > 0.0 { f64::from_bits(x.to_bits() + 1) } else { f64::from_bits(x.to_bits() - 1) }
+    if x == 0.0 {
+        f64::MIN_POSITIVE
+    } else if x > 0.0 {
+        f64::from_bits(x.to_bits() + 1)
+    } else {
+        f64::from_bits(x.to_bits() - 1)
+    }
 }
 fn next_down(x: f64) -> f64 {
     -next_up(-x)
@@ -146,7 +174,11 @@ fn int_for(r: &mut ChaCha8Rng, md: &Md, vr: u32) -> i32 {
         4 => r.random(),
         _ => {
             let (a, b) = (lo.max(-1000), hi.min(1000));
-            if a <= b { r.random_range(a..=b) as i32 } else { 0 }
+            if a <= b {
+                r.random_range(a..=b) as i32
+            } else {
+                0
+            }
         }
     }
 }
@@ -161,17 +193,38 @@ fn gen_set(r: &mut ChaCha8Rng, md: &Md, i: usize) -> Op {
         0..=6 => {
             let vrs = vrs(r, md, Kind::Real);
             let vals = vrs.iter().map(|&v| R(real_for(r, md, v))).collect();
-            Op::SetReal { i, vrs, vals, null_vr, null_val }
+            Op::SetReal {
+                i,
+                vrs,
+                vals,
+                null_vr,
+                null_val,
+            }
         }
         7 | 8 => {
             let vrs = vrs(r, md, Kind::Integer);
             let vals = vrs.iter().map(|&v| int_for(r, md, v)).collect();
-            Op::SetInteger { i, vrs, vals, null_vr, null_val }
+            Op::SetInteger {
+                i,
+                vrs,
+                vals,
+                null_vr,
+                null_val,
+            }
         }
         _ => {
             let vrs = vrs(r, md, Kind::Boolean);
-            let vals = vrs.iter().map(|_| [0, 1, 1, 0, 2, -1, i32::MAX][r.random_range(0..7)]).collect();
-            Op::SetBoolean { i, vrs, vals, null_vr, null_val }
+            let vals = vrs
+                .iter()
+                .map(|_| [0, 1, 1, 0, 2, -1, i32::MAX][r.random_range(0..7)])
+                .collect();
+            Op::SetBoolean {
+                i,
+                vrs,
+                vals,
+                null_vr,
+                null_val,
+            }
         }
     }
 }
@@ -199,12 +252,28 @@ fn step_size(r: &mut ChaCha8Rng) -> f64 {
 fn gen_mutation(r: &mut ChaCha8Rng) -> Mutation {
     match r.random_range(0..20) {
         0..=5 => Mutation::None,
-        6..=7 => Mutation::FlipBit { pos: r.random::<u32>() as usize, bit: r.random_range(0..8) },
-        8 => Mutation::Truncate { len: r.random::<u32>() as usize },
-        9 => Mutation::Extend { extra: (0..r.random_range(1..9)).map(|_| r.random()).collect() },
-        10 => Mutation::Random { len: r.random_range(0..4096), seed: r.random() },
-        11..=14 => Mutation::FlipFixCrc { pos: r.random::<u32>() as usize, bit: r.random_range(0..8) },
-        15..=17 => Mutation::SetFixCrc { pos: r.random::<u32>() as usize, value: [0, 0xff, 0x80, 0x7f, r.random()][r.random_range(0..5)] },
+        6..=7 => Mutation::FlipBit {
+            pos: r.random::<u32>() as usize,
+            bit: r.random_range(0..8),
+        },
+        8 => Mutation::Truncate {
+            len: r.random::<u32>() as usize,
+        },
+        9 => Mutation::Extend {
+            extra: (0..r.random_range(1..9)).map(|_| r.random()).collect(),
+        },
+        10 => Mutation::Random {
+            len: r.random_range(0..4096),
+            seed: r.random(),
+        },
+        11..=14 => Mutation::FlipFixCrc {
+            pos: r.random::<u32>() as usize,
+            bit: r.random_range(0..8),
+        },
+        15..=17 => Mutation::SetFixCrc {
+            pos: r.random::<u32>() as usize,
+            value: [0, 0xff, 0x80, 0x7f, r.random()][r.random_range(0..5)],
+        },
         18 => Mutation::Null,
         _ => Mutation::Empty,
     }
@@ -214,8 +283,18 @@ fn gen_mutation(r: &mut ChaCha8Rng) -> Mutation {
 /// (so that sequences reach the stepping state often).
 pub fn gen_op(r: &mut ChaCha8Rng, md: &Md) -> Vec<Op> {
     let op = gen_one(r, md);
-    let reinit = matches!(&op, Op::Reset { .. } | Op::Instantiate { guid: Guid::Good, .. }) && r.random_bool(0.75);
-    let i = match &op { Op::Reset { i } | Op::Instantiate { i, .. } => *i, _ => 0 };
+    let reinit = matches!(
+        &op,
+        Op::Reset { .. }
+            | Op::Instantiate {
+                guid: Guid::Good,
+                ..
+            }
+    ) && r.random_bool(0.75);
+    let i = match &op {
+        Op::Reset { i } | Op::Instantiate { i, .. } => *i,
+        _ => 0,
+    };
     let mut v = vec![op];
     if reinit {
         v.push(Op::EnterInit { i });
@@ -238,11 +317,27 @@ fn gen_one(r: &mut ChaCha8Rng, md: &Md) -> Op {
             } else {
                 Op::Instantiate {
                     i,
-                    name: [None, Some(String::new()), Some("x".into()), Some("ünïcødé name".into())][r.random_range(0..4)].clone(),
-                    guid: [Guid::Good, Guid::Null, Guid::Empty, Guid::Truncated, Guid::Altered][r.random_range(0..5)],
+                    name: [
+                        None,
+                        Some(String::new()),
+                        Some("x".into()),
+                        Some("ünïcødé name".into()),
+                    ][r.random_range(0..4)]
+                    .clone(),
+                    guid: [
+                        Guid::Good,
+                        Guid::Null,
+                        Guid::Empty,
+                        Guid::Truncated,
+                        Guid::Altered,
+                    ][r.random_range(0..5)],
                     fmu_type: [1, 1, 0, 2, -1, i32::MAX][r.random_range(0..6)],
                     resource: r.random_bool(0.8),
-                    cb: [Callbacks::Logger, Callbacks::NullLogger, Callbacks::NullStruct][r.random_range(0..3)],
+                    cb: [
+                        Callbacks::Logger,
+                        Callbacks::NullLogger,
+                        Callbacks::NullStruct,
+                    ][r.random_range(0..3)],
                     logging_on: r.random(),
                 }
             }
@@ -252,9 +347,20 @@ fn gen_one(r: &mut ChaCha8Rng, md: &Md) -> Op {
         30..=44 => {
             let n = r.random_range(0..4);
             let cats = (0..n)
-                .map(|_| if r.random_bool(0.85) { Some(r.random_range(0..md.categories.len().max(1))) } else { None })
+                .map(|_| {
+                    if r.random_bool(0.85) {
+                        Some(r.random_range(0..md.categories.len().max(1)))
+                    } else {
+                        None
+                    }
+                })
                 .collect();
-            Op::DebugLogging { i, on: r.random(), cats, null_array: r.random_bool(0.1) }
+            Op::DebugLogging {
+                i,
+                on: r.random(),
+                cats,
+                null_array: r.random_bool(0.1),
+            }
         }
         45..=64 => Op::Setup {
             i,
@@ -270,25 +376,60 @@ fn gen_one(r: &mut ChaCha8Rng, md: &Md) -> Op {
         100..=149 => Op::Reset { i },
         150..=249 => {
             let (null_vr, null_val) = arr_nulls(r);
-            Op::GetReal { i, vrs: vrs(r, md, Kind::Real), null_vr, null_val }
+            Op::GetReal {
+                i,
+                vrs: vrs(r, md, Kind::Real),
+                null_vr,
+                null_val,
+            }
         }
         250..=279 => {
             let (null_vr, null_val) = arr_nulls(r);
-            Op::GetInteger { i, vrs: vrs(r, md, Kind::Integer), null_vr, null_val }
+            Op::GetInteger {
+                i,
+                vrs: vrs(r, md, Kind::Integer),
+                null_vr,
+                null_val,
+            }
         }
         280..=299 => {
             let (null_vr, null_val) = arr_nulls(r);
-            Op::GetBoolean { i, vrs: vrs(r, md, Kind::Boolean), null_vr, null_val }
+            Op::GetBoolean {
+                i,
+                vrs: vrs(r, md, Kind::Boolean),
+                null_vr,
+                null_val,
+            }
         }
         300..=309 => {
             let (null_vr, null_val) = arr_nulls(r);
-            Op::GetString { i, vrs: vrs(r, md, Kind::String), null_vr, null_val }
+            Op::GetString {
+                i,
+                vrs: vrs(r, md, Kind::String),
+                null_vr,
+                null_val,
+            }
         }
         310..=319 => {
             let (null_vr, null_val) = arr_nulls(r);
             let vrs = vrs(r, md, Kind::String);
-            let vals = vrs.iter().map(|_| if r.random_bool(0.2) { None } else { Some("s".into()) }).collect();
-            Op::SetString { i, vrs, vals, null_vr, null_val }
+            let vals = vrs
+                .iter()
+                .map(|_| {
+                    if r.random_bool(0.2) {
+                        None
+                    } else {
+                        Some("s".into())
+                    }
+                })
+                .collect();
+            Op::SetString {
+                i,
+                vrs,
+                vals,
+                null_vr,
+                null_val,
+            }
         }
         320..=499 => gen_set(r, md, i),
         500..=779 => {
@@ -298,19 +439,40 @@ fn gen_one(r: &mut ChaCha8Rng, md: &Md) -> Op {
                 2 => Time::Abs(R(real(r))),
                 _ => Time::Now,
             };
-            Op::DoStep { i, t, h: R(step_size(r)), no_prior: r.random() }
+            Op::DoStep {
+                i,
+                t,
+                h: R(step_size(r)),
+                no_prior: r.random(),
+            }
         }
         780..=789 => Op::CancelStep { i },
         790..=829 => Op::GetStatus {
             i,
             which: r.random_range(0..5),
-            kind: if r.random_bool(0.9) { r.random_range(0..4) } else { [-1, 4, i32::MAX][r.random_range(0..3)] },
+            kind: if r.random_bool(0.9) {
+                r.random_range(0..4)
+            } else {
+                [-1, 4, i32::MAX][r.random_range(0..3)]
+            },
             null_out: r.random_bool(0.05),
         },
-        830..=869 => Op::GetState { i, s, null_ptr: r.random_bool(0.03) },
+        830..=869 => Op::GetState {
+            i,
+            s,
+            null_ptr: r.random_bool(0.03),
+        },
         870..=894 => Op::SetState { i, s },
-        895..=919 => Op::FreeState { i, s, null_ptr: r.random_bool(0.03) },
-        920..=934 => Op::StateSize { i, s, null_size: r.random_bool(0.05) },
+        895..=919 => Op::FreeState {
+            i,
+            s,
+            null_ptr: r.random_bool(0.03),
+        },
+        920..=934 => Op::StateSize {
+            i,
+            s,
+            null_size: r.random_bool(0.05),
+        },
         935..=959 => Op::Serialize {
             i,
             s,
@@ -318,8 +480,17 @@ fn gen_one(r: &mut ChaCha8Rng, md: &Md) -> Op {
             delta: [0, 0, 0, 0, -1, -4, 1, 16, -1_000_000][r.random_range(0..9)],
             null_buf: r.random_bool(0.05),
         },
-        960..=989 => Op::Deserialize { i, b, s, m: gen_mutation(r), null_ptr: r.random_bool(0.03) },
-        990..=995 => Op::Unsupported { i, which: r.random_range(0..6) },
+        960..=989 => Op::Deserialize {
+            i,
+            b,
+            s,
+            m: gen_mutation(r),
+            null_ptr: r.random_bool(0.03),
+        },
+        990..=995 => Op::Unsupported {
+            i,
+            which: r.random_range(0..6),
+        },
         _ => Op::Info,
     }
 }

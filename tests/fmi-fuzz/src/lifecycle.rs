@@ -8,7 +8,11 @@ use crate::api::*;
 use crate::md::Kind;
 
 fn ok(what: &str, s: Status) -> Result<(), String> {
-    if s == OK { Ok(()) } else { Err(format!("{what} returned {s}")) }
+    if s == OK {
+        Ok(())
+    } else {
+        Err(format!("{what} returned {s}"))
+    }
 }
 
 /// A valid value for input `v` at time t: a slow sine inside [min, max] around the start.
@@ -23,15 +27,25 @@ fn input_value(v: &crate::md::Var, t: f64) -> f64 {
 pub fn run(f: &Fmu, iterations: usize, steps: usize) -> Result<u64, String> {
     let a = &f.api;
     let md = &f.md;
-    let inputs: Vec<&crate::md::Var> = md.of(Kind::Real).filter(|v| v.causality == "input").collect();
+    let inputs: Vec<&crate::md::Var> = md
+        .of(Kind::Real)
+        .filter(|v| v.causality == "input")
+        .collect();
     let in_vrs: Vec<u32> = inputs.iter().map(|v| v.vr).collect();
-    let out_vrs: Vec<u32> = md.of(Kind::Real).filter(|v| v.causality == "output").map(|v| v.vr).collect();
+    let out_vrs: Vec<u32> = md
+        .of(Kind::Real)
+        .filter(|v| v.causality == "output")
+        .map(|v| v.vr)
+        .collect();
     let name = CString::new("lifecycle").map_err(|e| e.to_string())?;
     let guid = CString::new(md.guid.clone()).map_err(|e| e.to_string())?;
     let res = CString::new(f.resource_uri.clone()).map_err(|e| e.to_string())?;
     let mut calls = 0u64;
     for it in 0..iterations {
-        let sink = Box::new(Sink { categories: md.categories.clone(), ..Default::default() });
+        let sink = Box::new(Sink {
+            categories: md.categories.clone(),
+            ..Default::default()
+        });
         let cb = CCallbacks {
             logger: variadic_logger(),
             allocate: None,
@@ -40,7 +54,8 @@ pub fn run(f: &Fmu, iterations: usize, steps: usize) -> Result<u64, String> {
             env: &*sink as *const Sink as *mut c_void,
         };
         // SAFETY: valid strings and callbacks that outlive the instance.
-        let c = unsafe { (a.instantiate)(name.as_ptr(), 1, guid.as_ptr(), res.as_ptr(), &cb, 0, 1) };
+        let c =
+            unsafe { (a.instantiate)(name.as_ptr(), 1, guid.as_ptr(), res.as_ptr(), &cb, 0, 1) };
         if c.is_null() {
             return Err(format!("iteration {it}: fmi2Instantiate returned NULL"));
         }
@@ -50,9 +65,15 @@ pub fn run(f: &Fmu, iterations: usize, steps: usize) -> Result<u64, String> {
         let h = 0.01;
         // SAFETY: c is live; every array has the announced length.
         let r: Result<(), String> = (|| unsafe {
-            ok("fmi2SetDebugLogging", (a.set_debug_logging)(c, 1, 0, std::ptr::null()))?;
+            ok(
+                "fmi2SetDebugLogging",
+                (a.set_debug_logging)(c, 1, 0, std::ptr::null()),
+            )?;
             for round in 0..2 {
-                ok("fmi2SetupExperiment", (a.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0))?;
+                ok(
+                    "fmi2SetupExperiment",
+                    (a.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0),
+                )?;
                 ok("fmi2EnterInitializationMode", (a.enter_init)(c))?;
                 ok("fmi2ExitInitializationMode", (a.exit_init)(c))?;
                 calls += 3;
@@ -60,10 +81,16 @@ pub fn run(f: &Fmu, iterations: usize, steps: usize) -> Result<u64, String> {
                 let mut t = 0.0;
                 for k in 0..n {
                     let vals: Vec<f64> = inputs.iter().map(|v| input_value(v, t)).collect();
-                    ok("fmi2SetReal", (a.set_real)(c, in_vrs.as_ptr(), in_vrs.len(), vals.as_ptr()))?;
+                    ok(
+                        "fmi2SetReal",
+                        (a.set_real)(c, in_vrs.as_ptr(), in_vrs.len(), vals.as_ptr()),
+                    )?;
                     ok("fmi2DoStep", (a.do_step)(c, t, h, 1))?;
                     t += h;
-                    ok("fmi2GetReal", (a.get_real)(c, out_vrs.as_ptr(), out_vrs.len(), outs.as_mut_ptr()))?;
+                    ok(
+                        "fmi2GetReal",
+                        (a.get_real)(c, out_vrs.as_ptr(), out_vrs.len(), outs.as_mut_ptr()),
+                    )?;
                     calls += 3;
                     if outs.iter().any(|x| !x.is_finite()) {
                         return Err(format!("non-finite output at t = {t}"));
@@ -74,10 +101,19 @@ pub fn run(f: &Fmu, iterations: usize, steps: usize) -> Result<u64, String> {
                     }
                     if round == 0 && k == n / 2 {
                         let mut size = 0usize;
-                        ok("fmi2SerializedFMUstateSize", (a.state_size)(c, s1, &mut size))?;
+                        ok(
+                            "fmi2SerializedFMUstateSize",
+                            (a.state_size)(c, s1, &mut size),
+                        )?;
                         let mut buf = vec![0u8; size];
-                        ok("fmi2SerializeFMUstate", (a.serialize)(c, s1, buf.as_mut_ptr() as _, size))?;
-                        ok("fmi2DeSerializeFMUstate", (a.deserialize)(c, buf.as_ptr() as _, size, &mut s2))?;
+                        ok(
+                            "fmi2SerializeFMUstate",
+                            (a.serialize)(c, s1, buf.as_mut_ptr() as _, size),
+                        )?;
+                        ok(
+                            "fmi2DeSerializeFMUstate",
+                            (a.deserialize)(c, buf.as_ptr() as _, size, &mut s2),
+                        )?;
                         ok("fmi2SetFMUstate", (a.set_state)(c, s2))?;
                         let mut t_state = 0.0;
                         ok("fmi2GetRealStatus", (a.get_real_status)(c, 2, &mut t_state))?;

@@ -107,9 +107,15 @@ impl Drop for Unpacked {
 
 pub fn unpack(path: &std::path::Path) -> Result<Unpacked, String> {
     if path.is_dir() {
-        return Ok(Unpacked { dir: path.to_path_buf(), temp: None });
+        return Ok(Unpacked {
+            dir: path.to_path_buf(),
+            temp: None,
+        });
     }
-    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let t = std::env::temp_dir().join(format!("fmi-fuzz-{}-{stem}", std::process::id()));
     let dir = api::unpack(path, &t)?;
     Ok(Unpacked { dir, temp: Some(t) })

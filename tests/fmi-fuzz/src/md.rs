@@ -79,7 +79,9 @@ impl Md {
         };
         let mut current: Option<Var> = None;
         loop {
-            let ev = r.read_event().map_err(|e| format!("modelDescription.xml: {e}"))?;
+            let ev = r
+                .read_event()
+                .map_err(|e| format!("modelDescription.xml: {e}"))?;
             match ev {
                 Event::Eof => break,
                 Event::Start(e) | Event::Empty(e) => match e.name().as_ref() {
@@ -124,7 +126,9 @@ impl Md {
             }
         }
         if md.guid.is_empty() || md.model_identifier.is_empty() || md.vars.is_empty() {
-            return Err("modelDescription.xml: no guid, CoSimulation modelIdentifier or variables".into());
+            return Err(
+                "modelDescription.xml: no guid, CoSimulation modelIdentifier or variables".into(),
+            );
         }
         Ok(md)
     }

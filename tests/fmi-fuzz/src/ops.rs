@@ -67,18 +67,34 @@ pub enum Time {
 pub enum Mutation {
     None,
     /// Flip bit `bit` of byte `pos % len` (the CRC must catch it).
-    FlipBit { pos: usize, bit: u8 },
+    FlipBit {
+        pos: usize,
+        bit: u8,
+    },
     /// Keep the first `len % n` bytes.
-    Truncate { len: usize },
+    Truncate {
+        len: usize,
+    },
     /// Append bytes.
-    Extend { extra: Vec<u8> },
+    Extend {
+        extra: Vec<u8>,
+    },
     /// `len` pseudo-random bytes from `seed` (no frame at all).
-    Random { len: usize, seed: u64 },
+    Random {
+        len: usize,
+        seed: u64,
+    },
     /// Flip a bit of the payload and recompute the CRC-32 (reaches the decoder: tests the
     /// model's deserialization and whatever it does with a corrupted but framed state).
-    FlipFixCrc { pos: usize, bit: u8 },
+    FlipFixCrc {
+        pos: usize,
+        bit: u8,
+    },
     /// Overwrite a payload byte with `value` and recompute the CRC-32.
-    SetFixCrc { pos: usize, value: u8 },
+    SetFixCrc {
+        pos: usize,
+        value: u8,
+    },
     /// NULL pointer with the announced size.
     Null,
     /// A valid pointer, size 0.
@@ -92,38 +108,154 @@ pub type Str = Option<String>;
 #[serde(tag = "op")]
 pub enum Op {
     Info,
-    Instantiate { i: usize, name: Option<String>, guid: Guid, fmu_type: i32, resource: bool, cb: Callbacks, logging_on: bool },
-    Free { i: usize },
+    Instantiate {
+        i: usize,
+        name: Option<String>,
+        guid: Guid,
+        fmu_type: i32,
+        resource: bool,
+        cb: Callbacks,
+        logging_on: bool,
+    },
+    Free {
+        i: usize,
+    },
     /// `cats`: indices into the declared categories, or `None` for an unknown name;
     /// `null_array`: categories == NULL with nCategories = cats.len().
-    DebugLogging { i: usize, on: bool, cats: Vec<Option<usize>>, null_array: bool },
-    Setup { i: usize, tol_def: bool, tol: R, start: R, stop_def: bool, stop: R },
-    EnterInit { i: usize },
-    ExitInit { i: usize },
-    Terminate { i: usize },
-    Reset { i: usize },
-    GetReal { i: usize, vrs: Vec<u32>, null_vr: bool, null_val: bool },
-    GetInteger { i: usize, vrs: Vec<u32>, null_vr: bool, null_val: bool },
-    GetBoolean { i: usize, vrs: Vec<u32>, null_vr: bool, null_val: bool },
-    GetString { i: usize, vrs: Vec<u32>, null_vr: bool, null_val: bool },
-    SetReal { i: usize, vrs: Vec<u32>, vals: Vec<R>, null_vr: bool, null_val: bool },
-    SetInteger { i: usize, vrs: Vec<u32>, vals: Vec<i32>, null_vr: bool, null_val: bool },
-    SetBoolean { i: usize, vrs: Vec<u32>, vals: Vec<i32>, null_vr: bool, null_val: bool },
-    SetString { i: usize, vrs: Vec<u32>, vals: Vec<Str>, null_vr: bool, null_val: bool },
-    DoStep { i: usize, t: Time, h: R, no_prior: bool },
-    CancelStep { i: usize },
+    DebugLogging {
+        i: usize,
+        on: bool,
+        cats: Vec<Option<usize>>,
+        null_array: bool,
+    },
+    Setup {
+        i: usize,
+        tol_def: bool,
+        tol: R,
+        start: R,
+        stop_def: bool,
+        stop: R,
+    },
+    EnterInit {
+        i: usize,
+    },
+    ExitInit {
+        i: usize,
+    },
+    Terminate {
+        i: usize,
+    },
+    Reset {
+        i: usize,
+    },
+    GetReal {
+        i: usize,
+        vrs: Vec<u32>,
+        null_vr: bool,
+        null_val: bool,
+    },
+    GetInteger {
+        i: usize,
+        vrs: Vec<u32>,
+        null_vr: bool,
+        null_val: bool,
+    },
+    GetBoolean {
+        i: usize,
+        vrs: Vec<u32>,
+        null_vr: bool,
+        null_val: bool,
+    },
+    GetString {
+        i: usize,
+        vrs: Vec<u32>,
+        null_vr: bool,
+        null_val: bool,
+    },
+    SetReal {
+        i: usize,
+        vrs: Vec<u32>,
+        vals: Vec<R>,
+        null_vr: bool,
+        null_val: bool,
+    },
+    SetInteger {
+        i: usize,
+        vrs: Vec<u32>,
+        vals: Vec<i32>,
+        null_vr: bool,
+        null_val: bool,
+    },
+    SetBoolean {
+        i: usize,
+        vrs: Vec<u32>,
+        vals: Vec<i32>,
+        null_vr: bool,
+        null_val: bool,
+    },
+    SetString {
+        i: usize,
+        vrs: Vec<u32>,
+        vals: Vec<Str>,
+        null_vr: bool,
+        null_val: bool,
+    },
+    DoStep {
+        i: usize,
+        t: Time,
+        h: R,
+        no_prior: bool,
+    },
+    CancelStep {
+        i: usize,
+    },
     /// `which`: 0 fmi2GetStatus, 1 Real, 2 Integer, 3 Boolean, 4 String.
-    GetStatus { i: usize, which: u8, kind: i32, null_out: bool },
-    GetState { i: usize, s: usize, null_ptr: bool },
-    SetState { i: usize, s: usize },
-    FreeState { i: usize, s: usize, null_ptr: bool },
-    StateSize { i: usize, s: usize, null_size: bool },
+    GetStatus {
+        i: usize,
+        which: u8,
+        kind: i32,
+        null_out: bool,
+    },
+    GetState {
+        i: usize,
+        s: usize,
+        null_ptr: bool,
+    },
+    SetState {
+        i: usize,
+        s: usize,
+    },
+    FreeState {
+        i: usize,
+        s: usize,
+        null_ptr: bool,
+    },
+    StateSize {
+        i: usize,
+        s: usize,
+        null_size: bool,
+    },
     /// Buffer of `size + delta` bytes (delta may be negative).
-    Serialize { i: usize, s: usize, b: usize, delta: i64, null_buf: bool },
-    Deserialize { i: usize, b: usize, s: usize, m: Mutation, null_ptr: bool },
+    Serialize {
+        i: usize,
+        s: usize,
+        b: usize,
+        delta: i64,
+        null_buf: bool,
+    },
+    Deserialize {
+        i: usize,
+        b: usize,
+        s: usize,
+        m: Mutation,
+        null_ptr: bool,
+    },
     /// 0 GetDirectionalDerivative, 1 SetRealInputDerivatives, 2 GetRealOutputDerivatives,
     /// 3 EnterEventMode, 4 SetTime, 5 GetDerivatives.
-    Unsupported { i: usize, which: u8 },
+    Unsupported {
+        i: usize,
+        which: u8,
+    },
 }
 
 impl Op {
@@ -199,7 +331,9 @@ impl Op {
                 }
             }
             Op::Deserialize { m, .. } => match m {
-                Mutation::FlipFixCrc { .. } | Mutation::SetFixCrc { .. } => "fmi2DeSerializeFMUstate:fixcrc".into(),
+                Mutation::FlipFixCrc { .. } | Mutation::SetFixCrc { .. } => {
+                    "fmi2DeSerializeFMUstate:fixcrc".into()
+                }
                 _ => "fmi2DeSerializeFMUstate".into(),
             },
             o => o.function().into(),
@@ -223,7 +357,11 @@ const BOILERPLATE: &[&str] = &[
 /// failed: the classes of its ops that are not boilerplate (each op of a minimized sequence
 /// is needed for the failure), or, if all are, the class of its last op.
 pub fn exclusion_classes(min: &[Op]) -> Vec<String> {
-    let mut v: Vec<String> = min.iter().map(Op::class).filter(|c| !BOILERPLATE.contains(&c.as_str())).collect();
+    let mut v: Vec<String> = min
+        .iter()
+        .map(Op::class)
+        .filter(|c| !BOILERPLATE.contains(&c.as_str()))
+        .collect();
     v.dedup();
     if v.is_empty() {
         v.extend(min.last().map(Op::class));

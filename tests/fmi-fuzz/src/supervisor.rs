@@ -24,6 +24,7 @@ fn say(line: String) {
 /// Run `ops` in this process; the first failure.
 pub fn run_ops(f: &Fmu, ops: &[Op], ex: &mut Exec) -> Result<(), (usize, Failure)> {
     for (k, op) in ops.iter().enumerate() {
+        crate::watchdog::OP_INDEX.store(k, std::sync::atomic::Ordering::Relaxed);
         crate::watchdog::set(Some(serde_json::to_string(op).unwrap_or_default()));
         let r = ex.run(op);
         crate::watchdog::set(None);
@@ -42,11 +43,17 @@ pub fn child(f: &Fmu, args: &Args) -> i32 {
         say(format!("EP {e}"));
         let ops = crate::gen::episode(&f.md, args.seed, e, &args.exclude);
         if let Err((k, fl)) = run_ops(f, &ops, &mut ex) {
-            say(format!("FAIL {e} {}", serde_json::to_string(&(k, fl)).unwrap_or_default()));
+            say(format!(
+                "FAIL {e} {}",
+                serde_json::to_string(&(k, fl)).unwrap_or_default()
+            ));
             return 1;
         }
         ex.stats.episodes += 1;
-        say(format!("STATS {}", serde_json::to_string(&ex.stats).unwrap_or_default()));
+        say(format!(
+            "STATS {}",
+            serde_json::to_string(&ex.stats).unwrap_or_default()
+        ));
         e += 1;
     }
     say("END".into());
@@ -61,12 +68,26 @@ pub fn replay_in_process(f: &Fmu, file: &Path, log: bool) -> Result<i32, String>
     ex.print_log = log;
     match run_ops(f, &ops, &mut ex) {
         Ok(()) => {
-            say(format!("REPLAY OK {} ops, {} calls: {}", ops.len(), ex.stats.calls, file.display()));
+            say(format!(
+                "REPLAY OK {} ops, {} calls: {}",
+                ops.len(),
+                ex.stats.calls,
+                file.display()
+            ));
             Ok(0)
         }
         Err((k, fl)) => {
-            say(format!("FAIL 0 {}", serde_json::to_string(&(k, &fl)).unwrap_or_default()));
-            eprintln!("replay {}: op {k} ({}) failed: {}: {}", file.display(), fl.func, fl.kind, fl.msg);
+            say(format!(
+                "FAIL 0 {}",
+                serde_json::to_string(&(k, &fl)).unwrap_or_default()
+            ));
+            eprintln!(
+                "replay {}: op {k} ({}) failed: {}: {}",
+                file.display(),
+                fl.func,
+                fl.kind,
+                fl.msg
+            );
             Ok(1)
         }
     }
@@ -76,7 +97,11 @@ pub fn replay_in_process(f: &Fmu, file: &Path, log: bool) -> Result<i32, String>
 #[derive(Debug, Clone)]
 enum Outcome {
     Done,
-    Fail { episode: Option<u64>, op: Option<usize>, f: Failure },
+    Fail {
+        episode: Option<u64>,
+        op: Option<usize>,
+        f: Failure,
+    },
 }
 
 struct ChildRun {
@@ -90,14 +115,23 @@ fn me() -> PathBuf {
 
 /// Spawn this binary with `extra` arguments and follow its protocol.
 fn spawn(dir: &Path, extra: &[String], timeout: f64, log: bool) -> Result<ChildRun, String> {
-    let err_path = std::env::temp_dir().join(format!("fmi-fuzz-{}-child.stderr", std::process::id()));
+    let err_path =
+        std::env::temp_dir().join(format!("fmi-fuzz-{}-child.stderr", std::process::id()));
     let err_file = std::fs::File::create(&err_path).map_err(|e| e.to_string())?;
     let mut cmd = Command::new(me());
-    cmd.arg("--fmu").arg(dir).arg("--call-timeout").arg(timeout.to_string()).args(extra);
+    cmd.arg("--fmu")
+        .arg(dir)
+        .arg("--call-timeout")
+        .arg(timeout.to_string())
+        .args(extra);
     if log {
         cmd.arg("--log");
     }
-    let mut child = cmd.stdout(Stdio::piped()).stderr(err_file).spawn().map_err(|e| format!("spawn: {e}"))?;
+    let mut child = cmd
+        .stdout(Stdio::piped())
+        .stderr(err_file)
+        .spawn()
+        .map_err(|e| format!("spawn: {e}"))?;
     let out = child.stdout.take().ok_or("no stdout")?;
     let (mut ep, mut stats, mut fail) = (None, None, None);
     let mut done = false;
@@ -112,8 +146,8 @@ fn spawn(dir: &Path, extra: &[String], timeout: f64, log: bool) -> Result<ChildR
                 fail = Some((e.parse().ok(), Some(k), f));
             }
         } else if let Some(s) = line.strip_prefix("HANG ") {
-            if let Ok(f) = serde_json::from_str::<Failure>(s) {
-                fail = Some((ep, None, f));
+            if let Ok((k, f)) = serde_json::from_str::<(usize, Failure)>(s) {
+                fail = Some((ep, Some(k), f));
             }
         } else if line == "END" || line.starts_with("REPLAY OK") {
             done = true;
@@ -123,7 +157,11 @@ fn spawn(dir: &Path, extra: &[String], timeout: f64, log: bool) -> Result<ChildR
     let stderr = std::fs::read_to_string(&err_path).unwrap_or_default();
     let _ = std::fs::remove_file(&err_path);
     let outcome = if let Some((episode, op, f)) = fail {
-        Outcome::Fail { episode: episode.or(ep), op, f }
+        Outcome::Fail {
+            episode: episode.or(ep),
+            op,
+            f,
+        }
     } else if status.success() && done {
         Outcome::Done
     } else {
@@ -133,8 +171,23 @@ fn spawn(dir: &Path, extra: &[String], timeout: f64, log: bool) -> Result<ChildR
             (_, Some(c)) => format!("exit code {c}"),
             _ => "unknown exit".into(),
         };
-        let tail: String = stderr.chars().rev().take(1500).collect::<Vec<_>>().into_iter().rev().collect();
-        Outcome::Fail { episode: ep, op: None, f: Failure { kind: "crash".into(), func: "?".into(), msg: format!("process {how}; stderr tail:\n{tail}") } }
+        let tail: String = stderr
+            .chars()
+            .rev()
+            .take(1500)
+            .collect::<Vec<_>>()
+            .into_iter()
+            .rev()
+            .collect();
+        Outcome::Fail {
+            episode: ep,
+            op: None,
+            f: Failure {
+                kind: "crash".into(),
+                func: "?".into(),
+                msg: format!("process {how}; stderr tail:\n{tail}"),
+            },
+        }
     };
     Ok(ChildRun { outcome, stats })
 }
@@ -147,7 +200,12 @@ fn same(a: &Failure, b: &Failure) -> bool {
 fn replay_child(dir: &Path, ops: &[Op], timeout: f64) -> Result<Option<Failure>, String> {
     let file = std::env::temp_dir().join(format!("fmi-fuzz-{}-candidate.txt", std::process::id()));
     std::fs::write(&file, write_seq(&[], ops)).map_err(|e| e.to_string())?;
-    let r = spawn(dir, &["--replay".into(), file.display().to_string()], timeout, false)?;
+    let r = spawn(
+        dir,
+        &["--replay".into(), file.display().to_string()],
+        timeout,
+        false,
+    )?;
     let _ = std::fs::remove_file(&file);
     Ok(match r.outcome {
         Outcome::Done => None,
@@ -191,7 +249,8 @@ pub fn parent(args: &Args, dir: &Path) -> Result<i32, String> {
     let id = f.md.model_identifier.clone();
     drop(f);
     let md = {
-        let xml = std::fs::read_to_string(dir.join("modelDescription.xml")).map_err(|e| e.to_string())?;
+        let xml =
+            std::fs::read_to_string(dir.join("modelDescription.xml")).map_err(|e| e.to_string())?;
         crate::md::Md::parse(&xml)?
     };
     let t0 = Instant::now();
@@ -201,7 +260,12 @@ pub fn parent(args: &Args, dir: &Path) -> Result<i32, String> {
     let (mut replayed, mut still_failing) = (0, 0);
     if !args.no_regressions {
         let mut files: Vec<PathBuf> = std::fs::read_dir(&args.regressions)
-            .map(|d| d.flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "txt")).collect())
+            .map(|d| {
+                d.flatten()
+                    .map(|e| e.path())
+                    .filter(|p| p.extension().is_some_and(|x| x == "txt"))
+                    .collect()
+            })
             .unwrap_or_default();
         files.sort();
         for file in files {
@@ -213,12 +277,23 @@ pub fn parent(args: &Args, dir: &Path) -> Result<i32, String> {
                 continue;
             }
             replayed += 1;
-            let r = spawn(dir, &["--replay".into(), file.display().to_string()], args.call_timeout.min(3.0), false)?;
+            let r = spawn(
+                dir,
+                &["--replay".into(), file.display().to_string()],
+                args.call_timeout.min(3.0),
+                false,
+            )?;
             match r.outcome {
                 Outcome::Done => say(format!("regression passes: {}", file.display())),
                 Outcome::Fail { f, .. } => {
                     still_failing += 1;
-                    say(format!("REGRESSION STILL FAILS: {}: {} in {}: {}", file.display(), f.kind, f.func, f.msg));
+                    say(format!(
+                        "REGRESSION STILL FAILS: {}: {} in {}: {}",
+                        file.display(),
+                        f.kind,
+                        f.func,
+                        f.msg
+                    ));
                     exclude.extend(crate::ops::exclusion_classes(&ops));
                     failures.push((file.display().to_string(), f));
                 }
@@ -258,25 +333,54 @@ pub fn parent(args: &Args, dir: &Path) -> Result<i32, String> {
                 if let Some(k) = op {
                     ops.truncate(k + 1);
                 }
-                say(format!("FAILURE in episode {e} (seed {}): {} in {}: {}", args.seed, f.kind, f.func, f.msg));
+                say(format!(
+                    "FAILURE in episode {e} (seed {}): {} in {}: {}",
+                    args.seed, f.kind, f.func, f.msg
+                ));
                 let (min, mf, tries) = shrink(dir, ops.clone(), &f, args.call_timeout.min(3.0));
                 shrink_runs += tries;
                 let last = min.last().cloned();
                 let func = last.as_ref().map_or("?", |o| o.function());
                 let header = vec![
-                    "fmi-fuzz regression (replay: fmi-fuzz --fmu FMU --replay THIS_FILE)".to_string(),
+                    "fmi-fuzz regression (replay: fmi-fuzz --fmu FMU --replay THIS_FILE)"
+                        .to_string(),
                     format!("fmu: {id}"),
-                    format!("found with: --seed {} episode {e} (excluded classes: {:?})", args.seed, exclude),
-                    format!("failure: {} in {}: {}", mf.kind, mf.func, mf.msg.replace('\n', " | ")),
-                    format!("minimized from {} to {} calls in {tries} replays", ops.len(), min.len()),
+                    format!(
+                        "found with: --seed {} episode {e} (excluded classes: {:?})",
+                        args.seed, exclude
+                    ),
+                    format!(
+                        "failure: {} in {}: {}",
+                        mf.kind,
+                        mf.func,
+                        mf.msg.replace('\n', " | ")
+                    ),
+                    format!(
+                        "minimized from {} to {} calls in {tries} replays",
+                        ops.len(),
+                        min.len()
+                    ),
                 ];
-                let name = format!("{id}-{}-{}-s{}e{e}.txt", mf.kind, func.trim_start_matches("fmi2"), args.seed);
+                let name = format!(
+                    "{id}-{}-{}-s{}e{e}.txt",
+                    mf.kind,
+                    func.trim_start_matches("fmi2"),
+                    args.seed
+                );
                 let path = args.regressions.join(name.replace(['/', ' ', ':'], "_"));
                 let _ = std::fs::create_dir_all(&args.regressions);
-                std::fs::write(&path, write_seq(&header, &min)).map_err(|e| format!("{}: {e}", path.display()))?;
-                say(format!("minimized sequence ({} calls), written to {}:", min.len(), path.display()));
+                std::fs::write(&path, write_seq(&header, &min))
+                    .map_err(|e| format!("{}: {e}", path.display()))?;
+                say(format!(
+                    "minimized sequence ({} calls), written to {}:",
+                    min.len(),
+                    path.display()
+                ));
                 for o in &min {
-                    say(format!("    {}", serde_json::to_string(o).unwrap_or_default()));
+                    say(format!(
+                        "    {}",
+                        serde_json::to_string(o).unwrap_or_default()
+                    ));
                 }
                 exclude.extend(crate::ops::exclusion_classes(&min));
                 say(format!("excluded from further generation: {exclude:?}"));
@@ -294,10 +398,20 @@ pub fn parent(args: &Args, dir: &Path) -> Result<i32, String> {
     ));
     say(format!(
         "statuses: {}",
-        STATUS_NAMES.iter().zip(t).map(|(n, c)| format!("{n} {c}")).collect::<Vec<_>>().join(", ")
+        STATUS_NAMES
+            .iter()
+            .zip(t)
+            .map(|(n, c)| format!("{n} {c}"))
+            .collect::<Vec<_>>()
+            .join(", ")
     ));
     for (k, v) in &total.hist {
-        let parts: Vec<String> = STATUS_NAMES.iter().zip(v).filter(|(_, c)| **c > 0).map(|(n, c)| format!("{n} {c}")).collect();
+        let parts: Vec<String> = STATUS_NAMES
+            .iter()
+            .zip(v)
+            .filter(|(_, c)| **c > 0)
+            .map(|(n, c)| format!("{n} {c}"))
+            .collect();
         say(format!("    {k:<34} {}", parts.join(", ")));
     }
     let crashes = failures.iter().filter(|(_, f)| f.kind == "crash").count();
@@ -307,7 +421,13 @@ pub fn parent(args: &Args, dir: &Path) -> Result<i32, String> {
         failures.len() - crashes - hangs
     ));
     for (p, f) in &failures {
-        say(format!("    {}: {} in {}: {}", p, f.kind, f.func, f.msg.lines().next().unwrap_or("")));
+        say(format!(
+            "    {}: {} in {}: {}",
+            p,
+            f.kind,
+            f.func,
+            f.msg.lines().next().unwrap_or("")
+        ));
     }
     say(format!(
         "SUMMARY {}",
@@ -315,7 +435,7 @@ pub fn parent(args: &Args, dir: &Path) -> Result<i32, String> {
             "fmu": id, "seed": args.seed, "calls": total.calls, "oracle_calls": total.oracle_calls,
             "episodes": total.episodes, "instances": total.instances, "statuses": t,
             "regressions_replayed": replayed, "regressions_failing": still_failing,
-            "new_failures": new_failures, "crashes": crashes, "hangs": hangs,
+            "new_failures": new_failures, "crashes": crashes, "hangs": hangs, "histogram": total.hist,
             "failures": failures.iter().map(|(p, f)| serde_json::json!({"file": p, "kind": f.kind, "func": f.func, "msg": f.msg})).collect::<Vec<_>>(),
             "seconds": dt,
         })

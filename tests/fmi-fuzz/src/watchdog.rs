@@ -2,10 +2,13 @@
 //! when a single fuzzed call runs longer than the timeout.
 
 use std::io::Write;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 static CURRENT: Mutex<Option<(Instant, String)>> = Mutex::new(None);
+/// Index of the running op in its sequence.
+pub static OP_INDEX: AtomicUsize = AtomicUsize::new(0);
 
 /// Exit code of a process ended by the watchdog.
 pub const HANG_EXIT: i32 = 3;
@@ -19,9 +22,16 @@ pub fn start(timeout: Duration) {
                 let f = crate::exec::Failure {
                     kind: "hang".into(),
                     func: what.split('"').nth(3).unwrap_or("?").to_string(),
-                    msg: format!("call did not return within {:.1} s: {what}", timeout.as_secs_f64()),
+                    msg: format!(
+                        "call did not return within {:.1} s: {what}",
+                        timeout.as_secs_f64()
+                    ),
                 };
-                println!("HANG {}", serde_json::to_string(&f).unwrap_or_default());
+                let k = OP_INDEX.load(Ordering::Relaxed);
+                println!(
+                    "HANG {}",
+                    serde_json::to_string(&(k, f)).unwrap_or_default()
+                );
                 let _ = std::io::stdout().flush();
                 std::process::exit(HANG_EXIT);
             }
