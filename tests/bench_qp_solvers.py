@@ -14,6 +14,8 @@ All solvers run in this one process, one after another, on the same QPs:
   polish on.
 - quadprog (`quadprog.solve_qp`, dense Goldfarb-Idnani): min 1/2 x'Gx - a'x s.t. C'x >= b0 with
   G = P, a = -q, C = -A', b0 = -b. No setup to reuse: every call factorises P.
+- Rust Clarabel, scaled (exp.): from the dump, qp_trace's experiment (the same QP with every input
+  variable scaled to its bound; not what the MPC runs).
 - Clarabel Python (`clarabel`): set up once per problem with the settings of the dump's tuning
   (tol, max_iter, iterative refinement, static regularisation, equilibration, presolve off) and, like
   the Rust MPC, updated with `update(q=, b=)` per QP.
@@ -281,6 +283,14 @@ def bench(probs, repeat: int = 3, limit: int | None = None):
             "_check_du0": max((r["check_du0"] for r in qps), default=0.0),
             "_iters": [r["iterations"] for r in qps],
         }
+        if qps and "scaled" in qps[0]:
+            # qp_trace's experiment: our Clarabel on the same QP with the inputs scaled to their bounds
+            # (its first-move difference is recorded as a fraction of the range, max over the inputs)
+            entry["Rust Clarabel, scaled (exp.)"] = {
+                "t": [min(r["scaled"]["t_s"]) * 1e9 for r in qps],
+                "du0": [np.full(h["nu"], r["scaled"]["du0_rel_range"]) * (hi - lo) for r in qps],
+                "fail": sum(r["scaled"]["status"] not in ("Solved", "AlmostSolved") for r in qps),
+            }
         for cls in SOLVERS:
             with _QuietStdout():
                 entry[cls.name] = _bench_one(cls, h, P, A, data, qps, repeat)

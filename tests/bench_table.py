@@ -12,8 +12,9 @@ Rows, in order:
 2. Through fmpy, the packaged FMUs in one process (tests/soak.py `run_coupled`: the harness coupling
    with each fmi2DoStep timed): controller doStep on the sample steps for MPC front steer (S1), MPC
    ARS+DBC (S3) and LQC (S1); the reported MPC solve_time; plant doStep and its real-time factor.
-3. Closed-loop real-time factor through fmpy: `harness.cosim.run_closed_loop` (S1, MPC), the way the
-   tests and a user run it, `--runs` times (median / worst / best run).
+3. Closed-loop real-time factor through fmpy: `harness.cosim.run_closed_loop` (S1, MPC and LQC), the
+   way the tests and a user run it, `--runs` times. For real-time factors the three columns are the
+   median, worst and best run (labelled in the metric).
 4. The same MPC QPs solved by OSQP, quadprog and Clarabel's Python package against our Rust Clarabel
    path (`qp_trace` dump + tests/bench_qp_solvers.py), as ratios (solver time / ours: > 1 means ours
    is faster) and their agreement with our first move.
@@ -66,7 +67,7 @@ def parse_bench_plant(out: str) -> list[Row]:
     med, lo, hi = float(m.group(1)), float(m.group(3)), float(m.group(4))
     step = re.search(r"internal step ([0-9.e-]+) s", out)
     t_end = 15.0
-    note = f"RTF (15 s S1, internal step {step.group(1) if step else '?'} s); p99/max: best/worst run"
+    note = f"RTF (15 s S1, internal step {step.group(1) if step else '?'} s); p99 col: best run, max col: worst"
     return [("plant (Rust, no FMI)", note, t_end / med, t_end / lo, t_end / hi, "x real time")]
 
 
@@ -136,8 +137,10 @@ def fmpy_rows(t_end: float) -> list[Row]:
     rows: list[Row] = []
     cases = (("MPC front steer (AFS)", "S1", "MPC"), ("MPC ARS+DBC", "S3", "MPC"), ("LQC (AFS)", "S1", "LQC"))
     plant_steps = []
+    plant_rtf = []
     for label, sc, ctrl in cases:
         r = soak.run_coupled(sc, ctrl, t_end)
+        plant_rtf.append(t_end / float(np.sum(r.plant_step_s)))
         samp = r.ctrl_step_s[r.sample] * 1e6
         st = r.solve_time[r.sample]
         st = st[np.isfinite(st) & (st > 0)] * 1e6
@@ -149,7 +152,16 @@ def fmpy_rows(t_end: float) -> list[Row]:
     ps = np.concatenate(plant_steps)
     med, p99, mx = soak.stats(ps * 1e6)
     rows.append(("plant (fmpy)", "fmi2DoStep, 0.01 s comm. step", med, p99, mx, "us"))
-    rows.append(("plant (fmpy)", "RTF = 0.01 s / doStep time (p99/max: at those times)", 0.01e6 / med, 0.01e6 / p99, 0.01e6 / mx, "x real time"))
+    rows.append(
+        (
+            "plant (fmpy)",
+            f"RTF = simulated / total doStep time; median/worst/best of the {len(plant_rtf)} runs",
+            float(np.median(plant_rtf)),
+            min(plant_rtf),
+            max(plant_rtf),
+            "x real time",
+        )
+    )
     return rows
 
 

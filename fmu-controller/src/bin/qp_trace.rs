@@ -23,7 +23,9 @@
 //!
 //! Lines: `{"kind":"problem", name, n, m, cones, P, A, nu, hc, tuning}` (dense row-major `P`, full
 //! symmetric, and `A`), then per sample `{"kind":"qp", problem, k, t, q, b, zc, x, u0, status,
-//! iterations, t_mpc_s, t_clarabel_s, check_du0}` where `x` is our `d` and `u0` the MPC's first move.
+//! iterations, t_mpc_s, t_clarabel_s, check_du0, scaled}` where `x` is our `d` and `u0` the MPC's
+//! first move; `scaled` is an experiment for the MPC's owner (see [`scaling`]): the same QP with every
+//! input variable scaled to its bound, its times, iterations and first-move difference from ours.
 //!
 //! `cargo run --release -p fmu-controller --bin qp_trace -- [--t-end 15] [--repeat 3]
 //!  [--cases afs_s1,afs_s2,ars_s3] [--out FILE]`
@@ -228,8 +230,15 @@ fn to_csc(m: &DMatrix<f64>, upper: bool) -> CscMatrix<f64> {
     CscMatrix::new(nr, nc, colptr, rowval, nzval)
 }
 
-/// A Clarabel solver for the rebuilt QP with the MPC's settings (mpc/solver.rs `SolverTuning::settings`).
-fn solver_for(qp: &QpData, t: &SolverTuning) -> Result<DefaultSolver<f64>, String> {
+/// A Clarabel solver for `min 1/2 z'Pz + q'z, A z <= b` with the MPC's settings (mpc/solver.rs
+/// `SolverTuning::settings`), built from the canonical `q` (zero but the slack weight `q_eps`).
+fn solver_for(
+    p: &DMatrix<f64>,
+    a: &DMatrix<f64>,
+    q_eps: f64,
+    p_definite: bool,
+    t: &SolverTuning,
+) -> Result<DefaultSolver<f64>, String> {
     let settings = DefaultSettingsBuilder::<f64>::default()
         .verbose(false)
         .presolve_enable(false)
@@ -239,22 +248,42 @@ fn solver_for(qp: &QpData, t: &SolverTuning) -> Result<DefaultSolver<f64>, Strin
         .tol_gap_rel(t.tol)
         .tol_feas(t.tol)
         .iterative_refinement_enable(t.iterative_refinement)
-        .static_regularization_enable(t.static_regularization || !qp.p_definite())
+        .static_regularization_enable(t.static_regularization || !p_definite)
         .equilibrate_enable(t.equilibration)
         .build()
         .map_err(|e| format!("Clarabel settings: {e}"))?;
-    let mut q0 = vec![0.0; qp.n_u + 1];
-    q0[qp.n_u] = qp.q_eps;
-    let b0 = vec![1.0; qp.a.nrows()];
+    let n = p.ncols();
+    let mut q0 = vec![0.0; n];
+    q0[n - 1] = q_eps;
+    let b0 = vec![1.0; a.nrows()];
     DefaultSolver::new(
-        &to_csc(&qp.p, true),
+        &to_csc(p, true),
         &q0,
-        &to_csc(&qp.a, false),
+        &to_csc(a, false),
         &b0,
-        &[NonnegativeConeT(qp.a.nrows())],
+        &[NonnegativeConeT(a.nrows())],
         settings,
     )
     .map_err(|e| format!("Clarabel setup: {e}"))
+}
+
+/// Experiment (not what the MPC does): the same QP in scaled variables `z = S z'`, `S = diag(u_max per
+/// input, 1 for the slack)`, i.e. `P' = S P S`, `q' = S q`, `A' = A S`, so that every input variable
+/// ranges over [-1, 1]. The ARS+DBC brake differential is in N m with a move weight of 1e-7 per
+/// (N m)^2, which leaves `P` with a condition number near 4e12; scaled, near 4e6.
+fn scaling(qp: &QpData) -> Vec<f64> {
+    let mut sc: Vec<f64> = (0..qp.n_u)
+        .map(|k| {
+            let v = qp.u_max[k % qp.nu].abs();
+            if v.is_finite() && v > 0.0 {
+                v
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    sc.push(1.0);
+    sc
 }
 
 fn rows(m: &DMatrix<f64>) -> Value {
@@ -373,7 +402,16 @@ fn run_case(c: &Case, args: &Args, out: &mut dyn Write) -> Result<usize, String>
     let tuning = SolverTuning::default();
     let mut mpc = Mpc::with_tuning(model.clone(), ms.clone(), tuning.clone())?;
     let qp = QpData::new(&model, &ms);
-    let mut own = solver_for(&qp, &tuning)?;
+    let mut own = solver_for(&qp.p, &qp.a, qp.q_eps, qp.p_definite(), &tuning)?;
+    let sc = scaling(&qp);
+    let sd = DMatrix::from_diagonal(&DVector::from_vec(sc.clone()));
+    let mut own_scaled = solver_for(
+        &(&sd * &qp.p * &sd),
+        &(&qp.a * &sd),
+        qp.q_eps,
+        qp.p_definite(),
+        &tuning,
+    )?;
     let (n, m, nu) = (qp.n_u + 1, qp.a.nrows(), qp.nu);
     let header = json!({
         "kind": "problem", "name": c.name, "n": n, "m": m, "nu": nu, "hc": ms.hc,
@@ -442,6 +480,30 @@ fn run_case(c: &Case, args: &Args, out: &mut dyn Write) -> Result<usize, String>
                 status = own.solution.status;
             }
             let xs = own.solution.x.clone();
+            let qs: Vec<f64> = q.iter().zip(&sc).map(|(a, b)| a * b).collect();
+            let mut times_s = Vec::with_capacity(args.repeat);
+            for _ in 0..args.repeat {
+                let t1 = Instant::now();
+                own_scaled
+                    .update_q(&qs)
+                    .map_err(|e| format!("update_q: {e}"))?;
+                own_scaled
+                    .update_b(&b)
+                    .map_err(|e| format!("update_b: {e}"))?;
+                own_scaled.solve();
+                times_s.push(t1.elapsed().as_secs_f64());
+            }
+            let du_scaled = (0..nu)
+                .map(|j| {
+                    let (lo, hi) = (qp.u_min[j] - off[j], qp.u_max[j] - off[j]);
+                    let x = own_scaled.solution.x[j] * sc[j];
+                    ((zc[j] + x).clamp(lo, hi) - res.u[j]).abs() / (hi - lo)
+                })
+                .fold(0.0, f64::max);
+            let scaled = json!({
+                "t_s": times_s, "iterations": own_scaled.solution.iterations,
+                "status": format!("{:?}", own_scaled.solution.status), "du0_rel_range": du_scaled,
+            });
             let check = (0..nu)
                 .map(|j| {
                     let lo = qp.u_min[j] - off[j];
@@ -456,7 +518,7 @@ fn run_case(c: &Case, args: &Args, out: &mut dyn Write) -> Result<usize, String>
                 "own_status": format!("{status:?}"),
                 "iterations": res.iterations, "own_iterations": iters,
                 "t_mpc_s": t_mpc, "t_mpc_internal_s": res.solve_time_s,
-                "t_clarabel_s": times, "check_du0": check,
+                "t_clarabel_s": times, "check_du0": check, "scaled": scaled,
             });
             writeln!(out, "{line}").map_err(|e| e.to_string())?;
             count += 1;

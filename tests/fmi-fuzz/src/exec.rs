@@ -744,6 +744,12 @@ impl<'a> Exec<'a> {
                     _ => Kind::String,
                 };
                 let (i, c, n) = (*i, self.comp(*i), vrs.len());
+                // both arrays NULL: sometimes announce an absurd count (nothing can be read)
+                let nn = if *null_vr && *null_val && n % 2 == 1 {
+                    usize::MAX / 8
+                } else {
+                    n
+                };
                 let sh = self.shadow(i);
                 let args_ok = (n == 0 || (!null_vr && !null_val))
                     && vrs.iter().all(|&v| self.f.md.typed(v, kind).is_some());
@@ -755,16 +761,16 @@ impl<'a> Exec<'a> {
                 let s = unsafe {
                     match kind {
                         Kind::Real => {
-                            (a.get_real)(c, p(vrs, *null_vr), n, pm(&mut reals, *null_val))
+                            (a.get_real)(c, p(vrs, *null_vr), nn, pm(&mut reals, *null_val))
                         }
                         Kind::Integer => {
-                            (a.get_integer)(c, p(vrs, *null_vr), n, pm(&mut ints, *null_val))
+                            (a.get_integer)(c, p(vrs, *null_vr), nn, pm(&mut ints, *null_val))
                         }
                         Kind::Boolean => {
-                            (a.get_boolean)(c, p(vrs, *null_vr), n, pm(&mut ints, *null_val))
+                            (a.get_boolean)(c, p(vrs, *null_vr), nn, pm(&mut ints, *null_val))
                         }
                         Kind::String => {
-                            (a.get_string)(c, p(vrs, *null_vr), n, pm(&mut strs, *null_val))
+                            (a.get_string)(c, p(vrs, *null_vr), nn, pm(&mut strs, *null_val))
                         }
                     }
                 };
@@ -848,6 +854,12 @@ impl<'a> Exec<'a> {
                 ..
             } => {
                 let (i, c, n) = (*i, self.comp(*i), vrs.len());
+                // both arrays NULL: sometimes announce an absurd count (nothing can be read)
+                let nn = if *null_vr && *null_val && n % 2 == 1 {
+                    usize::MAX / 8
+                } else {
+                    n
+                };
                 let sh = self.shadow(i);
                 let st = sh.map_or(St::Unknown, |x| x.st);
                 let md = &self.f.md;
@@ -886,13 +898,13 @@ impl<'a> Exec<'a> {
                     match op {
                         Op::SetReal { vals, .. } => {
                             let v: Vec<f64> = vals.iter().map(|x| x.0).collect();
-                            (a.set_real)(c, p(vrs, *null_vr), n, p(&v, *null_val))
+                            (a.set_real)(c, p(vrs, *null_vr), nn, p(&v, *null_val))
                         }
                         Op::SetInteger { vals, .. } => {
-                            (a.set_integer)(c, p(vrs, *null_vr), n, p(vals, *null_val))
+                            (a.set_integer)(c, p(vrs, *null_vr), nn, p(vals, *null_val))
                         }
                         Op::SetBoolean { vals, .. } => {
-                            (a.set_boolean)(c, p(vrs, *null_vr), n, p(vals, *null_val))
+                            (a.set_boolean)(c, p(vrs, *null_vr), nn, p(vals, *null_val))
                         }
                         Op::SetString { vals, .. } => {
                             strs = vals
@@ -912,7 +924,7 @@ impl<'a> Exec<'a> {
                                     }
                                 })
                                 .collect();
-                            (a.set_string)(c, p(vrs, *null_vr), n, p(&ptrs, *null_val))
+                            (a.set_string)(c, p(vrs, *null_vr), nn, p(&ptrs, *null_val))
                         }
                         _ => ERROR,
                     }

@@ -38,6 +38,8 @@ pub struct Args {
     pub regressions: PathBuf,
     pub log: bool,
     pub no_regressions: bool,
+    /// `--unload`: dlclose the FMU at the end of `--lifecycle` (default: keep it mapped).
+    pub unload: bool,
 }
 
 fn usage() -> ! {
@@ -63,6 +65,7 @@ fn parse() -> Args {
         regressions: PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("regressions"),
         log: false,
         no_regressions: false,
+        unload: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(k) = it.next() {
@@ -81,6 +84,7 @@ fn parse() -> Args {
             "--regressions" => a.regressions = val().into(),
             "--no-regressions" => a.no_regressions = true,
             "--log" => a.log = true,
+            "--unload" => a.unload = true,
             _ => usage(),
         }
     }
@@ -148,7 +152,11 @@ fn run(args: &Args) -> Result<i32, String> {
         );
         // Keep the library mapped: valgrind's leak report (at exit) can then name the FMU's
         // functions; the dlopen handle shows as "still reachable" (the loader's, not a leak).
-        std::mem::forget(f);
+        if args.unload {
+            drop(f);
+        } else {
+            std::mem::forget(f);
+        }
         return Ok(0);
     }
     if args.child || args.replay.is_some() {

@@ -258,6 +258,8 @@ pub fn parent(args: &Args, dir: &Path) -> Result<i32, String> {
     let mut failures: Vec<(String, Failure)> = Vec::new();
     // 1. the regressions
     let (mut replayed, mut still_failing) = (0, 0);
+    // regressions whose header has a `known-bug: <reason>` line: reported, not failures
+    let mut known_open: Vec<String> = Vec::new();
     if !args.no_regressions {
         let mut files: Vec<PathBuf> = std::fs::read_dir(&args.regressions)
             .map(|d| {
@@ -277,15 +279,37 @@ pub fn parent(args: &Args, dir: &Path) -> Result<i32, String> {
                 continue;
             }
             replayed += 1;
+            let known = header
+                .iter()
+                .find_map(|h| h.strip_prefix("known-bug:").map(|s| s.trim().to_string()));
             let r = spawn(
                 dir,
                 &["--replay".into(), file.display().to_string()],
                 args.call_timeout.min(3.0),
                 false,
             )?;
-            match r.outcome {
-                Outcome::Done => say(format!("regression passes: {}", file.display())),
-                Outcome::Fail { f, .. } => {
+            match (r.outcome, known) {
+                (Outcome::Done, None) => say(format!("regression passes: {}", file.display())),
+                (Outcome::Done, Some(_)) => say(format!(
+                    "KNOWN BUG NO LONGER REPRODUCES (remove its known-bug line): {}",
+                    file.display()
+                )),
+                (Outcome::Fail { f, .. }, Some(why)) => {
+                    known_open.push(format!(
+                        "{}: {} in {} ({why})",
+                        file.display(),
+                        f.kind,
+                        f.func
+                    ));
+                    say(format!(
+                        "known bug still open: {}: {} in {}: {why}",
+                        file.display(),
+                        f.kind,
+                        f.func
+                    ));
+                    exclude.extend(crate::ops::exclusion_classes(&ops));
+                }
+                (Outcome::Fail { f, .. }, None) => {
                     still_failing += 1;
                     say(format!(
                         "REGRESSION STILL FAILS: {}: {} in {}: {}",
@@ -429,13 +453,22 @@ pub fn parent(args: &Args, dir: &Path) -> Result<i32, String> {
             f.msg.lines().next().unwrap_or("")
         ));
     }
+    if !known_open.is_empty() {
+        say(format!(
+            "known bugs still open ({}, not counted as failures):",
+            known_open.len()
+        ));
+        for k in &known_open {
+            say(format!("    {k}"));
+        }
+    }
     say(format!(
         "SUMMARY {}",
         serde_json::json!({
             "fmu": id, "seed": args.seed, "calls": total.calls, "oracle_calls": total.oracle_calls,
             "episodes": total.episodes, "instances": total.instances, "statuses": t,
             "regressions_replayed": replayed, "regressions_failing": still_failing,
-            "new_failures": new_failures, "crashes": crashes, "hangs": hangs, "histogram": total.hist,
+            "new_failures": new_failures, "crashes": crashes, "hangs": hangs, "histogram": total.hist, "known_bugs_open": known_open,
             "failures": failures.iter().map(|(p, f)| serde_json::json!({"file": p, "kind": f.kind, "func": f.func, "msg": f.msg})).collect::<Vec<_>>(),
             "seconds": dt,
         })
