@@ -89,6 +89,23 @@ def test_lifecycle_native(model, fuzz_bin, fmu_paths):
     assert "all fmi2OK" in proc.stdout
 
 
+@pytest.mark.parametrize("model", MODELS)
+def test_lifecycle_concurrent_threads(model, fuzz_bin, fmu_paths):
+    """4 threads, each with its own instances, at the same time: every call fmi2OK and every
+    thread reads exactly the outputs of the single-threaded run (checksum of the bits of all
+    Real outputs but the wall-clock solve_time): no shared mutable state between instances."""
+
+    def run(threads: int) -> str:
+        cmd = [str(fuzz_bin), "--fmu", str(fmu_paths[model]), "--lifecycle", "3", "--steps", "300", "--threads", str(threads)]
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+        assert proc.returncode == 0, proc.stdout + proc.stderr
+        m = re.search(r"output checksum ([0-9a-f]{8})", proc.stdout)
+        assert m, proc.stdout
+        return m.group(1)
+
+    assert run(4) == run(1)
+
+
 def loss_records(log: str) -> list[tuple[str, str]]:
     """(kind, stack) of each valgrind loss record."""
     out = []

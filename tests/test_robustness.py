@@ -51,6 +51,8 @@ def test_s1_perturbed_truck_keeps_ltr_below_one(plant_fmu, controller_fmu, ctrl)
     print(msg)
     assert m["peak_abs_ltr"] < 1.0, msg
     assert m["lift_s"] == 0.0, msg
+    # the heavier truck lifts less by itself, so also ask that the controller still reduces the peak
+    assert m["peak_abs_ltr"] < off["peak_abs_ltr"], msg
 
 
 # ------------------------------------------------------------------ bad inputs during a run

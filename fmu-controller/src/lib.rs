@@ -18,6 +18,7 @@
 //!
 //! Timing and the full design are documented in [`controller`].
 
+pub mod abs_roll;
 pub mod c2d;
 pub mod controller;
 pub mod cosim;

@@ -170,6 +170,23 @@ impl LinearModel {
         })
     }
 
+    /// The model with the road's roll acceleration P_b entering with the plant's sign.
+    ///
+    /// The roll row above carries -(I_xx + m_s h^2) P_b ("absolute roll acceleration p' + P_b"),
+    /// but its own gravity term m_s g h (phi - theta) says the body's absolute roll is phi - theta,
+    /// whose acceleration is p' - P_b; the plant (fmu-plant dynamics.rs) is written that way:
+    /// (I_xx + m_s h^2)(p' - theta'') = ..., i.e. +(I_xx + m_s h^2) P_b on the right-hand side.
+    /// Everything is linear in w, so the consistent model is this one with the P_b columns of
+    /// B_w, D_w,ltr and D_w,m negated. Used by the absolute-roll observer (`obs_model` = 1); the
+    /// default model is left as it was so that `obs_model` = 0 behaves exactly as before.
+    pub fn with_plant_pb_sign(&self) -> LinearModel {
+        let mut m = self.clone();
+        m.bw.column_mut(2).neg_mut();
+        m.dw_ltr.column_mut(2).neg_mut();
+        m.dw_meas.column_mut(2).neg_mut();
+        m
+    }
+
     /// LTR for a state, input and disturbance (eq. 19 form).
     pub fn ltr(&self, x: &DVector<f64>, u: &DVector<f64>, w: &DVector<f64>) -> f64 {
         (&self.c_ltr * x + &self.d_ltr * u + &self.dw_ltr * w)[0]

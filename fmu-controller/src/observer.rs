@@ -48,21 +48,42 @@ pub const FW_SCALE: f64 = 1000.0;
 /// Augmented state dimension of the paper's observer.
 pub const NZ: usize = NX + 2;
 
-/// Which disturbance states the observer carries beyond [x; F_w; theta].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+/// Which disturbance states the observer carries beyond [x; F_w; theta], and which roll
+/// coordinates its internal model uses (parameter `obs_model`, see [`crate::abs_roll`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct ObsOptions {
     /// Constant roll-rate sensor bias b_p.
     pub gyro_bias: bool,
+    /// `obs_model` = 1: internal model in the body's absolute roll angle, with the bank rate
+    /// and acceleration as states (z = [beta, r, phi_abs, p_abs, F_w / S_F, theta, theta',
+    /// theta''], module [`crate::abs_roll`]). false: the paper's model in the roll relative to
+    /// the road.
+    pub abs_roll: bool,
+    /// Time constant tau_b = 1 / omega_b of the bank-rate model theta_d'' = -omega_b^2 theta_d
+    /// - 2 omega_b theta_d' (theta_d = theta', critically damped second-order Gauss-Markov) [s].
+    pub bank_rate_tau: f64,
+    /// Observer poles of the bank-rate and bank-acceleration states (extra, real) [1/s].
+    pub bank_rate_pole: f64,
+    pub bank_accel_pole: f64,
 }
 
 impl ObsOptions {
     /// Augmented state dimension.
     pub fn nz(&self) -> usize {
-        NZ + self.gyro_bias as usize
+        NZ + 2 * self.abs_roll as usize + self.gyro_bias as usize
     }
     /// Index of the gyro bias state.
     pub fn i_bias(&self) -> Option<usize> {
-        self.gyro_bias.then_some(NZ)
+        self.gyro_bias
+            .then_some(NZ + 2 * self.abs_roll as usize)
+    }
+    /// Index of the bank-rate state theta' (absolute-roll model only).
+    pub fn i_bank_rate(&self) -> Option<usize> {
+        self.abs_roll.then_some(NZ)
+    }
+    /// Index of the bank-acceleration state theta'' = P_b (absolute-roll model only).
+    pub fn i_bank_accel(&self) -> Option<usize> {
+        self.abs_roll.then_some(NZ + 1)
     }
 }
 
@@ -92,6 +113,9 @@ impl ObserverDesign {
         lm: &LinearModel,
         opts: ObsOptions,
     ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+        if opts.abs_roll {
+            return crate::abs_roll::augmented(lm, opts);
+        }
         let nz = opts.nz();
         let mut a = DMatrix::zeros(nz, nz);
         a.view_mut((0, 0), (NX, NX)).copy_from(&lm.a);
@@ -142,13 +166,18 @@ impl ObserverDesign {
         })
     }
 
-    /// The observer poles for `opts`: Table 1's three (re, im) pairs (re +- j im each) and the
-    /// real gyro-bias pole if used.
+    /// The observer poles for `opts`: Table 1's three (re, im) pairs (re +- j im each), the
+    /// real bank-rate and bank-acceleration poles (absolute-roll model) and the real gyro-bias
+    /// pole if used, in the order of the states.
     pub fn pole_list(pairs: &[(f64, f64); 3], opts: ObsOptions, bias_pole: f64) -> Vec<(f64, f64)> {
         let mut v: Vec<(f64, f64)> = pairs
             .iter()
             .flat_map(|&(re, im)| [(re, im), (re, -im)])
             .collect();
+        if opts.abs_roll {
+            v.push((opts.bank_rate_pole, 0.0));
+            v.push((opts.bank_accel_pole, 0.0));
+        }
         if opts.gyro_bias {
             v.push((bias_pole, 0.0));
         }
@@ -338,15 +367,35 @@ impl Dob {
         Ok(())
     }
 
-    /// Estimated vehicle state [beta, r, phi, p].
+    /// Estimated vehicle state [beta, r, phi, p] (roll relative to the road).
+    /// With the absolute-roll model (`obs_model` = 1) the roll states are returned relative to
+    /// the road, phi = phi_abs + theta, p = p_abs + theta' (the coordinates of the linear model
+    /// that LQC, MPC and the LTR formula use).
     pub fn x_hat(&self) -> DVector<f64> {
-        self.z.rows(0, NX).into_owned()
+        let mut x = self.z.rows(0, NX).into_owned();
+        if let Some(i) = self.design.opts.i_bank_rate() {
+            x[2] += self.z[NX + 1];
+            x[3] += self.z[i];
+        }
+        x
+    }
+
+    /// Estimated bank rate theta' [rad/s] (absolute-roll model; 0 otherwise).
+    pub fn bank_rate(&self) -> f64 {
+        self.design
+            .opts
+            .i_bank_rate()
+            .map(|i| self.z[i])
+            .unwrap_or(0.0)
     }
 
     /// Estimated disturbances [F_w (N), theta (rad), P_b (rad/s^2)] (P_b: the filtered second
-    /// derivative of theta_hat).
+    /// derivative of theta_hat; with the absolute-roll model its own state theta'').
     pub fn w_hat(&self) -> DVector<f64> {
-        let pb = self.pb.value();
+        let pb = match self.design.opts.i_bank_accel() {
+            Some(i) => self.z[i],
+            None => self.pb.value(),
+        };
         DVector::from_column_slice(&[self.z[NX] * FW_SCALE, self.z[NX + 1], pb])
     }
 
@@ -362,8 +411,20 @@ mod tests {
     use crate::place::{eigenvalues, max_eig_mismatch, rank};
     use crate::vehicle::Vehicle;
 
-    const PAPER: ObsOptions = ObsOptions { gyro_bias: false };
-    const ALL: [ObsOptions; 2] = [PAPER, ObsOptions { gyro_bias: true }];
+    const PAPER: ObsOptions = ObsOptions {
+        gyro_bias: false,
+        abs_roll: false,
+        bank_rate_tau: 0.0,
+        bank_rate_pole: -8.0,
+        bank_accel_pole: -9.0,
+    };
+    const ALL: [ObsOptions; 2] = [
+        PAPER,
+        ObsOptions {
+            gyro_bias: true,
+            ..PAPER
+        },
+    ];
 
     fn poles(o: ObsOptions) -> Vec<(f64, f64)> {
         ObserverDesign::pole_list(&[(-18.0, 6.0), (-15.0, 5.0), (-13.0, 4.0)], o, -10.0)

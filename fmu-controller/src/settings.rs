@@ -66,6 +66,14 @@ pub struct Settings {
     /// Roll-rate bias state in the observer, and its (real) pole.
     pub obs_roll_rate_bias: bool,
     pub obs_pole_bias: f64,
+    /// Observer internal model (parameter `obs_model`): 0 the paper's (roll relative to the road,
+    /// constant [F_w, theta]), 1 absolute roll with the bank rate as a state ([`crate::abs_roll`]).
+    pub obs_model: i32,
+    /// Bank-rate correlation time tau_b [s] and the bank-rate state's observer pole [1/s]
+    /// (`obs_model` = 1).
+    pub obs_bank_rate_tau: f64,
+    pub obs_pole_bank_rate: f64,
+    pub obs_pole_bank_accel: f64,
     pub vx_tolerance: f64,
     pub vx_min: f64,
     pub vehicle: Vehicle,
@@ -96,6 +104,12 @@ impl Settings {
                 ))
             }
         };
+        let obs_model = gi(I::ObsModel);
+        if !(0..=1).contains(&obs_model) {
+            return Err(format!(
+                "obs_model = {obs_model}: use 0 (relative roll, paper) or 1 (absolute roll)"
+            ));
+        }
         let (hp, hc) = (gi(I::Hp), gi(I::Hc));
         if hp < 1 || hc < 1 || hc > hp {
             return Err(format!("need 1 <= Hc <= Hp, got Hp = {hp}, Hc = {hc}"));
@@ -145,6 +159,10 @@ impl Settings {
             ],
             obs_roll_rate_bias: bools[Bo::ObsRollRateBias as usize],
             obs_pole_bias: g(R::ObsPoleBias),
+            obs_model,
+            obs_bank_rate_tau: g(R::ObsBankRateTau),
+            obs_pole_bank_rate: g(R::ObsPoleBankRate),
+            obs_pole_bank_accel: g(R::ObsPoleBankAccel),
             vx_tolerance: g(R::VxTolerance),
             vx_min: g(R::VxMin),
             vehicle: Vehicle::from_reals(reals),

@@ -115,10 +115,14 @@ pub enum R {
     RhoAir,
     Lw,
     Hw,
+    // observer internal model 1 (absolute roll), appended to keep the earlier value references
+    ObsBankRateTau,
+    ObsPoleBankRate,
+    ObsPoleBankAccel,
 }
 
 /// Number of Real variables.
-pub const N_REAL: usize = R::Hw as usize + 1;
+pub const N_REAL: usize = R::ObsPoleBankAccel as usize + 1;
 
 /// Integer variables, value reference `INT_BASE + index`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -131,9 +135,14 @@ pub enum I {
     Hc,
     SolverStatus,
     SolverIterations,
+    ObsModel,
 }
 /// Number of Integer variables.
-pub const N_INT: usize = I::SolverIterations as usize + 1;
+pub const N_INT: usize = I::ObsModel as usize + 1;
+
+/// Default of the parameter `obs_model` (0 the paper's relative-roll observer model, 1 the
+/// absolute-roll model of [`crate::abs_roll`]).
+pub const DEFAULT_OBS_MODEL: i32 = 0;
 
 /// Boolean variables, value reference `BOOL_BASE + index`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -309,6 +318,9 @@ fn real_specs() -> Vec<RealSpec> {
         param(RhoAir, "rho_air", Some("kg/m3"), 1.225, 0.0, 10.0, "Air density (not used: the observer estimates F_w)"),
         param(Lw, "l_w", Some("m"), 0.5, -20.0, 20.0, "Wind pressure centre ahead of the CG (yaw moment l_w F_w)"),
         param(Hw, "h_w", Some("m"), 2.2, 0.0, 20.0, "Wind pressure centre height above ground (roll moment -(h_w - r) F_w)"),
+        param(ObsBankRateTau, "obs_bank_rate_tau", Some("s"), 0.5, 0.0, 1e4, "obs_model 1: time constant 1/omega_b of the bank-rate model theta_d'' = -omega_b^2 theta_d - 2 omega_b theta_d' (theta_d = theta'; critically damped second-order Gauss-Markov; 0: theta''' = 0)"),
+        param(ObsPoleBankRate, "obs_pole_bank_rate", Some("1/s"), -8.0, -1e4, -1e-3, "obs_model 1: observer pole of the bank-rate state theta' (extra, real)"),
+        param(ObsPoleBankAccel, "obs_pole_bank_accel", Some("1/s"), -9.0, -1e4, -1e-3, "obs_model 1: observer pole of the bank-acceleration state theta'' = P_b (extra, real)"),
     ]
 }
 
@@ -319,7 +331,7 @@ pub fn real_starts() -> Vec<f64> {
 
 /// Start values of all Integers.
 pub fn int_starts() -> Vec<i32> {
-    vec![2, 1, 1, 20, 9, 0, 0]
+    vec![2, 1, 1, 20, 9, 0, 0, DEFAULT_OBS_MODEL]
 }
 
 /// Start values of all Booleans.
@@ -446,6 +458,7 @@ pub fn model_description() -> ModelDescription {
         "Actuators: 1 AFS (front steer), 2 ARS_DBC (rear steer + rear differential braking)",
     ));
     variables.push(int_param(I::MpcDisturbance, "mpc_disturbance", 1, 0, 1, "MPC disturbance treatment: 0 paper form (w = 0 in the prediction + additive DRC, eq. 40), 1 offset-free (estimate in the prediction, no additive DRC)"));
+    variables.push(int_param(I::ObsModel, "obs_model", DEFAULT_OBS_MODEL, 0, 1, "Observer internal model: 0 the paper's (roll relative to the road, constant wind and bank, P_b from the filtered second derivative of the bank estimate), 1 the body's absolute roll with the bank rate as a state (P_b drops out of the roll equation; the sensors measure the roll relative to the road)"));
     variables.push(int_param(
         I::Hp,
         "Hp",

@@ -54,11 +54,14 @@ fn main() -> Result<(), String> {
         "measurements": ["p", "phi", "r", "a_y"],
         "paper": {
             "state": ["beta", "r", "phi", "p", "F_w [kN]", "theta"],
-            "design": variant(&lm, ObsOptions { gyro_bias: false }, h)?,
+            "design": variant(&lm, ObsOptions::default(), h)?,
         },
         "gyro_bias": {
             "state": ["beta", "r", "phi", "p", "F_w [kN]", "theta", "b_p"],
-            "design": variant(&lm, ObsOptions { gyro_bias: true }, h)?,
+            "design": variant(&lm, ObsOptions {
+                gyro_bias: true,
+                ..ObsOptions::default()
+            }, h)?,
         },
     });
     println!("{out}");

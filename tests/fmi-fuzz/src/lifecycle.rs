@@ -24,7 +24,9 @@ fn input_value(v: &crate::md::Var, t: f64) -> f64 {
     (s + amp * (2.0 * t).sin()).clamp(lo, hi)
 }
 
-pub fn run(f: &Fmu, iterations: usize, steps: usize) -> Result<u64, String> {
+/// Returns (calls, checksum of every output read): the checksum depends only on the FMU and
+/// the arguments, so concurrent runs (`--threads`) must agree with each other.
+pub fn run(f: &Fmu, iterations: usize, steps: usize) -> Result<(u64, u64), String> {
     let a = &f.api;
     let md = &f.md;
     let inputs: Vec<&crate::md::Var> = md
@@ -37,10 +39,17 @@ pub fn run(f: &Fmu, iterations: usize, steps: usize) -> Result<u64, String> {
         .filter(|v| v.causality == "output")
         .map(|v| v.vr)
         .collect();
+    // outputs that measure wall-clock time (the controller's solve_time) are not in the checksum
+    let timed: Vec<bool> = md
+        .of(Kind::Real)
+        .filter(|v| v.causality == "output")
+        .map(|v| v.name.contains("solve_time"))
+        .collect();
     let name = CString::new("lifecycle").map_err(|e| e.to_string())?;
     let guid = CString::new(md.guid.clone()).map_err(|e| e.to_string())?;
     let res = CString::new(f.resource_uri.clone()).map_err(|e| e.to_string())?;
     let mut calls = 0u64;
+    let mut sum = crc32fast::Hasher::new();
     for it in 0..iterations {
         let sink = Box::new(Sink {
             categories: md.categories.clone(),
@@ -92,6 +101,10 @@ pub fn run(f: &Fmu, iterations: usize, steps: usize) -> Result<u64, String> {
                         (a.get_real)(c, out_vrs.as_ptr(), out_vrs.len(), outs.as_mut_ptr()),
                     )?;
                     calls += 3;
+                    outs.iter()
+                        .zip(&timed)
+                        .filter(|(_, wall_clock)| !**wall_clock)
+                        .for_each(|(x, _)| sum.update(&x.to_bits().to_le_bytes()));
                     if outs.iter().any(|x| !x.is_finite()) {
                         return Err(format!("non-finite output at t = {t}"));
                     }
@@ -142,5 +155,5 @@ pub fn run(f: &Fmu, iterations: usize, steps: usize) -> Result<u64, String> {
             return Err(format!("iteration {it}: logger protocol: {m}"));
         }
     }
-    Ok(calls)
+    Ok((calls, sum.finalize() as u64))
 }

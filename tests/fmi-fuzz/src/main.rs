@@ -40,11 +40,13 @@ pub struct Args {
     pub no_regressions: bool,
     /// `--unload`: dlclose the FMU at the end of `--lifecycle` (default: keep it mapped).
     pub unload: bool,
+    /// `--threads N` for `--lifecycle`: N threads at once.
+    pub threads: usize,
 }
 
 fn usage() -> ! {
     eprintln!(
-        "usage: fmi-fuzz --fmu PATH [--calls N] [--seed S] [--replay FILE] [--lifecycle K [--steps N]]\n\
+        "usage: fmi-fuzz --fmu PATH [--calls N] [--seed S] [--replay FILE] [--lifecycle K [--steps N] [--threads T] [--unload]]\n\
          \x20      [--call-timeout SECS] [--regressions DIR] [--no-regressions] [--exclude CLASS]... [--log]"
     );
     std::process::exit(2)
@@ -66,6 +68,7 @@ fn parse() -> Args {
         log: false,
         no_regressions: false,
         unload: false,
+        threads: 1,
     };
     let mut it = std::env::args().skip(1);
     while let Some(k) = it.next() {
@@ -85,6 +88,7 @@ fn parse() -> Args {
             "--no-regressions" => a.no_regressions = true,
             "--log" => a.log = true,
             "--unload" => a.unload = true,
+            "--threads" => a.threads = val().parse().unwrap_or_else(|_| usage()),
             _ => usage(),
         }
     }
@@ -143,11 +147,31 @@ fn run(args: &Args) -> Result<i32, String> {
     if let Some(k) = args.lifecycle {
         let f = api::Fmu::open(&un.dir)?;
         let t0 = std::time::Instant::now();
-        let calls = lifecycle::run(&f, k, args.steps)?;
+        let n = args.threads.max(1);
+        // n threads at once, each with its own instances (the FMU has no global mutable state)
+        let results: Vec<Result<(u64, u64), String>> = std::thread::scope(|s| {
+            let hs: Vec<_> = (0..n)
+                .map(|_| s.spawn(|| lifecycle::run(&f, k, args.steps)))
+                .collect();
+            hs.into_iter()
+                .map(|h| h.join().unwrap_or_else(|_| Err("thread panicked".into())))
+                .collect()
+        });
+        let mut sums = Vec::new();
+        let mut calls = 0;
+        for r in results {
+            let (c, sum) = r?;
+            calls += c;
+            sums.push(sum);
+        }
+        if sums.iter().any(|x| *x != sums[0]) {
+            return Err(format!("threads disagree: output checksums {sums:08x?}"));
+        }
         println!(
-            "lifecycle {}: {k} iterations x {} steps, {calls} calls, all fmi2OK, {:.1} s",
+            "lifecycle {}: {n} thread(s) x {k} iterations x {} steps, {calls} calls, all fmi2OK, output checksum {:08x}, {:.1} s",
             f.md.model_identifier,
             args.steps,
+            sums[0],
             t0.elapsed().as_secs_f64()
         );
         // Keep the library mapped: valgrind's leak report (at exit) can then name the FMU's

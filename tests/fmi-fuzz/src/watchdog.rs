@@ -28,6 +28,7 @@ pub fn start(timeout: Duration) {
                     ),
                 };
                 let k = OP_INDEX.load(Ordering::Relaxed);
+                eprintln!("fmi-fuzz: HANG: op {k} {}", f.msg);
                 println!(
                     "HANG {}",
                     serde_json::to_string(&(k, f)).unwrap_or_default()
