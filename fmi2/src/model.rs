@@ -68,6 +68,13 @@ pub trait Model: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// the outputs at `start_time`.
     fn exit_initialization(&mut self, start_time: f64, log: &mut dyn Logger) -> ModelResult;
 
+    /// The largest communication step this model accepts, in s. The layer refuses a larger
+    /// `h` with fmi2Error before the model is called, so a step that would take hours of
+    /// internal sub-steps (say h = 1e300) is an error, not a hang. Default: no limit.
+    fn max_step_size(&self) -> f64 {
+        f64::INFINITY
+    }
+
     /// Advance from `t` to `t + h` (h > 0, finite; `t` equals the last communication point).
     /// Outputs must be finite afterwards; the layer checks and fails the step otherwise.
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Logger) -> ModelResult;

@@ -77,6 +77,9 @@ pub struct Outputs {
     pub lateral_acceleration_meas: f64,
 }
 
+/// The most internal integration steps one `fmi2DoStep` may take.
+pub const MAX_SUBSTEPS_PER_STEP: f64 = 1e6;
+
 /// The TruckPlant model instance.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TruckPlant {
@@ -296,6 +299,12 @@ impl Model for TruckPlant {
 
     fn exit_initialization(&mut self, start_time: f64, _log: &mut dyn Logger) -> ModelResult {
         self.initialize(start_time)
+    }
+
+    /// At most [`MAX_SUBSTEPS_PER_STEP`] internal RK4 steps per communication step (1000 s
+    /// at the default 1 ms, a few seconds of wall time): a larger `h` is refused, not run.
+    fn max_step_size(&self) -> f64 {
+        MAX_SUBSTEPS_PER_STEP * self.p.internal_step
     }
 
     fn do_step(&mut self, t: f64, h: f64, _log: &mut dyn Logger) -> ModelResult {

@@ -33,6 +33,12 @@ pub unsafe fn do_step<M: Model>(
                     "communicationStepSize {h} must be finite and > 0"
                 )));
             }
+            let h_max = inner.model.max_step_size();
+            if h > h_max {
+                return Err(Fail::Reject(format!(
+                    "communicationStepSize {h} s exceeds this model's largest step {h_max} s"
+                )));
+            }
             let now = inner.sim.time;
             if !t.is_finite() {
                 return Err(Fail::Reject(format!(

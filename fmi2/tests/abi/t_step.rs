@@ -36,6 +36,10 @@ fn bad_step_sizes_and_communication_points_are_refused() {
     for h in [0.0, -0.1, f64::NAN, f64::INFINITY, -0.0] {
         f.expect_error(f.step(0.1, h), &["communicationStepSize", &format!("{h}")]);
     }
+    // Beyond the model's max_step_size (1000 s for the toy): refused before the model runs.
+    for h in [1000.5, 1e300] {
+        f.expect_error(f.step(0.1, h), &["exceeds this model's largest step"]);
+    }
     for t in [f64::NAN, f64::INFINITY] {
         f.expect_error(f.step(t, 0.1), &["currentCommunicationPoint"]);
     }
@@ -47,6 +51,8 @@ fn bad_step_sizes_and_communication_points_are_refused() {
     // a rounding difference far below the tolerance is accepted; the next point is t + h
     assert_eq!(f.step(0.1 + 1e-13, 0.1), fmi2OK);
     assert_eq!(f.time(), 0.1 + 1e-13 + 0.1);
+    // the largest step itself is accepted
+    assert_eq!(f.step(f.time(), 1000.0), fmi2OK);
 }
 
 #[test]

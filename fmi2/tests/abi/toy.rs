@@ -218,6 +218,10 @@ impl Model for Lag {
 
     /// Exact zero-order-hold discretization of `T y' = K u - y`:
     /// `y(t+h) = K u + (y(t) - K u) exp(-h/T)`.
+    fn max_step_size(&self) -> f64 {
+        1000.0
+    }
+
     fn do_step(&mut self, t: f64, h: f64, _log: &mut dyn Logger) -> ModelResult {
         self.steps += 1;
         match self.fault {
