@@ -247,7 +247,7 @@ mod tests {
         let m = lm();
         let h = 0.01;
         let pairs = [(-18.0, 6.0), (-15.0, 5.0), (-13.0, 4.0)];
-        let run = |o: ObsOptions| -> (f64, f64) {
+        let run = |o: ObsOptions, f: f64| -> (f64, f64) {
             let d = ObserverDesign::new(&m, &ObserverDesign::pole_list(&pairs, o, -10.0), o)
                 .unwrap();
             let mut dob = Dob::new(d, 0.05);
@@ -255,7 +255,7 @@ mod tests {
             let mut x = DVector::zeros(NX);
             let u = DVector::zeros(NU);
             let (mut err, mut n, mut fw_err) = (0.0, 0.0, 0.0);
-            let om = 2.0 * std::f64::consts::PI * 2.0;
+            let om = 2.0 * std::f64::consts::PI * f;
             for k in 0..600 {
                 let t = k as f64 * h;
                 let th = 0.02 + 0.03 * (om * t).sin();
@@ -273,8 +273,14 @@ mod tests {
             }
             (err / n, fw_err / n)
         };
-        let (e1, f1) = run(opts(1.0, false));
-        let (e0, _) = run(ObsOptions::default());
+        for f in [0.0, 0.2, 1.0, 2.0] {
+            for tau in [0.0, 0.1, 0.5, 1.0] {
+                eprintln!("f {f} tau {tau}: {:?}", run(opts(tau, false), f));
+            }
+            eprintln!("f {f} paper: {:?}", run(ObsOptions::default(), f));
+        }
+        let (e1, f1) = run(opts(1.0, false), 2.0);
+        let (e0, _) = run(ObsOptions::default(), 2.0);
         eprintln!("mean |theta error|: abs-roll {e1:e} rad, paper model {e0:e} rad; F_w err {f1}");
         assert!(e1 < 0.1 * 0.03, "{e1}");
         assert!(e0 > 0.03, "{e0}");

@@ -183,6 +183,12 @@ impl Model for RolloverController {
         Ok(())
     }
 
+    /// One hour: the observer, filters and MPC/LQC run for every sample instant the step
+    /// crosses (72,000 at Ts = 0.05 s), so a longer step is refused rather than run.
+    fn max_step_size(&self) -> f64 {
+        3600.0
+    }
+
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Logger) -> ModelResult {
         let m = self.measurements();
         let ctrl = self

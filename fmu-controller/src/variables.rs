@@ -181,7 +181,17 @@ struct RealSpec {
     max: Option<f64>,
 }
 
-fn input(id: R, name: &'static str, unit: &'static str, start: f64, d: &'static str) -> RealSpec {
+/// An input with its physically possible range: the FMI layer refuses values outside it
+/// (a 1e300 speed or roll rate is a broken signal, not a truck), so the observer and the
+/// model scheduling never see them.
+fn input(
+    id: R,
+    name: &'static str,
+    unit: &'static str,
+    start: f64,
+    (min, max): (f64, f64),
+    d: &'static str,
+) -> RealSpec {
     RealSpec {
         id,
         name,
@@ -189,8 +199,8 @@ fn input(id: R, name: &'static str, unit: &'static str, start: f64, d: &'static 
         causality: Causality::Input,
         unit: Some(unit),
         start,
-        min: None,
-        max: None,
+        min: Some(min),
+        max: Some(max),
     }
 }
 fn output(id: R, name: &'static str, unit: Option<&'static str>, d: &'static str) -> RealSpec {
@@ -231,15 +241,15 @@ fn real_specs() -> Vec<RealSpec> {
     use R::*;
     let kmh = 1.0 / 3.6;
     vec![
-        input(RollRateMeas, "roll_rate_meas", "rad/s", 0.0, "Measured roll rate p (sensor output of the truck)"),
-        input(RollAngleMeas, "roll_angle_meas", "rad", 0.0, "Measured roll angle phi (phi > 0 moves the sprung CG to -y)"),
-        input(YawRateMeas, "yaw_rate_meas", "rad/s", 0.0, "Measured yaw rate r"),
-        input(LatAccMeas, "lateral_acceleration_meas", "m/s2", 0.0, "Measured lateral acceleration a_y = v_y' + v_x r"),
-        input(YMeas, "Y_meas", "m", 0.0, "Measured lateral position Y (ARS+DBC lane tracking)"),
-        input(HeadingMeas, "heading_meas", "rad", 0.0, "Measured heading psi (ARS+DBC lane tracking)"),
-        input(Vx, "vx", "m/s", 55.0 * kmh, "Measured longitudinal speed: the linear models are scheduled on it"),
-        input(DeltaFDriver, "delta_f_driver", "rad", 0.0, "Driver front steer (ARS+DBC: measured disturbance)"),
-        input(YRef, "Y_ref", "m", 0.0, "Lateral position reference (ARS+DBC)"),
+        input(RollRateMeas, "roll_rate_meas", "rad/s", 0.0, (-10.0, 10.0), "Measured roll rate p (sensor output of the truck)"),
+        input(RollAngleMeas, "roll_angle_meas", "rad", 0.0, (-1.5, 1.5), "Measured roll angle phi (phi > 0 moves the sprung CG to -y)"),
+        input(YawRateMeas, "yaw_rate_meas", "rad/s", 0.0, (-10.0, 10.0), "Measured yaw rate r"),
+        input(LatAccMeas, "lateral_acceleration_meas", "m/s2", 0.0, (-100.0, 100.0), "Measured lateral acceleration a_y = v_y' + v_x r"),
+        input(YMeas, "Y_meas", "m", 0.0, (-1e6, 1e6), "Measured lateral position Y (ARS+DBC lane tracking)"),
+        input(HeadingMeas, "heading_meas", "rad", 0.0, (-1e6, 1e6), "Measured heading psi (ARS+DBC lane tracking)"),
+        input(Vx, "vx", "m/s", 55.0 * kmh, (0.0, 100.0), "Measured longitudinal speed: the linear models are scheduled on it"),
+        input(DeltaFDriver, "delta_f_driver", "rad", 0.0, (-1.5, 1.5), "Driver front steer (ARS+DBC: measured disturbance)"),
+        input(YRef, "Y_ref", "m", 0.0, (-1e6, 1e6), "Lateral position reference (ARS+DBC)"),
         output(DeltaFCmd, "delta_f_cmd", Some("rad"), "Front road-wheel steer command (AFS; controller + DRC, limited)"),
         output(DeltaRCmd, "delta_r_cmd", Some("rad"), "Rear road-wheel steer command (ARS+DBC)"),
         output(BrakeRlCmd, "brake_torque_rl_cmd", Some("N.m"), "Rear-left brake torque command (>= 0, ARS+DBC)"),

@@ -1,0 +1,144 @@
+//! Closed-loop comparison of the observer models (`obs_model` 0 and 1) with the real plant in
+//! S1, S2 and S3 (the scenarios of tests/harness/scenarios.py, sensor noise of paper sec. 3.5 in
+//! SI). Prints peak / mean |LTR| after the disturbance onset, LTR settling time and the mean
+//! |bank estimate error| and relative wind-force error after onset + 3 s.
+//! Run: cargo run --release -p fmu-controller --bin obs_model_compare [-- S2]
+
+use fmu_controller::cosim::{metrics, run, Setup, Value};
+use fmu_plant::TruckPlant;
+
+const KMH: f64 = 1.0 / 3.6;
+
+fn noise() -> Vec<(&'static str, Value)> {
+    let deg = 1f64.to_radians();
+    vec![
+        ("noise_mean_roll_rate", Value::Real(0.1 * deg)),
+        ("noise_mean_roll_angle", Value::Real(0.1 * deg)),
+        ("noise_power_roll_rate", Value::Real(3.5e-5 * deg * deg)),
+        ("noise_power_roll_angle", Value::Real(3.5e-5 * deg * deg)),
+        ("noise_sample_time", Value::Real(0.01)),
+        ("seed", Value::Int(1)),
+    ]
+}
+
+/// Scenario setup: (plant parameters, controller extras, t_on, y_ref).
+fn scenario(name: &str, controller: i32) -> (Setup, f64) {
+    let deg = 1f64.to_radians();
+    let mut plant = noise();
+    let mut ctrl = vec![("controller", Value::Int(controller))];
+    let mut y_ref: fn(f64) -> f64 = |_| 0.0;
+    let t_on = match name {
+        "S1" => {
+            plant.extend([
+                ("wind_profile", Value::Int(1)),
+                ("wind_t0", Value::Real(2.0)),
+                ("wind_v0", Value::Real(220.0 * KMH)),
+            ]);
+            let g = if controller == 1 { 1.5 } else { 1.1 };
+            ctrl.extend([
+                ("qf_wind_gain", Value::Real(g)),
+                ("qf_wind_tau", Value::Real(0.02)),
+            ]);
+            2.0
+        }
+        "S2" => {
+            plant.extend([
+                ("wind_profile", Value::Int(2)),
+                ("wind_t0", Value::Real(2.0)),
+                ("wind_v0", Value::Real(165.0 * KMH)),
+                ("wind_amp", Value::Real(55.0 * KMH)),
+                ("wind_freq", Value::Real(0.25)),
+                ("bank_profile", Value::Int(2)),
+                ("bank_t0", Value::Real(2.0)),
+                ("bank_mean", Value::Real(2.0 * deg)),
+                ("bank_std", Value::Real(2f64.sqrt() * deg)),
+                ("bank_rate", Value::Real(2.0)),
+                ("bank_seed", Value::Int(7)),
+            ]);
+            let (gw, gb) = if controller == 1 { (1.2, 1.1) } else { (1.1, 1.0) };
+            ctrl.extend([
+                ("qf_wind_gain", Value::Real(gw)),
+                ("qf_wind_tau", Value::Real(0.02)),
+                ("qf_bank_gain", Value::Real(gb)),
+                ("qf_bank_tau", Value::Real(0.01)),
+                ("qf_pb_gain", Value::Real(gb)),
+                ("qf_pb_tau", Value::Real(0.01)),
+            ]);
+            2.0
+        }
+        _ => {
+            plant.extend([
+                ("wind_profile", Value::Int(1)),
+                ("wind_t0", Value::Real(0.0)),
+                ("wind_v0", Value::Real(36.0 * KMH)),
+                ("bank_profile", Value::Int(1)),
+                ("bank_t0", Value::Real(0.0)),
+                ("bank_mean", Value::Real(10.0 * deg)),
+                ("driver_profile", Value::Int(1)),
+                ("driver_t0", Value::Real(2.0)),
+                ("driver_peak", Value::Real(10.0 * deg)),
+                ("driver_duration", Value::Real(1.0)),
+            ]);
+            ctrl.push(("actuation", Value::Int(2)));
+            y_ref = |t| {
+                let s = ((t - 0.5) / 5.0).clamp(0.0, 1.0);
+                10.0 * s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+            };
+            0.0
+        }
+    };
+    (
+        Setup {
+            plant,
+            ctrl,
+            h: 0.01,
+            t_end: 15.0,
+            y_ref,
+        },
+        t_on,
+    )
+}
+
+fn main() -> Result<(), String> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let scen: Vec<&str> = if args.is_empty() {
+        vec!["S1", "S2", "S3"]
+    } else {
+        args.iter().map(|s| s.as_str()).collect()
+    };
+    for sc in scen {
+        for (c, cname) in [(0, "OFF"), (1, "LQC"), (2, "MPC")] {
+            for om in [0, 1] {
+                let (mut setup, t_on) = scenario(sc, c);
+                setup.ctrl.push(("obs_model", Value::Int(om)));
+                let tr = run::<TruckPlant>(&setup)?;
+                let m = metrics(&tr, t_on);
+                let (th, thh) = (tr.plant("bank_angle"), tr.ctrl("bank_angle_est"));
+                let idx: Vec<usize> = (0..tr.t.len()).filter(|&i| tr.t[i] >= t_on + 3.0).collect();
+                let bank_err = idx.iter().map(|&i| (thh[i] - th[i]).abs()).sum::<f64>()
+                    / idx.len().max(1) as f64;
+                let y_err = if sc == "S3" {
+                    let y = tr.plant("Y");
+                    let rms = (0..tr.t.len())
+                        .map(|i| (y[i] - (setup.y_ref)(tr.t[i])).powi(2))
+                        .sum::<f64>()
+                        / tr.t.len() as f64;
+                    format!(", rms Y err {:.3} m", rms.sqrt())
+                } else {
+                    String::new()
+                };
+                println!(
+                    "{sc} {cname} obs_model {om}: peak|LTR| {:.3}, mean|LTR| {:.4}, settling {:?} s, \
+                     mean|bank err| {:.2} deg, F_w rel err {:.3}, peak steer {:.2} deg{y_err}",
+                    m.peak_abs_ltr,
+                    m.mean_abs_ltr,
+                    m.settling_s,
+                    bank_err.to_degrees(),
+                    m.wind_force_rel_err,
+                    m.peak_abs_steer_deg
+                );
+            }
+        }
+    }
+    Ok(())
+}
