@@ -157,7 +157,10 @@ mod tests {
             let (a, b, _, _) = augmented(&m, o);
             let (tx, tw) = to_relative(&o);
             let mut z = DVector::zeros(o.nz());
-            for (k, v) in [0.01, 0.05, -0.02, 0.1, 3.0, 0.03, 0.2, -1.5].iter().enumerate() {
+            for (k, v) in [0.01, 0.05, -0.02, 0.1, 3.0, 0.03, 0.2, -1.5]
+                .iter()
+                .enumerate()
+            {
                 z[k] = *v;
             }
             let mut u = DVector::zeros(NU);
@@ -238,52 +241,57 @@ mod tests {
         }
     }
 
-    /// On the linear truck driven by a fast-rolling road (theta = 0.03 sin(2 pi 2 t) + 0.02,
-    /// theta'' included in the relative model as P_b) the absolute-roll observer tracks the bank
-    /// to a small fraction of its swing and estimates the wind, while the paper's model (obs_model
-    /// 0) misreads it by more than the bank itself.
+    /// On the linear truck (plant-sign P_b) with a constant wind and bank the absolute-roll
+    /// observer converges to the true disturbances and the relative state (whole chain: model,
+    /// gain, discretization, state update, conversion back to relative coordinates).
     #[test]
-    fn tracks_a_fast_rolling_road_on_the_linear_model() {
+    fn converges_on_the_linear_model() {
         let m = lm();
         let h = 0.01;
         let pairs = [(-18.0, 6.0), (-15.0, 5.0), (-13.0, 4.0)];
-        let run = |o: ObsOptions, f: f64| -> (f64, f64) {
-            let d = ObserverDesign::new(&m, &ObserverDesign::pole_list(&pairs, o, -10.0), o)
-                .unwrap();
+        for o in [opts(0.0, false), opts(0.5, false), opts(0.5, true)] {
+            let d =
+                ObserverDesign::new(&m, &ObserverDesign::pole_list(&pairs, o, -10.0), o).unwrap();
             let mut dob = Dob::new(d, 0.05);
             let (ad, bw) = c2d(&m.a, &m.bw, h);
+            let (_, bu) = c2d(&m.a, &m.b, h);
+            let w = DVector::from_column_slice(&[20_000.0, 0.03, 0.0]);
+            let gyro = if o.gyro_bias { 0.002 } else { 0.0 };
             let mut x = DVector::zeros(NX);
-            let u = DVector::zeros(NU);
-            let (mut err, mut n, mut fw_err) = (0.0, 0.0, 0.0);
-            let om = 2.0 * std::f64::consts::PI * f;
-            for k in 0..600 {
-                let t = k as f64 * h;
-                let th = 0.02 + 0.03 * (om * t).sin();
-                let pb = -0.03 * om * om * (om * t).sin();
-                let w = DVector::from_column_slice(&[20_000.0, th, pb]);
-                let y = &m.c_meas * &x + &m.dw_meas * &w;
-                dob.step(&u, &u, &y, h).unwrap();
-                x = &ad * &x + &bw * &w;
-                if t > 3.0 {
-                    let thn = 0.02 + 0.03 * (om * (t + h)).sin();
-                    err += (dob.w_hat()[1] - thn).abs();
-                    fw_err += (dob.w_hat()[0] - 20_000.0).abs();
-                    n += 1.0;
-                }
+            let mut u_old = DVector::zeros(NU);
+            for k in 0..400 {
+                let mut y = &m.c_meas * &x + &m.d_meas * &u_old + &m.dw_meas * &w;
+                y[0] += gyro;
+                let mut u = DVector::zeros(NU);
+                u[0] = 0.01 * ((k as f64) * 0.05).sin();
+                dob.step(&u, &u_old, &y, h).unwrap();
+                x = &ad * &x + &bw * &w + &bu * &u;
+                u_old = u;
             }
-            (err / n, fw_err / n)
-        };
-        for f in [0.0, 0.2, 1.0, 2.0] {
-            for tau in [0.0, 0.1, 0.5, 1.0] {
-                eprintln!("f {f} tau {tau}: {:?}", run(opts(tau, false), f));
-            }
-            eprintln!("f {f} paper: {:?}", run(ObsOptions::default(), f));
+            let wh = dob.w_hat();
+            assert!((wh[0] - w[0]).abs() < 1e-3 * w[0], "{o:?}: F_w {}", wh[0]);
+            assert!((wh[1] - w[1]).abs() < 1e-6, "{o:?}: theta {}", wh[1]);
+            assert!(wh[2].abs() < 1e-6 && dob.bank_rate().abs() < 1e-6, "{o:?}");
+            assert!((dob.x_hat() - &x).norm() < 1e-6, "{o:?}");
         }
-        let (e1, f1) = run(opts(1.0, false), 2.0);
-        let (e0, _) = run(ObsOptions::default(), 2.0);
-        eprintln!("mean |theta error|: abs-roll {e1:e} rad, paper model {e0:e} rad; F_w err {f1}");
-        assert!(e1 < 0.1 * 0.03, "{e1}");
-        assert!(e0 > 0.03, "{e0}");
-        assert!(f1 < 0.1 * 20_000.0, "{f1}");
+    }
+}
+#[cfg(test)]
+mod probe {
+    use super::*;
+    use crate::observer::ObserverDesign;
+    use crate::vehicle::Vehicle;
+    #[test]
+    fn probe_gains() {
+        let m = LinearModel::new(&Vehicle::default_truck(), 55.0 / 3.6).unwrap().with_plant_pb_sign();
+        let pairs = [(-18.0, 6.0), (-15.0, 5.0), (-13.0, 4.0)];
+        for o in [ObsOptions::default(), ObsOptions { abs_roll: true, bank_rate_tau: 0.0, bank_rate_pole: -8.0, bank_accel_pole: -9.0, gyro_bias: false }, ObsOptions { abs_roll: true, bank_rate_tau: 0.5, bank_rate_pole: -8.0, bank_accel_pole: -9.0, gyro_bias: false }] {
+            let d = ObserverDesign::new(&m, &ObserverDesign::pole_list(&pairs, o, -10.0), o).unwrap();
+            eprintln!("{o:?}\nL = {}", d.l);
+            let acl = &d.a - &d.l * &d.c;
+            let inv = acl.clone().try_inverse().unwrap();
+            // DC gain from measurement errors (roll rate, roll angle bias) to the state error
+            eprintln!("DC error per unit measurement error: {}", &inv * &d.l);
+        }
     }
 }

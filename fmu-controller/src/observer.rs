@@ -74,8 +74,7 @@ impl ObsOptions {
     }
     /// Index of the gyro bias state.
     pub fn i_bias(&self) -> Option<usize> {
-        self.gyro_bias
-            .then_some(NZ + 2 * self.abs_roll as usize)
+        self.gyro_bias.then_some(NZ + 2 * self.abs_roll as usize)
     }
     /// Index of the bank-rate state theta' (absolute-roll model only).
     pub fn i_bank_rate(&self) -> Option<usize> {

@@ -41,6 +41,19 @@ fn scenario(name: &str, controller: i32) -> (Setup, f64) {
             ]);
             2.0
         }
+        "S2bank" => {
+            // diagnostic: the S2 bank alone, no wind, no sensor noise
+            plant.clear();
+            plant.extend([
+                ("bank_profile", Value::Int(2)),
+                ("bank_t0", Value::Real(2.0)),
+                ("bank_mean", Value::Real(2.0 * deg)),
+                ("bank_std", Value::Real(2f64.sqrt() * deg)),
+                ("bank_rate", Value::Real(2.0)),
+                ("bank_seed", Value::Int(7)),
+            ]);
+            2.0
+        }
         "S2" => {
             plant.extend([
                 ("wind_profile", Value::Int(2)),
@@ -55,7 +68,11 @@ fn scenario(name: &str, controller: i32) -> (Setup, f64) {
                 ("bank_rate", Value::Real(2.0)),
                 ("bank_seed", Value::Int(7)),
             ]);
-            let (gw, gb) = if controller == 1 { (1.2, 1.1) } else { (1.1, 1.0) };
+            let (gw, gb) = if controller == 1 {
+                (1.2, 1.1)
+            } else {
+                (1.1, 1.0)
+            };
             ctrl.extend([
                 ("qf_wind_gain", Value::Real(gw)),
                 ("qf_wind_tau", Value::Real(0.02)),
@@ -111,12 +128,42 @@ fn main() -> Result<(), String> {
             for om in [0, 1] {
                 let (mut setup, t_on) = scenario(sc, c);
                 setup.ctrl.push(("obs_model", Value::Int(om)));
+                // optional override of the absolute-roll model's extras: OBS_EXTRA=tau,pole_rate,pole_accel
+                if let Ok(v) = std::env::var("OBS_EXTRA") {
+                    let x: Vec<f64> = v.split(',').filter_map(|s| s.parse().ok()).collect();
+                    if x.len() == 3 {
+                        setup.ctrl.push(("obs_bank_rate_tau", Value::Real(x[0])));
+                        setup.ctrl.push(("obs_pole_bank_rate", Value::Real(x[1])));
+                        setup.ctrl.push(("obs_pole_bank_accel", Value::Real(x[2])));
+                    }
+                }
                 let tr = run::<TruckPlant>(&setup)?;
                 let m = metrics(&tr, t_on);
                 let (th, thh) = (tr.plant("bank_angle"), tr.ctrl("bank_angle_est"));
                 let idx: Vec<usize> = (0..tr.t.len()).filter(|&i| tr.t[i] >= t_on + 3.0).collect();
                 let bank_err = idx.iter().map(|&i| (thh[i] - th[i]).abs()).sum::<f64>()
                     / idx.len().max(1) as f64;
+                if std::env::var("TRACE").is_ok() {
+                    let (phi, a_y) = (tr.plant("roll_angle"), tr.plant("lateral_acceleration"));
+                    // P_b by central differences of the recorded bank angle
+                    let hh = setup.h;
+                    let pb: Vec<f64> = (0..th.len())
+                        .map(|i| {
+                            if i == 0 || i + 1 >= th.len() {
+                                0.0
+                            } else {
+                                (th[i + 1] - 2.0 * th[i] + th[i - 1]) / (hh * hh)
+                            }
+                        })
+                        .collect();
+                    let pbh = tr.ctrl("bank_accel_est");
+                    for i in (0..tr.t.len()).step_by(10).filter(|&i| tr.t[i] > 4.0 && tr.t[i] < 6.0) {
+                        println!(
+                            "  t {:.2} theta {:.3} est {:.3} phi_rel {:.3} deg, a_y {:.3}, P_b {:.3} est {:.3}",
+                            tr.t[i], th[i].to_degrees(), thh[i].to_degrees(), phi[i].to_degrees(), a_y[i], pb[i], pbh[i]
+                        );
+                    }
+                }
                 let y_err = if sc == "S3" {
                     let y = tr.plant("Y");
                     let rms = (0..tr.t.len())
