@@ -36,22 +36,15 @@ import shutil
 import tempfile
 import time as _time
 from collections.abc import Callable, Iterable, Mapping
-from ctypes import byref
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from fmpy import calloc as _calloc
 from fmpy import extract, read_model_description
-from fmpy import free as _free
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (
-    FMU2Slave,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
-)
+from fmpy.fmi2 import FMU2Slave
+
+from .callbacks import make_callbacks
 
 #: plant output -> controller input (NAMES.md "Coupling").
 PLANT_TO_CTRL: dict[str, str] = {
@@ -162,7 +155,7 @@ class Instance:
             v.name: _Var(v.name, v.valueReference, v.type, v.causality, v.variability) for v in self.md.modelVariables
         }
         self.messages: list[tuple] = []
-        self._callbacks = _make_callbacks(self.messages)
+        self._callbacks = make_callbacks(self.messages)
         self.fmu = FMU2Slave(
             guid=self.md.guid,
             unzipDirectory=self.unzipdir,
@@ -306,27 +299,6 @@ def _typed(typ: str, s):
     if typ == "Boolean":
         return s in (True, "true", "1", 1)
     return s
-
-
-def _make_callbacks(sink: list[tuple]):
-    """fmi2CallbackFunctions whose logger appends (status, category, message) to `sink`."""
-
-    def logger(env, instance_name, status, category, message):
-        sink.append(
-            (int(status), (category or b"").decode("utf-8", "replace"), (message or b"").decode("utf-8", "replace"))
-        )
-
-    cb = fmi2CallbackFunctions()
-    cb.logger = fmi2CallbackLoggerTYPE(logger)
-    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(_calloc)
-    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(_free)
-    try:  # fmpy's proxy formats the printf-style varargs of the logger
-        from fmpy.logging import addLoggerProxy
-
-        addLoggerProxy(byref(cb))
-    except Exception:
-        pass
-    return cb
 
 
 # --------------------------------------------------------------------------------------------------
