@@ -21,7 +21,7 @@ PYTEST_ARGS ?= -q
 export PIP_DISABLE_PIP_VERSION_CHECK := 1
 export PIP_NO_INPUT := 1
 
-.PHONY: all venv build fmus test fmt-check clippy cargo-test pytest reproduce bench clean distclean help
+.PHONY: all venv build fmus fmus-check test fmt-check clippy cargo-test pytest reproduce bench clean distclean help
 
 all: fmus
 
@@ -69,6 +69,11 @@ cargo-test:
 	@echo "== cargo test --workspace --release"
 	$(CARGO) test --workspace --release
 
+## The packaged archives against the Rust tables (fails, not skips, when an FMU is missing or stale).
+fmus-check:
+	@echo "== packaged FMUs vs the variable tables"
+	PACKAGING_REQUIRE_FMUS=1 $(CARGO) test --release -p packaging
+
 ## The Python harness against the packaged FMUs.
 pytest: venv
 	@echo "== pytest"
@@ -76,7 +81,7 @@ pytest: venv
 
 ## Everything, in order. Every step runs (pytest only if the FMUs could be packaged), so one
 ## run shows all failures; exits non-zero if any step failed.
-TEST_STEPS := fmt-check clippy cargo-test fmus pytest
+TEST_STEPS := fmt-check clippy cargo-test fmus fmus-check pytest
 test:
 	@failed=""; summary=""; \
 	for step in $(TEST_STEPS); do \

@@ -12,9 +12,10 @@ S2, sine wind on a random bank (paper Fig. 8): wind_profile 2 (sine) with mean 1
     Q-filters eqs. 50-51: LQC wind 1.2/0.02, bank and P_b 1.1/0.01; MPC wind 1.1/0.02, bank and P_b 1/0.01.
 S3, ARS + DBC (paper Fig. 9): actuation 2 (rear steer + rear differential braking), wind step 36 km/h at
     t = 0 and road bank 10 deg from t = 0 (the plant's bank "step" is a quintic smooth step over
-    bank_rise, 0.5 s by default, so that theta' and P_b = theta'' exist); the driver's front-steer
-    pulse (driver_profile 1, raised cosine) peaks at 10 deg at t = 2 s and lasts 1 s (our choice: the
-    paper gives no duration); lateral reference Y_ref from 0 to 10 m starting at 0.5 s.
+    bank_rise, 1 s by default, so that theta' and P_b = theta'' exist); the driver's front-steer
+    pulse (driver_profile 1, raised cosine) peaks at 10 deg at t = 2 s and lasts 0.5 s (the plant's
+    default; the paper gives no duration, but says the uncontrolled truck stays below LTR 1 in S3:
+    with 0.5 s the pulse alone peaks at |LTR| 0.94, with 1 s it lifts the wheels at 1.8); lateral reference Y_ref from 0 to 10 m starting at 0.5 s.
     A 10 m step of Y_ref is infeasible for a truck, so it is smoothed as a minimum-jerk (quintic)
     transition over 5 s (0.5 s to 5.5 s): Y_ref = 10 m * (10 s^3 - 15 s^4 + 6 s^5), s = (t - 0.5)/5;
     its peak lateral acceleration is 5.77 * 10 / 25 = 2.3 m/s^2. Q-filters: the paper gives none for
@@ -172,7 +173,7 @@ def _s3() -> Scenario:
         "driver_profile": 1,
         "driver_t0": 2.0,
         "driver_peak": 10.0 * DEG,
-        "driver_duration": 1.0,
+        "driver_duration": 0.5,
         **SENSOR_NOISE,
     }
     return Scenario(

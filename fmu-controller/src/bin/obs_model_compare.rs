@@ -21,6 +21,14 @@ fn noise() -> Vec<(&'static str, Value)> {
     ]
 }
 
+/// S2's bank seed: 7 (tests/harness/scenarios.py) unless BANK_SEED says otherwise.
+fn bank_seed() -> i32 {
+    std::env::var("BANK_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(7)
+}
+
 /// Scenario setup: (plant parameters, controller extras, t_on, y_ref).
 fn scenario(name: &str, controller: i32) -> (Setup, f64) {
     let deg = 1f64.to_radians();
@@ -66,7 +74,7 @@ fn scenario(name: &str, controller: i32) -> (Setup, f64) {
                 ("bank_mean", Value::Real(2.0 * deg)),
                 ("bank_std", Value::Real(2f64.sqrt() * deg)),
                 ("bank_rate", Value::Real(2.0)),
-                ("bank_seed", Value::Int(7)),
+                ("bank_seed", Value::Int(bank_seed())),
             ]);
             let (gw, gb) = if controller == 1 {
                 (1.2, 1.1)
