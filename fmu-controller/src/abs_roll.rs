@@ -3,58 +3,69 @@
 //! Why: the plant (fmu-plant/src/dynamics.rs) and its sensors report the roll angle and rate
 //! RELATIVE TO THE ROAD, phi and p, and the road rolls with the bank: the body's absolute roll is
 //! phi_abs = phi - theta (a bank theta > 0 rolls the road by -theta about x, NAMES.md convention),
-//! its absolute roll rate p_abs = p - theta', and the roll equation is
+//! its absolute roll rate p_abs = p - theta', and the plant's roll equation is (small angles)
 //!
 //! ```text
 //!   (I_xx + m_s h^2) p_abs' - I_xz r' - m_s h a_y
-//!       = m_s g h phi_abs - k_phi phi - b_phi p - (h_w - r) F_w        (dynamics.rs, small angles)
+//!       = m_s g h phi_abs - k_phi phi - b_phi p - (h_w - r) F_w
 //! ```
 //!
-//! i.e. the relative-roll model of [`crate::linear_model`] with the road's roll acceleration
-//! P_b = theta'' entering as -(I_xx + m_s h^2) P_b. With the bank of S2 (a new value every 0.5 s)
-//! that inertia term is tens of times the gravity moment m_s g h theta: the body stays nearly
-//! upright in space and the road rolls under it, so the measured relative roll is about +theta,
-//! whereas the paper's constant-disturbance model (theta constant, P_b outside the observer)
-//! explains a relative roll only through the static lean -m_s g h theta / (k_phi - m_s g h) and
-//! misreads the bank many times over.
+//! i.e. the relative-roll equation with the road's roll acceleration P_b = theta'' entering as
+//! +(I_xx + m_s h^2) P_b. (The paper-form model of [`crate::linear_model`] carries it with the
+//! opposite sign, -(I_xx + m_s h^2) P_b, which contradicts its own gravity term m_s g h (phi -
+//! theta); this model uses [`LinearModel::with_plant_pb_sign`], the default model is untouched so
+//! that `obs_model` = 0 behaves as before.) With the bank of S2 (a new value every 0.5 s) that
+//! inertia term is many times the gravity moment m_s g h theta and excites the body's roll mode
+//! (about 0.76 Hz, damping 0.5), while the paper's constant-disturbance observer explains any
+//! relative roll through the static lean -m_s g h theta / (k_phi - m_s g h) and misreads the bank
+//! (S2: 10-13 deg mean error).
 //!
-//! Model: states q = [beta, r, phi_abs, p_abs] and the disturbances F_w (constant), theta and its
-//! rate theta' (a double integrator, or with tau_b a first-order Gauss-Markov rate):
+//! Model: vehicle states q = [beta, r, phi_abs, p_abs], the wind force F_w (constant), and the
+//! bank theta with its rate theta_d = theta' and acceleration theta_dd = theta'' = P_b as states,
+//! the rate a critically damped second-order Gauss-Markov process (omega_b = 1 / tau_b):
 //!
 //! ```text
-//!   theta' = theta_dot,   theta_dot' = -theta_dot / tau_b  (+ white noise, not modelled)
+//!   theta' = theta_d,  theta_d' = theta_dd,  theta_dd' = -omega_b^2 theta_d - 2 omega_b theta_dd
 //! ```
 //!
-//! Derivation: the relative state is x = q + e_3 theta + e_4 theta' (phi = phi_abs + theta,
-//! p = p_abs + theta'), and the linear model x' = A x + B u + B_w [F_w, theta, P_b] is exact for
-//! the plant in the small-angle limit. Substituting, with P_b = theta'' = -theta' / tau_b:
+//! (theta itself integrates freely, so a held bank is a steady state; the rate has no constant
+//! steady state, so a roll-rate sensor bias cannot integrate into a bank drift. Tried first and
+//! dropped: theta' alone as a state, with theta'' left out of the lateral and yaw rows, because
+//! the m_s h theta'' lateral force it ignores is comparable to m g theta (dropped after linear-
+//! model tests, not run in closed loop); omega_b = 0, a triple integrator: S2 bank error 160 deg.)
+//!
+//! Derivation: the relative state is x = q + e_3 theta + e_4 theta_d (phi = phi_abs + theta,
+//! p = p_abs + theta'), and the linear model x' = A x + B u + B_w [F_w, theta, P_b] (plant sign of
+//! P_b) is the plant in the small-angle limit. Substituting, with P_b = theta_dd:
 //!
 //! ```text
-//!   q' = x' - e_3 theta' - e_4 theta''
-//!      = A (q + e_3 theta + e_4 theta') + B u + B_w,F F_w + B_w,theta theta
-//!        + (B_w,Pb - e_4) theta'' - e_3 theta'
+//!   q' = x' - e_3 theta_d - e_4 theta_dd
+//!      = A T_x z + B_w T_w z + B u - e_3 theta_d - e_4 theta_dd,
+//!   x = T_x z = q + e_3 theta + e_4 theta_d,   w = T_w z = [F_w, theta, theta_dd]
 //! ```
 //!
-//! In the roll row the inertia term cancels exactly (B_w,Pb - e_4 has no P_b in the roll
-//! equation: the suspension acts on the relative roll, k_phi (phi_abs + theta) + b_phi (p_abs +
-//! theta'), gravity on phi_abs, the inertia on p_abs'); theta'' remains only where the plant's
-//! lateral and yaw equations contain the relative roll acceleration (m_s h p' and I_xz p'), and
-//! there it takes the model value -theta' / tau_b. The measurements are relative:
+//! In the roll row the road's inertia term cancels (tested: the suspension acts on the relative
+//! roll, k_phi (phi_abs + theta) + b_phi (p_abs + theta'), gravity on phi_abs, the inertia on
+//! p_abs'); theta'' remains only where the plant's lateral and yaw equations contain the
+//! relative roll acceleration (m_s h p' and I_xz p'). The measurements are relative:
 //!
 //! ```text
 //!   p_meas = p_abs + theta',  phi_meas = phi_abs + theta,  r,
-//!   a_y = v_x (beta' + r) = C_ay x + D_ay u + D_w,ay [F_w, theta, P_b]
+//!   a_y = v_x (beta' + r)   i.e.  y = (C_m T_x + D_w,m T_w) z + D_m u
 //! ```
 //!
-//! i.e. y = (C_m T_x + D_w,m T_w) z + D_m u with x = T_x z, w = T_w z. The LTR is formed from the
-//! relative state T_x z_hat and w_hat with the linear model's formula (eq. 19), unchanged.
+//! The controllers and the LTR formula (eq. 19) get the relative state T_x z_hat and w_hat =
+//! [F_w, theta, theta_dd] (P_b is now a state, not the filtered second derivative).
 //!
-//! Observability: the 7-state pair (A_a, C_a) with [p, phi, r, a_y] has full rank (checked before
-//! every design, and in the tests); the extra state gets its own real pole (`obs_pole_bank_rate`).
-//! A constant roll-rate sensor bias b looks like a constant bank rate; the Gauss-Markov time
-//! constant keeps that from integrating into a bank drift: in steady state the rate estimate
-//! cannot hold a constant without a theta ramp, and the error stays bounded (measured in
-//! tests/closed_loop_s2.rs).
+//! Observability and poles: the 8-state pair (A_a, C_a) with [p, phi, r, a_y] has full rank
+//! (checked before every design and in the tests), but the bank is weakly observable: the roll
+//! sensors see theta'' - (m_s g h / I_roll) theta (through the roll mode), the low-frequency bank
+//! only through its lateral force m g theta, which competes with F_w (PBH at s = 0: smallest /
+//! largest singular value 1.4e-5 with F_w in kN). So the two extra poles sit well below Table 1's:
+//! obs_pole_bank_rate -1, obs_pole_bank_accel -8, tau_b 0.1 s, chosen by a sweep of tau_b in
+//! {0.05 .. 1} s and poles in {-1 .. -10} over S1, S2 (bank seeds 1-4 and 7) and S3
+//! (src/bin/obs_model_compare.rs); faster bank poles amplify the linear model's mismatch (jerk,
+//! tyre nonlinearity) into the bank estimate. Results in the report and tests/closed_loop_s2.rs.
 
 use crate::linear_model::{LinearModel, NX, NY};
 use crate::observer::{ObsOptions, FW_SCALE, NZ};
@@ -273,25 +284,6 @@ mod tests {
             assert!((wh[1] - w[1]).abs() < 1e-6, "{o:?}: theta {}", wh[1]);
             assert!(wh[2].abs() < 1e-6 && dob.bank_rate().abs() < 1e-6, "{o:?}");
             assert!((dob.x_hat() - &x).norm() < 1e-6, "{o:?}");
-        }
-    }
-}
-#[cfg(test)]
-mod probe {
-    use super::*;
-    use crate::observer::ObserverDesign;
-    use crate::vehicle::Vehicle;
-    #[test]
-    fn probe_gains() {
-        let m = LinearModel::new(&Vehicle::default_truck(), 55.0 / 3.6).unwrap().with_plant_pb_sign();
-        let pairs = [(-18.0, 6.0), (-15.0, 5.0), (-13.0, 4.0)];
-        for o in [ObsOptions::default(), ObsOptions { abs_roll: true, bank_rate_tau: 0.0, bank_rate_pole: -8.0, bank_accel_pole: -9.0, gyro_bias: false }, ObsOptions { abs_roll: true, bank_rate_tau: 0.5, bank_rate_pole: -8.0, bank_accel_pole: -9.0, gyro_bias: false }] {
-            let d = ObserverDesign::new(&m, &ObserverDesign::pole_list(&pairs, o, -10.0), o).unwrap();
-            eprintln!("{o:?}\nL = {}", d.l);
-            let acl = &d.a - &d.l * &d.c;
-            let inv = acl.clone().try_inverse().unwrap();
-            // DC gain from measurement errors (roll rate, roll angle bias) to the state error
-            eprintln!("DC error per unit measurement error: {}", &inv * &d.l);
         }
     }
 }

@@ -328,9 +328,9 @@ fn real_specs() -> Vec<RealSpec> {
         param(RhoAir, "rho_air", Some("kg/m3"), 1.225, 0.0, 10.0, "Air density (not used: the observer estimates F_w)"),
         param(Lw, "l_w", Some("m"), 0.5, -20.0, 20.0, "Wind pressure centre ahead of the CG (yaw moment l_w F_w)"),
         param(Hw, "h_w", Some("m"), 2.2, 0.0, 20.0, "Wind pressure centre height above ground (roll moment -(h_w - r) F_w)"),
-        param(ObsBankRateTau, "obs_bank_rate_tau", Some("s"), 0.5, 0.0, 1e4, "obs_model 1: time constant 1/omega_b of the bank-rate model theta_d'' = -omega_b^2 theta_d - 2 omega_b theta_d' (theta_d = theta'; critically damped second-order Gauss-Markov; 0: theta''' = 0)"),
-        param(ObsPoleBankRate, "obs_pole_bank_rate", Some("1/s"), -8.0, -1e4, -1e-3, "obs_model 1: observer pole of the bank-rate state theta' (extra, real)"),
-        param(ObsPoleBankAccel, "obs_pole_bank_accel", Some("1/s"), -9.0, -1e4, -1e-3, "obs_model 1: observer pole of the bank-acceleration state theta'' = P_b (extra, real)"),
+        param(ObsBankRateTau, "obs_bank_rate_tau", Some("s"), 0.1, 0.0, 1e4, "obs_model 1: time constant 1/omega_b of the bank-rate model theta_d'' = -omega_b^2 theta_d - 2 omega_b theta_d' (theta_d = theta'; critically damped second-order Gauss-Markov; 0: theta''' = 0)"),
+        param(ObsPoleBankRate, "obs_pole_bank_rate", Some("1/s"), -1.0, -1e4, -1e-3, "obs_model 1: observer pole of the bank-rate state theta' (extra, real)"),
+        param(ObsPoleBankAccel, "obs_pole_bank_accel", Some("1/s"), -8.0, -1e4, -1e-3, "obs_model 1: observer pole of the bank-acceleration state theta'' = P_b (extra, real)"),
     ]
 }
 

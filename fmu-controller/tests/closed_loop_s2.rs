@@ -3,14 +3,21 @@
 //! value at 2 Hz joined by a quintic, bank_seed 7, both from t = 2 s; Q-filters eqs. 50-51 as in
 //! tests/harness/scenarios.py; sensor noise of paper sec. 3.5 in SI).
 //!
-//! What it asserts is what the implementation gives (measured 2026-12-12, obs_model 0):
-//! OFF mean |LTR| 0.695 (peak 1.88), LQC 0.394 (1.42), MPC offset-free 0.344 (1.57); the bank
-//! estimate is off by 10-13 deg on average after t = 5 s, because the paper's observer model
-//! reads the road rolling under an inertially steady body as a bank many times too large
-//! (src/abs_roll.rs). Bounds: MPC and LQC lower the mean |LTR| of OFF; the mean bank error stays
-//! below 15 deg (a regression bound over the measured 10-13 deg, not a claim of accuracy).
-//! obs_model 1 (absolute-roll model) is run and printed, not asserted: at its defaults it
-//! estimated the bank worse in S2 (16-35 deg), see the report in src/abs_roll.rs.
+//! What it asserts is what the implementation gives (measured 2026-12-12; mean |LTR| and peak
+//! |LTR| from t = 2 s, mean |bank estimate error| from t = 5 s):
+//!
+//! | controller | obs_model 0                 | obs_model 1 (abs_roll.rs)   |
+//! |------------|-----------------------------|-----------------------------|
+//! | OFF        | 0.695 / 1.88, bank 10.0 deg | 0.695 / 1.88, bank 3.9 deg  |
+//! | LQC        | 0.394 / 1.42, bank 11.8 deg | 0.320 / 1.28, bank 6.4 deg  |
+//! | MPC        | 0.344 / 1.57, bank 13.0 deg | 0.185 / 1.06, bank 4.1 deg  |
+//!
+//! Bounds: with either model MPC and LQC (obs_model 0) lower the mean |LTR| of OFF; obs_model 0's
+//! mean bank error stays below 15 deg (a regression bound over the measured 10-13 deg, not a
+//! claim of accuracy: the paper's model reads the road's roll acceleration as bank, see
+//! src/abs_roll.rs); obs_model 1 estimates the bank better than obs_model 0 for every controller,
+//! and its MPC has a lower mean and peak |LTR| than with obs_model 0. (The same ordering held for
+//! bank seeds 1-4 in src/bin/obs_model_compare.rs, except the LQC peak for seeds 3 and 4.)
 
 use fmu_controller::cosim::{metrics, run, Setup, Value};
 use fmu_plant::TruckPlant;
@@ -88,7 +95,29 @@ fn s2_controllers_lower_mean_ltr_and_bank_error_is_bounded() {
     for (n, r) in [("OFF", off), ("LQC", lqc), ("MPC", mpc)] {
         assert!(r.2 < 15.0, "{n}: mean bank error {} deg", r.2);
     }
-    for c in 0..3 {
-        report(&format!("controller {c} obs_model 1"), &s2(c, 1));
+    // obs_model 1 (absolute-roll internal model, src/abs_roll.rs) at its parameter defaults
+    let off1 = report("OFF obs_model 1", &s2(0, 1));
+    let lqc1 = report("LQC obs_model 1", &s2(1, 1));
+    let mpc1 = report("MPC obs_model 1", &s2(2, 1));
+    for (n, r0, r1) in [("OFF", off, off1), ("LQC", lqc, lqc1), ("MPC", mpc, mpc1)] {
+        assert!(
+            r1.2 < r0.2,
+            "{n}: bank error obs_model 1 {} deg vs obs_model 0 {} deg",
+            r1.2,
+            r0.2
+        );
     }
+    assert!(mpc1.0 < off1.0, "MPC mean {} vs OFF {}", mpc1.0, off1.0);
+    assert!(
+        mpc1.0 < mpc.0,
+        "MPC mean obs_model 1 {} vs 0 {}",
+        mpc1.0,
+        mpc.0
+    );
+    assert!(
+        mpc1.1 < mpc.1,
+        "MPC peak obs_model 1 {} vs 0 {}",
+        mpc1.1,
+        mpc.1
+    );
 }

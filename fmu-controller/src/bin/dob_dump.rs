@@ -1,7 +1,8 @@
 //! JSON dump of the disturbance-observer design for the scipy oracle
 //! (tests/test_oracles_scipy.py), default truck at 55 km/h, for both observer variants: the
 //! paper's 6-state observer (Table 1 poles, the default) and the 7-state one with the roll-rate
-//! bias state (extra pole -10). For each: the continuous augmented pair (A_a, C_a) of
+//! bias state (extra pole -10); and the absolute-roll model (`obs_model` 1, src/abs_roll.rs,
+//! 8 states, extra poles -1 and -8 at the parameter defaults). For each: the continuous augmented pair (A_a, C_a) of
 //! eqs. 26-27 with its gain and poles, and the discrete predictor observer for h = 0.01 s
 //! (A_d, C_a, requested poles exp(lambda h), gain L_h).
 //! Run: cargo run --release -p fmu-controller --bin dob_dump
@@ -55,6 +56,16 @@ fn main() -> Result<(), String> {
         "paper": {
             "state": ["beta", "r", "phi", "p", "F_w [kN]", "theta"],
             "design": variant(&lm, ObsOptions::default(), h)?,
+        },
+        "abs_roll": {
+            "state": ["beta", "r", "phi_abs", "p_abs", "F_w [kN]", "theta", "theta'", "theta''"],
+            "design": variant(&lm.with_plant_pb_sign(), ObsOptions {
+                abs_roll: true,
+                bank_rate_tau: 0.1,
+                bank_rate_pole: -1.0,
+                bank_accel_pole: -8.0,
+                ..ObsOptions::default()
+            }, h)?,
         },
         "gyro_bias": {
             "state": ["beta", "r", "phi", "p", "F_w [kN]", "theta", "b_p"],

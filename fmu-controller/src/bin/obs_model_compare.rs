@@ -151,7 +151,14 @@ fn main() -> Result<(), String> {
                 let idx: Vec<usize> = (0..tr.t.len()).filter(|&i| tr.t[i] >= t_on + 3.0).collect();
                 let bank_err = idx.iter().map(|&i| (thh[i] - th[i]).abs()).sum::<f64>()
                     / idx.len().max(1) as f64;
-                if std::env::var("TRACE").is_ok() {
+                if let Ok(win) = std::env::var("TRACE") {
+                    let w: Vec<f64> = win.split(',').filter_map(|s| s.parse().ok()).collect();
+                    let (t0, t1) = if w.len() == 2 {
+                        (w[0], w[1])
+                    } else {
+                        (4.0, 6.0)
+                    };
+                    let (fw, fwh) = (tr.plant("wind_force"), tr.ctrl("wind_force_est"));
                     let (phi, a_y) = (tr.plant("roll_angle"), tr.plant("lateral_acceleration"));
                     // P_b by central differences of the recorded bank angle
                     let hh = setup.h;
@@ -165,10 +172,13 @@ fn main() -> Result<(), String> {
                         })
                         .collect();
                     let pbh = tr.ctrl("bank_accel_est");
-                    for i in (0..tr.t.len()).step_by(10).filter(|&i| tr.t[i] > 4.0 && tr.t[i] < 6.0) {
+                    for i in (0..tr.t.len())
+                        .step_by(10)
+                        .filter(|&i| tr.t[i] > t0 && tr.t[i] < t1)
+                    {
                         println!(
-                            "  t {:.2} theta {:.3} est {:.3} phi_rel {:.3} deg, a_y {:.3}, P_b {:.3} est {:.3}",
-                            tr.t[i], th[i].to_degrees(), thh[i].to_degrees(), phi[i].to_degrees(), a_y[i], pb[i], pbh[i]
+                            "  t {:.2} theta {:.3} est {:.3} phi_rel {:.3} deg, a_y {:.3}, P_b {:.3} est {:.3}, F_w {:.0} est {:.0}",
+                            tr.t[i], th[i].to_degrees(), thh[i].to_degrees(), phi[i].to_degrees(), a_y[i], pb[i], pbh[i], fw[i], fwh[i]
                         );
                     }
                 }

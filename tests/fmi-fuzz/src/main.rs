@@ -149,14 +149,19 @@ fn run(args: &Args) -> Result<i32, String> {
         let t0 = std::time::Instant::now();
         let n = args.threads.max(1);
         // n threads at once, each with its own instances (the FMU has no global mutable state)
-        let results: Vec<Result<(u64, u64), String>> = std::thread::scope(|s| {
-            let hs: Vec<_> = (0..n)
-                .map(|_| s.spawn(|| lifecycle::run(&f, k, args.steps)))
-                .collect();
-            hs.into_iter()
-                .map(|h| h.join().unwrap_or_else(|_| Err("thread panicked".into())))
-                .collect()
-        });
+        let results: Vec<Result<(u64, u64), String>> = if n == 1 {
+            // on the main thread: no thread of the fuzzer's own in valgrind's report
+            vec![lifecycle::run(&f, k, args.steps)]
+        } else {
+            std::thread::scope(|s| {
+                let hs: Vec<_> = (0..n)
+                    .map(|_| s.spawn(|| lifecycle::run(&f, k, args.steps)))
+                    .collect();
+                hs.into_iter()
+                    .map(|h| h.join().unwrap_or_else(|_| Err("thread panicked".into())))
+                    .collect()
+            })
+        };
         let mut sums = Vec::new();
         let mut calls = 0;
         for r in results {

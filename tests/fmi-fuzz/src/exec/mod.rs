@@ -361,6 +361,28 @@ impl<'a> Exec<'a> {
         Ok(())
     }
 
+    /// Is instance `i` in a state where inputs may be set (not the error state)? Sets the
+    /// first Real input to the value it has (no change either way); `None` if the FMU has no
+    /// Real input or its value cannot be read.
+    fn probe_settable(&mut self, i: usize) -> Option<bool> {
+        let vr = self
+            .f
+            .md
+            .of(Kind::Real)
+            .find(|v| v.causality == "input")
+            .map(|v| v.vr)?;
+        let (c, a) = (self.comp(i), self.api());
+        let mut x = 0.0;
+        self.stats.oracle_calls += 2;
+        // SAFETY: one value reference, one value.
+        unsafe {
+            if (a.get_real)(c, &vr, 1, &mut x) != OK {
+                return None;
+            }
+            Some((a.set_real)(c, &vr, 1, &x) == OK)
+        }
+    }
+
     /// Oracle 5 on every live sink.
     fn check_sinks(&mut self) -> Result<(), Failure> {
         for x in self.inst.iter().flatten() {

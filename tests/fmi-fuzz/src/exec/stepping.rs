@@ -26,7 +26,7 @@ impl Exec<'_> {
                     && h > 0.0
                     && tc.is_finite()
                     && (tc - now).abs() <= 1e-9 * now.abs().max(1.0);
-                let before = if args_ok { None } else { self.snap(i) };
+                let before = self.snap(i);
                 // SAFETY: plain values.
                 let s = self.rec(func, unsafe { (a.do_step)(c, tc, h, *no_prior as c_int) })?;
                 let exp = match sh {
@@ -56,7 +56,16 @@ impl Exec<'_> {
                     } else if s == ERROR && exp == Exp::Error {
                         self.unchanged(i, before, func, "bad step arguments or state")?;
                     } else if s == ERROR && known(sh.st) {
-                        sh.st = St::Error;
+                        // A refused step (e.g. above the model's largest step size) and a
+                        // failed one (restored to the state before the step, instance in
+                        // the error state) both leave every value unchanged; a probe tells
+                        // which state the instance is in.
+                        self.unchanged(i, before, func, "refused or failed step")?;
+                        sh.st = match self.probe_settable(i) {
+                            Some(true) => St::StepComplete,
+                            Some(false) => St::Error,
+                            None => St::Unknown,
+                        };
                         self.set_shadow(i, sh);
                     } else if s != OK {
                         self.set_shadow(i, UNKNOWN);
