@@ -3,7 +3,7 @@
 The fuzzer is the separate cargo project tests/fmi-fuzz (built here, release profile, its own
 target dir). It dlopens the FMU's shared library and drives the exported fmi2* functions in
 process with seeded random call sequences, checking the oracles listed in
-tests/fmi-fuzz/src/exec.rs (no crash or hang, valid statuses, no non-finite Real after an OK
+tests/fmi-fuzz/src/exec/mod.rs (no crash or hang, valid statuses, no non-finite Real after an OK
 get, an argument error returns fmi2Error and changes nothing, an OK step advances the time
 exactly). Every file in tests/fmi-fuzz/regressions/ is replayed first; a new failure is
 minimized and written there.

@@ -11,10 +11,7 @@
 //! ```
 //!
 //! i.e. the relative-roll equation with the road's roll acceleration P_b = theta'' entering as
-//! +(I_xx + m_s h^2) P_b. (The paper-form model of [`crate::linear_model`] carries it with the
-//! opposite sign, -(I_xx + m_s h^2) P_b, which contradicts its own gravity term m_s g h (phi -
-//! theta); this model uses [`LinearModel::with_plant_pb_sign`], the default model is untouched so
-//! that `obs_model` = 0 behaves as before.) With the bank of S2 (a new value every 0.5 s) that
+//! +(I_xx + m_s h^2) P_b, as in [`crate::linear_model`] and the plant. With the bank of S2 (a new value every 0.5 s) that
 //! inertia term is many times the gravity moment m_s g h theta and excites the body's roll mode
 //! (about 0.76 Hz, damping 0.5), while the paper's constant-disturbance observer explains any
 //! relative roll through the static lean -m_s g h theta / (k_phi - m_s g h) and misreads the bank
@@ -151,9 +148,7 @@ mod tests {
     }
 
     fn lm() -> LinearModel {
-        LinearModel::new(&Vehicle::default_truck(), 55.0 / 3.6)
-            .unwrap()
-            .with_plant_pb_sign()
+        LinearModel::new(&Vehicle::default_truck(), 55.0 / 3.6).unwrap()
     }
 
     /// The roll row written out by hand from the absolute-roll equation (module doc) agrees with

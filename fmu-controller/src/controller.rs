@@ -219,12 +219,6 @@ pub fn mpc_settings(s: &Settings) -> MpcSettings {
 impl Designs {
     fn build(s: &Settings, vx: f64) -> Result<(Designs, ObserverDesign), String> {
         let lm = LinearModel::new(&s.vehicle, vx)?;
-        // obs_model 1: the model with P_b entering as in the plant (see with_plant_pb_sign)
-        let lm = if s.obs_model == 1 {
-            lm.with_plant_pb_sign()
-        } else {
-            lm
-        };
         let opts = ObsOptions {
             gyro_bias: s.obs_roll_rate_bias,
             abs_roll: s.obs_model == 1,

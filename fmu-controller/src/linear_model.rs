@@ -17,11 +17,12 @@
 //!   (a braking force -T/R_w at y = +-t_w/2 gives the yaw moment -y F_x)
 //! - roll about the roll axis:
 //!   (I_xx + m_s h^2) p' - I_xz r' - m_s h a_y =
-//!   (m_s g h - k_phi) phi - b_phi p - (h_w - r) F_w - m_s g h theta - (I_xx + m_s h^2) P_b
-//!   (the wind acts (h_w - r) above the axis, gravity's bank component at h above it; P_b =
-//!   theta'' is the road's roll acceleration, which the sprung mass must follow: its absolute
-//!   roll acceleration is p' + P_b, design.md sec. 5 / paper eq. 6; the plant's roll equation
-//!   is the same in the small-angle limit)
+//!   (m_s g h - k_phi) phi - b_phi p - (h_w - r) F_w - m_s g h theta + (I_xx + m_s h^2) P_b
+//!   (the wind acts (h_w - r) above the axis, gravity's bank component at h above it; phi is
+//!   the roll relative to the road, so the body's absolute roll is phi - theta, as in gravity's
+//!   m_s g h (phi - theta), and its absolute roll acceleration is p' - P_b with P_b = theta'' the
+//!   road's roll acceleration (paper eq. 6): moving it to the right-hand side gives
+//!   +(I_xx + m_s h^2) P_b, the same as the plant's roll equation (fmu-plant dynamics.rs))
 //! - phi' = p
 //!
 //! Written as E x' = F x + G u + W w, so A = E^-1 F, B = E^-1 G, B_w = E^-1 W.
@@ -123,7 +124,7 @@ impl LinearModel {
         let w = DMatrix::from_row_slice(4, 3, &[
             1.0,             m * G,        0.0,
             veh.l_w,         0.0,          0.0,
-            -(veh.h_w - ra), -ms * G * h,  -jroll,
+            -(veh.h_w - ra), -ms * G * h,  jroll,
             0.0,             0.0,          0.0,
         ]);
         let ei = e
@@ -168,23 +169,6 @@ impl LinearModel {
             d_meas,
             dw_meas,
         })
-    }
-
-    /// The model with the road's roll acceleration P_b entering with the plant's sign.
-    ///
-    /// The roll row above carries -(I_xx + m_s h^2) P_b ("absolute roll acceleration p' + P_b"),
-    /// but its own gravity term m_s g h (phi - theta) says the body's absolute roll is phi - theta,
-    /// whose acceleration is p' - P_b; the plant (fmu-plant dynamics.rs) is written that way:
-    /// (I_xx + m_s h^2)(p' - theta'') = ..., i.e. +(I_xx + m_s h^2) P_b on the right-hand side.
-    /// Everything is linear in w, so the consistent model is this one with the P_b columns of
-    /// B_w, D_w,ltr and D_w,m negated. Used by the absolute-roll observer (`obs_model` = 1); the
-    /// default model is left as it was so that `obs_model` = 0 behaves exactly as before.
-    pub fn with_plant_pb_sign(&self) -> LinearModel {
-        let mut m = self.clone();
-        m.bw.column_mut(2).neg_mut();
-        m.dw_ltr.column_mut(2).neg_mut();
-        m.dw_meas.column_mut(2).neg_mut();
-        m
     }
 
     /// LTR for a state, input and disturbance (eq. 19 form).

@@ -141,7 +141,10 @@ pub enum I {
 pub const N_INT: usize = I::ObsModel as usize + 1;
 
 /// Default of the parameter `obs_model` (0 the paper's relative-roll observer model, 1 the
-/// absolute-roll model of [`crate::abs_roll`]).
+/// absolute-roll model of [`crate::abs_roll`]). 1 estimates the bank 2-3x better in S2 and settles
+/// S1 faster, but its extra bank states make it sensitive to heavy sensor noise (in the test
+/// `step_that_does_not_divide_ts_works`, with rad-read noise, its S1 peak |LTR| moves 0.45 -> 0.75
+/// between h = 0.007 and 0.01 s), so the paper's model stays the default; docs/results.md.
 pub const DEFAULT_OBS_MODEL: i32 = 0;
 
 /// Boolean variables, value reference `BOOL_BASE + index`.

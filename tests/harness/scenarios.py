@@ -78,6 +78,12 @@ CONTROLLERS: list[ControllerConfig] = [
     ControllerConfig("LQC_noDRC", "lqc", {"controller": 1, "drc": False}, "LQC, no DRC"),
     ControllerConfig("MPC", "mpc", {"controller": 2, "mpc_disturbance": 1, "drc": True}, "MPC offset-free"),
     ControllerConfig("MPC_paper", "mpc", {"controller": 2, "mpc_disturbance": 0, "drc": True}, "MPC paper form + DRC"),
+    # Variants with the absolute-roll observer (obs_model 1: bank, bank rate and P_b as observer
+    # states, the road's roll acceleration consistent with the plant); not the default because it
+    # makes the S3 MPC worse (see fmu-controller/src/abs_roll.rs).
+    ControllerConfig("LQC_absroll", "lqc", {"controller": 1, "drc": True, "obs_model": 1}, "LQC + DRC, abs-roll DOB"),
+    ControllerConfig("MPC_absroll", "mpc", {"controller": 2, "mpc_disturbance": 1, "drc": True, "obs_model": 1},
+                     "MPC offset-free, abs-roll DOB"),
 ]
 CONTROLLER_BY_NAME = {c.name: c for c in CONTROLLERS}
 
@@ -193,5 +199,5 @@ SCENARIOS: dict[str, Scenario] = {s.name: s for s in (_s1(), _s2(), _s3())}
 
 
 def controllers_for(scenario: Scenario) -> list[ControllerConfig]:
-    """The rows run for a scenario (all five configurations for each)."""
+    """The rows run for a scenario (every configuration for each)."""
     return list(CONTROLLERS)

@@ -59,7 +59,7 @@ fn main() -> Result<(), String> {
         },
         "abs_roll": {
             "state": ["beta", "r", "phi_abs", "p_abs", "F_w [kN]", "theta", "theta'", "theta''"],
-            "design": variant(&lm.with_plant_pb_sign(), ObsOptions {
+            "design": variant(&lm, ObsOptions {
                 abs_roll: true,
                 bank_rate_tau: 0.1,
                 bank_rate_pole: -1.0,

@@ -8,7 +8,10 @@
 //! 4. calls that cannot fail when valid (mode changes, gets, FMU-state handling, status
 //!    queries) return fmi2OK; a valid set reads back; an OK step advances the time to
 //!    exactly currentCommunicationPoint + h (fmi2GetRealStatus(fmi2LastSuccessfulTime));
-//! 5. the logger only sees declared categories, valid statuses and non-NULL strings.
+//! 5. the logger only sees declared categories, valid statuses and non-NULL strings;
+//! 6. a valid step that returns fmi2Error (refused, e.g. above the model's largest step, or
+//!    failed and rolled back) leaves every value unchanged; a probe (set an input to the
+//!    value it has) then tells whether the instance went to the error state.
 //!
 //! The fuzzer keeps a shadow of each instance's state machine. Where the outcome of a
 //! valid call legitimately depends on the model (a step, initialization, a set the model may
