@@ -51,6 +51,7 @@ fmt-check:
 	  echo "== cargo fmt --check"; \
 	  $(CARGO) fmt --all -- --check; \
 	  $(CARGO) fmt --manifest-path tests/rust-import/Cargo.toml -- --check; \
+	  $(CARGO) fmt --manifest-path tests/fmi-fuzz/Cargo.toml -- --check; \
 	else \
 	  echo "== SKIPPED cargo fmt: the rustfmt component is not installed (rustup component add rustfmt)"; \
 	fi
@@ -60,6 +61,7 @@ clippy:
 	@if $(CARGO) clippy --version >/dev/null 2>&1; then \
 	  echo "== cargo clippy -D warnings"; \
 	  $(CARGO) clippy --workspace --all-targets -- -D warnings; \
+	  $(CARGO) clippy --manifest-path tests/fmi-fuzz/Cargo.toml --all-targets -- -D warnings; \
 	else \
 	  echo "== SKIPPED cargo clippy: the clippy component is not installed (rustup component add clippy)"; \
 	fi

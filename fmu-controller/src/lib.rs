@@ -195,9 +195,16 @@ impl Model for RolloverController {
             .ctrl
             .as_mut()
             .ok_or("do_step before exit_initialization")?;
-        let events = ctrl.step(t, h, &m)?;
-        for e in events {
-            log.log(LogLevel::Info, &e);
+        // A communication step longer than Ts is taken as n equal sub-steps with the
+        // measurements held: the observer is discretized for steps of at most Ts (for h ~ 1 s its
+        // poles e^(-18 h) ~ 1e-8 make the placement ill-conditioned), and the controller still
+        // runs at every sample instant it crosses. For h <= Ts this is the single step it was.
+        let n = (h / ctrl.settings.ts).ceil().max(1.0);
+        let sub = h / n;
+        for k in 0..n as u64 {
+            for e in ctrl.step(t + k as f64 * sub, sub, &m)? {
+                log.log(LogLevel::Info, &e);
+            }
         }
         self.publish();
         Ok(())

@@ -92,3 +92,20 @@ fn step_that_does_not_divide_ts_works() {
     assert!(a.peak_abs_ltr < 1.0 && b.peak_abs_ltr < 1.0);
     assert!((a.peak_abs_ltr - b.peak_abs_ltr).abs() < 0.15);
 }
+
+/// Communication steps longer than Ts (0.3 s, 1.1 s, 5 s) are taken as sub-steps of at most Ts:
+/// the controller keeps working (no error, finite outputs) instead of failing in the observer's
+/// pole placement, which is ill-conditioned for a 1 s discretization step.
+#[test]
+fn steps_longer_than_ts_work() {
+    for h in [0.3, 1.1, 5.0] {
+        let r = run::<TruckPlant>(&Setup {
+            t_end: 20.0,
+            ..s1(2, h)
+        })
+        .unwrap_or_else(|e| panic!("h = {h}: {e}"));
+        let m = metrics(&r, 2.0);
+        eprintln!("h {h}: peak |LTR| {:.3}", m.peak_abs_ltr);
+        assert!(m.peak_abs_ltr.is_finite());
+    }
+}
