@@ -12,6 +12,10 @@ Tolerances, stated once and not tuned:
   what a wind-force/bank estimate for a rollover controller must achieve to be useful (the paper's
   "within the accuracy of the wind measurement"), with the sensor noise of paper sec. 3.5 on.
 - S3 "misses the lane": |Y - Y_ref| beyond half a 3.5 m lane at some time in the last 2 s of the run.
+
+A claim that does not reproduce with our faithful implementation is marked `not_reproduced`
+(xfail, strict: the test still asserts the claim, and turns red if it starts to hold, so the mark
+cannot go stale), with the figures we measure in the reason. docs/results.md discusses each.
 """
 
 from __future__ import annotations
@@ -28,6 +32,11 @@ from harness.scenarios import CONTROLLERS, SCENARIOS
 pytestmark = pytest.mark.slow
 
 CONTROLLED = ("LQC", "MPC")
+
+
+def not_reproduced(figures: str):
+    """The paper's claim does not hold here; `figures` are what we measure (design.md sec. 9)."""
+    return pytest.mark.xfail(strict=True, reason=f"paper claim not reproduced: {figures}")
 
 
 @pytest.fixture(scope="module")
@@ -75,6 +84,8 @@ def test_s1_controller_keeps_ltr_below_one_and_brings_it_to_zero(get, ctrl):
     assert abs(m["final_ltr"]) < metrics.LTR_BAND, msg
 
 
+@not_reproduced("settling MPC offset-free 2.27 s vs LQC 1.92 s with the Table 2 weights read in SI "
+                "(S_r 0.1 per rad^2): the MPC steer oscillates at ~2 Hz until ~8 s")
 def test_s1_mpc_settles_faster_than_lqc(get):
     _, lqc = get("S1", "LQC")
     _, mpc = get("S1", "MPC")
@@ -87,6 +98,8 @@ def test_s1_mpc_settles_faster_than_lqc(get):
     assert mpc["settling_s"] < lqc["settling_s"], msg
 
 
+@not_reproduced("peak LTR in the wind direction MPC 0.722 vs LQC 0.473 (the rebound past zero is "
+                "MPC 0.176 vs LQC 0.662)")
 def test_s1_mpc_overshoots_less_than_lqc(get):
     """Overshoot: the LTR excursion in the direction the wind pushes it (metrics.excursions). That is
     the paper's reading: in its sign convention the uncontrolled LTR goes to +1.25, so its "overshoot"
@@ -129,7 +142,14 @@ def _dob_msg(scenario, ctrl, m):
     )
 
 
-@pytest.mark.parametrize("scenario", ("S1", "S2"))
+@pytest.mark.parametrize(
+    "scenario",
+    (
+        "S1",
+        pytest.param("S2", marks=not_reproduced(
+            "mean wind-force error 25-26 % in S2 (the bank misread couples into F_w; obs_model 1: 13-22 %)")),
+    ),
+)
 @pytest.mark.parametrize("ctrl", CONTROLLED)
 def test_dob_wind_force_estimate_converges(get, scenario, ctrl):
     _, m = get(scenario, ctrl)
@@ -138,6 +158,9 @@ def test_dob_wind_force_estimate_converges(get, scenario, ctrl):
     assert m["wind_force_est_rel_err"] <= 0.10, msg
 
 
+@not_reproduced("mean bank error S1 2.3 deg (true bank 0: the 0.1 deg / 0.1 deg/s sensor means and "
+                "the linear model in a 0.7 g downwind turn), S2 11.7-12.1 deg (the 2 Hz bank's road roll "
+                "acceleration read as bank by the constant-disturbance DOB; obs_model 1: 3.8-5.8 deg)")
 @pytest.mark.parametrize("scenario", ("S1", "S2"))
 @pytest.mark.parametrize("ctrl", CONTROLLED)
 def test_dob_bank_estimate_converges(get, scenario, ctrl):
@@ -157,6 +180,8 @@ def test_s3_uncontrolled_truck_misses_the_lane(get):
     assert not m["lane_kept"], msg
 
 
+@not_reproduced("a wheel lifts: LQC 1.50 s (peak |LTR| 1.09), MPC 1.23 s (peak 1.20); OFF peaks at "
+                "0.78 without lifting, so the lane change itself (10 m in 5 s on a 10 deg bank) does it")
 @pytest.mark.parametrize("ctrl", CONTROLLED)
 def test_s3_ars_dbc_no_wheel_lift(get, ctrl):
     _, m = get("S3", ctrl)
@@ -176,6 +201,7 @@ def test_s3_ars_dbc_no_wheel_lift(get, ctrl):
     assert m["peak_abs_ltr"] < 1.0, msg
 
 
+@not_reproduced("RMS lateral error MPC 3.34 m vs LQC 1.45 m with the Table 3 weights")
 def test_s3_mpc_tracks_y_better_than_lqc(get):
     _, lqc = get("S3", "LQC")
     _, mpc = get("S3", "MPC")
@@ -184,6 +210,7 @@ def test_s3_mpc_tracks_y_better_than_lqc(get):
     assert mpc["rms_y_err"] < lqc["rms_y_err"], msg
 
 
+@not_reproduced("peak |LTR| MPC 1.199 vs LQC 1.090")
 def test_s3_mpc_limits_ltr_better_than_lqc(get):
     _, lqc = get("S3", "LQC")
     _, mpc = get("S3", "MPC")
