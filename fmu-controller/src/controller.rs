@@ -121,10 +121,17 @@ impl Settings {
     }
 }
 
+/// Unit of the brake-differential input inside the ARS+DBC MPC: kN m. The QP in N m (weight
+/// 0.1 per (kN m)^2 = 1e-7 per (N m)^2, next to the steer's 0.1 per rad^2 and outputs of order 1)
+/// has a Hessian condition number of about 3.7e12, near the limit of double precision for the
+/// interior-point KKT solves; in kN m the Hessian is balanced (the same optimum, fewer iterations).
+/// The controller keeps N m everywhere else and converts at the MPC boundary.
+pub const MPC_BRAKE_UNIT: f64 = 1e3;
+
 /// MPC prediction model at Ts (eq. 39 / 44-45): AFS: states [beta, r, phi, p], input delta_f,
 /// outputs [LTR, phi]; ARS+DBC: states [beta, r, phi, p, Y, psi], inputs [delta_r, T_rl - T_rr]
 /// (the differential acts as +T on the left wheel or -T on the right one: same yaw moment
-/// t_w/(2 R_w) dT), outputs [Y, LTR]. Disturbances w = [F_w, theta, delta_f,driver] (the
+/// t_w/(2 R_w) dT), outputs [Y, LTR], the brake input in kN m ([`MPC_BRAKE_UNIT`]). Disturbances w = [F_w, theta, delta_f,driver] (the
 /// driver's steer is measured, so it stays in the prediction in both MPC forms).
 pub fn prediction_model(lm: &LinearModel, act: Actuation, ts: f64) -> PredictionModel {
     let (a, b, bw, n) = match act {
@@ -146,10 +153,22 @@ pub fn prediction_model(lm: &LinearModel, act: Actuation, ts: f64) -> Prediction
     bin.column_mut(nu).copy_from(&bw.column(0));
     bin.column_mut(nu + 1).copy_from(&bw.column(1));
     bin.column_mut(nu + 2).copy_from(&b.column(input::DELTA_F));
+    // brake differential in kN m (column scaled by the unit)
+    let scale: Vec<f64> = match act {
+        Actuation::Afs => vec![1.0],
+        Actuation::ArsDbc => vec![1.0, MPC_BRAKE_UNIT],
+    };
+    for (k, sc) in scale.iter().enumerate() {
+        bin.column_mut(k).scale_mut(*sc);
+    }
     let (ad, bd) = c2d(&a, &bin, ts);
     let mut cl = DMatrix::zeros(1, n);
     cl.view_mut((0, 0), (1, NX)).copy_from(&lm.c_ltr);
-    let dl: Vec<f64> = ucols.iter().map(|&c| lm.d_ltr[(0, c)]).collect();
+    let dl: Vec<f64> = ucols
+        .iter()
+        .zip(&scale)
+        .map(|(&c, sc)| lm.d_ltr[(0, c)] * sc)
+        .collect();
     let fl = [
         lm.dw_ltr[(0, 0)],
         lm.dw_ltr[(0, 1)],
@@ -186,9 +205,14 @@ pub fn prediction_model(lm: &LinearModel, act: Actuation, ts: f64) -> Prediction
 }
 
 /// MPC settings from the parameters (Tables 2-3). Weights: LTR dimensionless, roll per rad^2,
-/// moves per rad^2 (steer) and per (kN m)^2 (brake differential, converted to N m here).
+/// moves per rad^2 (steer) and per (kN m)^2 (brake differential; the MPC's brake input is in
+/// kN m, [`MPC_BRAKE_UNIT`], so its bounds are converted here).
 pub fn mpc_settings(s: &Settings) -> MpcSettings {
-    let (umax, rate) = s.limits();
+    let (mut umax, mut rate) = s.limits();
+    if s.actuation == Actuation::ArsDbc {
+        umax[1] /= MPC_BRAKE_UNIT;
+        rate[1] /= MPC_BRAKE_UNIT;
+    }
     let (q_y, r_du, soft) = match s.actuation {
         Actuation::Afs => (
             vec![s.mpc_weight_ltr, s.mpc_weight_roll],
@@ -197,7 +221,7 @@ pub fn mpc_settings(s: &Settings) -> MpcSettings {
         ),
         Actuation::ArsDbc => (
             vec![s.ars_weight_y, s.ars_weight_ltr],
-            vec![s.ars_weight_du_steer, s.ars_weight_du_brake * 1e-6],
+            vec![s.ars_weight_du_steer, s.ars_weight_du_brake],
             vec![(1usize, s.ltr_limit)],
         ),
     };
@@ -561,13 +585,23 @@ impl Controller {
                     Actuation::Afs => DVector::zeros(2),
                     Actuation::ArsDbc => DVector::from_column_slice(&[m.y_ref, 0.0]),
                 };
-                let out = mpc.solve(&MpcInput {
+                // the MPC's brake input is in kN m (MPC_BRAKE_UNIT)
+                let unit = match s.actuation {
+                    Actuation::Afs => DVector::from_element(1, 1.0),
+                    Actuation::ArsDbc => DVector::from_column_slice(&[1.0, MPC_BRAKE_UNIT]),
+                };
+                let u_prev = self.u_ctrl.component_div(&unit);
+                let u_off = offset.component_div(&unit);
+                let mut out = mpc.solve(&MpcInput {
                     x0: &x0,
                     w: &w,
-                    u_prev: &self.u_ctrl,
+                    u_prev: &u_prev,
                     y_ref: &y_ref,
-                    u_offset: offset,
+                    u_offset: &u_off,
                 });
+                if out.u.len() == unit.len() {
+                    out.u.component_mul_assign(&unit);
+                }
                 self.out.solver_status = match out.status {
                     SolveStatus::Solved => 1,
                     SolveStatus::AlmostSolved => 2,

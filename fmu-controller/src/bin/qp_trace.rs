@@ -37,7 +37,7 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
 };
-use fmu_controller::controller::{mpc_settings, prediction_model};
+use fmu_controller::controller::{mpc_settings, prediction_model, MPC_BRAKE_UNIT};
 use fmu_controller::linear_model::LinearModel;
 use fmu_controller::mpc::condense::Prediction;
 use fmu_controller::mpc::{Mpc, MpcInput, MpcSettings, PredictionModel, SolverTuning};
@@ -269,8 +269,9 @@ fn solver_for(
 
 /// Experiment (not what the MPC does): the same QP in scaled variables `z = S z'`, `S = diag(u_max per
 /// input, 1 for the slack)`, i.e. `P' = S P S`, `q' = S q`, `A' = A S`, so that every input variable
-/// ranges over [-1, 1]. The ARS+DBC brake differential is in N m with a move weight of 1e-7 per
-/// (N m)^2, which leaves `P` with a condition number near 4e12; scaled, near 4e6.
+/// ranges over [-1, 1]. The ARS+DBC brake differential was in N m with a move weight of 1e-7 per
+/// (N m)^2, which left `P` with a condition number near 4e12 (scaled, near 4e6); the controller's
+/// prediction model now takes it in kN m (`MPC_BRAKE_UNIT`), which removes most of that.
 fn scaling(qp: &QpData) -> Vec<f64> {
     let mut sc: Vec<f64> = (0..qp.n_u)
         .map(|k| {
@@ -532,8 +533,10 @@ fn run_case(c: &Case, args: &Args, out: &mut dyn Write) -> Result<usize, String>
                 Actuation::ArsDbc => {
                     plant.u.delta_f = plant.y.delta_f_driver;
                     plant.u.delta_r = u[0];
-                    plant.u.brake_torque_rl = u[1].max(0.0);
-                    plant.u.brake_torque_rr = (-u[1]).max(0.0);
+                    // the MPC's brake input is in kN m (controller::MPC_BRAKE_UNIT)
+                    let tb = u[1] * MPC_BRAKE_UNIT;
+                    plant.u.brake_torque_rl = tb.max(0.0);
+                    plant.u.brake_torque_rr = (-tb).max(0.0);
                 }
             }
         } else if c.actuation == Actuation::ArsDbc {
