@@ -21,7 +21,7 @@ PYTEST_ARGS ?= -q
 export PIP_DISABLE_PIP_VERSION_CHECK := 1
 export PIP_NO_INPUT := 1
 
-.PHONY: all venv build fmus fmus-check test fmt-check clippy cargo-test pytest reproduce bench clean distclean help
+.PHONY: all venv build fmus fmus-check study test fmt-check clippy cargo-test pytest reproduce bench clean distclean help
 
 all: fmus
 
@@ -98,9 +98,16 @@ test:
 	if [ -n "$$failed" ]; then echo "=== FAILED:$$failed"; exit 1; fi; \
 	echo "=== all test steps passed"
 
-## The main job: build the FMUs, run the paper's scenarios, write results/ and print the table.
+## The main job: build the FMUs, write the SSP of the S1 loop, run the paper's scenarios, write
+## results/ and print the table.
 reproduce: venv fmus
+	$(PY) tests/make_ssp.py --out $(FMU_DIR)/ClosedLoop.ssp
 	$(PY) tests/reproduce.py --out results
+
+## The critical-crosswind study (40-90 km/h, OFF/LQC/MPC) on a local Dask cluster;
+## SCHEDULER=tcp://host:8786 uses an existing scheduler instead.
+study: venv fmus
+	$(PY) tests/crosswind_study.py --out-dir results $(if $(SCHEDULER),--scheduler $(SCHEDULER),)
 
 ## Every bench_* binary of the workspace (bench_plant, bench_mpc, bench_controller, ...).
 bench:

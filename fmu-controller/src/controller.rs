@@ -640,6 +640,66 @@ mod tests {
         }
     }
 
+    /// The ARS+DBC MPC takes its brake input in kN m (`MPC_BRAKE_UNIT`): the same QP as in N m
+    /// (the Table 3 weight 0.1 per (kN m)^2 = 1e-7 per (N m)^2, bounds in N m), built here
+    /// independently by unscaling the model, must give the same first move, with a far better
+    /// conditioned Hessian (3.7e12 -> 3.7e6 along S3, see the report) and no more iterations.
+    #[test]
+    fn mpc_brake_in_knm_gives_the_same_move_as_in_nm() {
+        let mut s = settings();
+        s.actuation = Actuation::ArsDbc;
+        s.controller = ControllerKind::Mpc;
+        let lm = LinearModel::new(&s.vehicle, 55.0 / 3.6).unwrap();
+        let scaled = prediction_model(&lm, s.actuation, s.ts);
+        let ms = mpc_settings(&s);
+        let mut raw = scaled.clone();
+        raw.b.column_mut(1).scale_mut(1.0 / MPC_BRAKE_UNIT);
+        raw.d.column_mut(1).scale_mut(1.0 / MPC_BRAKE_UNIT);
+        let mut ms_raw = ms.clone();
+        ms_raw.r_du[1] = s.ars_weight_du_brake * 1e-6;
+        ms_raw.u_min[1] = -s.brake_max;
+        ms_raw.u_max[1] = s.brake_max;
+        ms_raw.du_max[1] = s.brake_rate_max;
+        assert!((ms.u_max[1] * MPC_BRAKE_UNIT - s.brake_max).abs() < 1e-9);
+        let mut a = Mpc::new(scaled, ms).unwrap();
+        let mut b = Mpc::new(raw, ms_raw).unwrap();
+        // a truck 2 m right of the reference, yawing and rolling, in wind, bank and a driver steer
+        let x0 = DVector::from_column_slice(&[0.01, 0.05, 0.02, 0.05, -2.0, 0.03]);
+        let w = DVector::from_column_slice(&[5500.0, 0.17, 0.1]);
+        let y_ref = DVector::from_column_slice(&[0.0, 0.0]);
+        let u0 = DVector::from_column_slice(&[0.01, 0.2]);
+        let u0_raw = DVector::from_column_slice(&[0.01, 200.0]);
+        let off = DVector::zeros(2);
+        let ra = a.solve(&MpcInput {
+            x0: &x0,
+            w: &w,
+            u_prev: &u0,
+            y_ref: &y_ref,
+            u_offset: &off,
+        });
+        let rb = b.solve(&MpcInput {
+            x0: &x0,
+            w: &w,
+            u_prev: &u0_raw,
+            y_ref: &y_ref,
+            u_offset: &off,
+        });
+        eprintln!(
+            "kN m: {:?} {} it; N m: {:?} {} it",
+            ra.u.as_slice(),
+            ra.iterations,
+            rb.u.as_slice(),
+            rb.iterations
+        );
+        assert_eq!(ra.status, SolveStatus::Solved);
+        assert!((ra.u[0] - rb.u[0]).abs() < 1e-4, "steer");
+        assert!(
+            (ra.u[1] * MPC_BRAKE_UNIT - rb.u[1]).abs() < 1e-3 * s.brake_max,
+            "brake"
+        );
+        assert!(ra.iterations <= rb.iterations);
+    }
+
     /// Gain scheduling: a speed change beyond the tolerance rebuilds the models (new A, new
     /// observer gain), a change within it does not.
     #[test]
