@@ -131,8 +131,18 @@ pub const MPC_BRAKE_UNIT: f64 = 1e3;
 /// MPC prediction model at Ts (eq. 39 / 44-45): AFS: states [beta, r, phi, p], input delta_f,
 /// outputs [LTR, phi]; ARS+DBC: states [beta, r, phi, p, Y, psi], inputs [delta_r, T_rl - T_rr]
 /// (the differential acts as +T on the left wheel or -T on the right one: same yaw moment
-/// t_w/(2 R_w) dT), outputs [Y, LTR], the brake input in kN m ([`MPC_BRAKE_UNIT`]). Disturbances w = [F_w, theta, delta_f,driver] (the
-/// driver's steer is measured, so it stays in the prediction in both MPC forms).
+/// t_w/(2 R_w) dT), outputs [Y, LTR], the brake input in kN m ([`MPC_BRAKE_UNIT`]).
+/// Disturbances w = [F_w, theta, delta_f,driver] (the driver's steer is measured, so it stays in
+/// the prediction in both MPC forms), held constant over the horizon as in eq. 44.
+///
+/// What this costs in S3 (measured with the nonlinear plant, not cured here): the driver's 0.5 s
+/// pulse held for the 1 s horizon makes the MPC counter-steer for a pulse that is already ending
+/// (without the driver term in the prediction the peak |LTR| after t = 1.8 s falls 1.20 -> 1.13,
+/// 0.91 with `obs_model` 1); the bank estimate's transient during the 1 s bank ramp (-18 to +26
+/// deg against 0-10 deg with `obs_model` 0) enters the offset-free prediction unfiltered (peak 1.13
+/// at 0.76 s, OFF 0.78); and the cost drives LTR to 0 while straight driving at Y_ref on this bank
+/// and wind has LTR -0.47, so over a 1 s horizon turning up the bank is cheaper than holding Y
+/// (Y overshoots to 16.8 m; with the LTR weight 0 the RMS Y error is 1.46 m, with Hp 40 2.36 m).
 pub fn prediction_model(lm: &LinearModel, act: Actuation, ts: f64) -> PredictionModel {
     let (a, b, bw, n) = match act {
         Actuation::Afs => (lm.a.clone(), lm.b.clone(), lm.bw.clone(), NX),
