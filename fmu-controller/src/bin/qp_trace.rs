@@ -33,201 +33,35 @@
 use std::io::Write;
 use std::time::Instant;
 
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
-};
+use clarabel::solver::{DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
 use fmu_controller::controller::{mpc_settings, prediction_model, MPC_BRAKE_UNIT};
 use fmu_controller::linear_model::LinearModel;
-use fmu_controller::mpc::condense::Prediction;
-use fmu_controller::mpc::{Mpc, MpcInput, MpcSettings, PredictionModel, SolverTuning};
+use fmu_controller::mpc::qp::Qp;
+use fmu_controller::mpc::solver::to_csc;
+use fmu_controller::mpc::{Mpc, MpcInput, SolverTuning};
 use fmu_controller::settings::{Actuation, ControllerKind, Settings};
 use fmu_controller::variables::{bool_starts, int_starts, real_starts};
 use fmu_plant::params::Params;
 use fmu_plant::TruckPlant;
-use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
+use nalgebra::{DMatrix, DVector};
 use serde_json::{json, Value};
 
 const KMH: f64 = 1.0 / 3.6;
 
-/// The rebuilt QP of `mpc/qp.rs`: fixed `P`, `A` and the affine maps of `q_u` and `b`.
-struct QpData {
-    nu: usize,
-    n_u: usize,
-    p: DMatrix<f64>,
-    a: DMatrix<f64>,
-    q_x: DMatrix<f64>,
-    q_w: DMatrix<f64>,
-    q_r: DMatrix<f64>,
-    q_up: DMatrix<f64>,
-    q_eps: f64,
-    chol: Option<Cholesky<f64, Dyn>>,
-    phi_s: DMatrix<f64>,
-    psi_s: DMatrix<f64>,
-    lim_s: Vec<f64>,
-    du_step: Vec<f64>,
-    u_min: Vec<f64>,
-    u_max: Vec<f64>,
-}
-
-impl QpData {
-    /// `P_uu = 2 (G' Qb G + Dl' Rb Dl)`, `P_ee = 2 rho2`; `q_u = 2 G' Qb (Phi x0 + Psi w - 1 (x) y_ref)
-    /// - 2 Dl' Rb E0 u_prev`; rows `[I; -I; Dl; -Dl; G_s | -1; -G_s | -1; 0 | -1]` (mpc/qp.rs).
-    fn new(model: &PredictionModel, s: &MpcSettings) -> QpData {
-        let nu = model.b.ncols();
-        let ny = model.c.nrows();
-        let (hp, hc) = (s.hp, s.hc);
-        let n_u = hc * nu;
-        let nz = n_u + 1;
-        let pred = Prediction::new(model, hp, hc);
-        let mut gq = pred.g.clone();
-        for (r, mut row) in gq.row_iter_mut().enumerate() {
-            row *= s.q_y[r % ny];
-        }
-        let gtq = gq.transpose();
-        let mut dl = DMatrix::<f64>::identity(n_u, n_u);
-        for k in nu..n_u {
-            dl[(k, k - nu)] = -1.0;
-        }
-        let mut rb_dl = dl.clone();
-        for (r, mut row) in rb_dl.row_iter_mut().enumerate() {
-            row *= s.r_du[r % nu];
-        }
-        let mut p = DMatrix::zeros(nz, nz);
-        let puu = (&gtq * &pred.g + dl.transpose() * &rb_dl) * 2.0;
-        p.view_mut((0, 0), (n_u, n_u)).copy_from(&puu);
-        let pt = p.transpose();
-        p = (p + pt) * 0.5;
-        p[(n_u, n_u)] = 2.0 * s.slack_quadratic;
-        let q_x = &gtq * &pred.phi * 2.0;
-        let q_w = &gtq * &pred.psi * 2.0;
-        let mut q_r = DMatrix::zeros(n_u, ny);
-        for i in 0..hp {
-            q_r -= gtq.columns(i * ny, ny) * 2.0;
-        }
-        let dlt_rb =
-            dl.transpose() * DMatrix::from_diagonal(&DVector::from_fn(n_u, |r, _| s.r_du[r % nu]));
-        let q_up = dlt_rb.columns(0, nu) * -2.0;
-        let ns = s.soft_limits.len();
-        let nsh = ns * hp;
-        let (nx, nw) = (model.a.nrows(), model.e.ncols());
-        let mut g_s = DMatrix::zeros(nsh, n_u);
-        let mut phi_s = DMatrix::zeros(nsh, nx);
-        let mut psi_s = DMatrix::zeros(nsh, nw);
-        let mut lim_s = Vec::with_capacity(nsh);
-        for i in 0..hp {
-            for (k, &(idx, lim)) in s.soft_limits.iter().enumerate() {
-                let (r, src) = (i * ns + k, i * ny + idx);
-                g_s.row_mut(r).copy_from(&pred.g.row(src));
-                phi_s.row_mut(r).copy_from(&pred.phi.row(src));
-                psi_s.row_mut(r).copy_from(&pred.psi.row(src));
-                lim_s.push(lim);
-            }
-        }
-        let m = 4 * n_u + 2 * nsh + 1;
-        let mut a = DMatrix::zeros(m, nz);
-        let eye = DMatrix::<f64>::identity(n_u, n_u);
-        a.view_mut((0, 0), (n_u, n_u)).copy_from(&eye);
-        a.view_mut((n_u, 0), (n_u, n_u)).copy_from(&(-&eye));
-        a.view_mut((2 * n_u, 0), (n_u, n_u)).copy_from(&dl);
-        a.view_mut((3 * n_u, 0), (n_u, n_u)).copy_from(&(-&dl));
-        let r0 = 4 * n_u;
-        a.view_mut((r0, 0), (nsh, n_u)).copy_from(&g_s);
-        a.view_mut((r0 + nsh, 0), (nsh, n_u)).copy_from(&(-&g_s));
-        for r in 0..2 * nsh {
-            a[(r0 + r, n_u)] = -1.0;
-        }
-        a[(m - 1, n_u)] = -1.0;
-        let chol = Cholesky::new(p.view((0, 0), (n_u, n_u)).into_owned());
-        QpData {
-            nu,
-            n_u,
-            p,
-            a,
-            q_x,
-            q_w,
-            q_r,
-            q_up,
-            q_eps: s.slack_linear,
-            chol,
-            phi_s,
-            psi_s,
-            lim_s,
-            du_step: s.du_max.iter().map(|d| d * s.ts).collect(),
-            u_min: s.u_min.clone(),
-            u_max: s.u_max.clone(),
-        }
-    }
-
-    fn p_definite(&self) -> bool {
-        self.chol.is_some() && self.p[(self.n_u, self.n_u)] > 0.0
-    }
-
-    /// `(q, b, z_c)` of the shifted QP for one step (mpc/qp.rs `fill`, `rate_reference`).
-    fn fill(
-        &self,
-        x0: &DVector<f64>,
-        w: &DVector<f64>,
-        y_ref: &DVector<f64>,
-        u_prev: &DVector<f64>,
-        u_off: &DVector<f64>,
-    ) -> (Vec<f64>, Vec<f64>, DVector<f64>) {
-        let (nu, n_u) = (self.nu, self.n_u);
-        let qu = &self.q_x * x0 + &self.q_w * w + &self.q_r * y_ref + &self.q_up * u_prev;
-        let mut b = vec![0.0; self.a.nrows()];
-        for k in 0..n_u {
-            let j = k % nu;
-            let (lo, hi) = (self.u_min[j] - u_off[j], self.u_max[j] - u_off[j]);
-            b[k] = hi;
-            b[n_u + k] = -lo;
-            let first = if k < nu {
-                u_prev[j].clamp(lo - self.du_step[j], hi + self.du_step[j])
-            } else {
-                0.0
-            };
-            b[2 * n_u + k] = self.du_step[j] + first;
-            b[3 * n_u + k] = self.du_step[j] - first;
-        }
-        let fs = &self.phi_s * x0 + &self.psi_s * w;
-        let nsh = self.lim_s.len();
-        let r0 = 4 * n_u;
-        for r in 0..nsh {
-            b[r0 + r] = self.lim_s[r] - fs[r];
-            b[r0 + nsh + r] = self.lim_s[r] + fs[r];
-        }
-        b[r0 + 2 * nsh] = 0.0;
-        let mut q = vec![0.0; n_u + 1];
-        let mut zc = DVector::zeros(n_u + 1);
-        match &self.chol {
-            Some(ch) => {
-                zc.rows_mut(0, n_u).copy_from(&(-ch.solve(&qu)));
-                let az = &self.a * &zc;
-                for (bi, ai) in b.iter_mut().zip(az.iter()) {
-                    *bi -= ai;
-                }
-            }
-            None => q[..n_u].copy_from_slice(qu.as_slice()),
-        }
-        q[n_u] = self.q_eps;
-        (q, b, zc)
-    }
-}
-
-/// Dense to CSC (upper triangle only if `upper`), nonzeros only, as mpc/solver.rs.
-fn to_csc(m: &DMatrix<f64>, upper: bool) -> CscMatrix<f64> {
-    let (nr, nc) = m.shape();
-    let (mut colptr, mut rowval, mut nzval) = (vec![0], Vec::new(), Vec::new());
-    for j in 0..nc {
-        let rmax = if upper { (j + 1).min(nr) } else { nr };
-        for i in 0..rmax {
-            if m[(i, j)] != 0.0 {
-                rowval.push(i);
-                nzval.push(m[(i, j)]);
-            }
-        }
-        colptr.push(rowval.len());
-    }
-    CscMatrix::new(nr, nc, colptr, rowval, nzval)
+/// `(q, b, z_c)` of the shifted QP the MPC solves for one step (`Qp::rate_reference`, `Qp::fill`).
+fn fill(
+    qp: &Qp,
+    x0: &DVector<f64>,
+    w: &DVector<f64>,
+    y_ref: &DVector<f64>,
+    u_prev: &DVector<f64>,
+    u_off: &DVector<f64>,
+) -> (Vec<f64>, Vec<f64>, DVector<f64>) {
+    let u_ref = DVector::from_fn(qp.nu, |j, _| qp.rate_reference(j, u_prev[j], u_off[j]));
+    let mut q = vec![0.0; qp.n_u + 1];
+    let mut b = vec![0.0; qp.m()];
+    let zc = qp.fill(x0, w, y_ref, u_prev, &u_ref, u_off, &mut q, &mut b);
+    (q, b, zc)
 }
 
 /// A Clarabel solver for `min 1/2 z'Pz + q'z, A z <= b` with the MPC's settings (mpc/solver.rs
@@ -239,19 +73,8 @@ fn solver_for(
     p_definite: bool,
     t: &SolverTuning,
 ) -> Result<DefaultSolver<f64>, String> {
-    let settings = DefaultSettingsBuilder::<f64>::default()
-        .verbose(false)
-        .presolve_enable(false)
-        .input_sparse_dropzeros(false)
-        .max_iter(t.max_iter)
-        .tol_gap_abs(t.tol)
-        .tol_gap_rel(t.tol)
-        .tol_feas(t.tol)
-        .iterative_refinement_enable(t.iterative_refinement)
-        .static_regularization_enable(t.static_regularization || !p_definite)
-        .equilibrate_enable(t.equilibration)
-        .build()
-        .map_err(|e| format!("Clarabel settings: {e}"))?;
+    let mut settings = t.settings()?;
+    settings.static_regularization_enable = t.static_regularization || !p_definite;
     let n = p.ncols();
     let mut q0 = vec![0.0; n];
     q0[n - 1] = q_eps;
@@ -272,7 +95,7 @@ fn solver_for(
 /// ranges over [-1, 1]. The ARS+DBC brake differential was in N m with a move weight of 1e-7 per
 /// (N m)^2, which left `P` with a condition number near 4e12 (scaled, near 4e6); the controller's
 /// prediction model now takes it in kN m (`MPC_BRAKE_UNIT`), which removes most of that.
-fn scaling(qp: &QpData) -> Vec<f64> {
+fn scaling(qp: &Qp) -> Vec<f64> {
     let mut sc: Vec<f64> = (0..qp.n_u)
         .map(|k| {
             let v = qp.u_max[k % qp.nu].abs();
@@ -402,7 +225,7 @@ fn run_case(c: &Case, args: &Args, out: &mut dyn Write) -> Result<usize, String>
     let ms = mpc_settings(&s);
     let tuning = SolverTuning::default();
     let mut mpc = Mpc::with_tuning(model.clone(), ms.clone(), tuning.clone())?;
-    let qp = QpData::new(&model, &ms);
+    let qp = Qp::new(&model, &ms);
     let mut own = solver_for(&qp.p, &qp.a, qp.q_eps, qp.p_definite(), &tuning)?;
     let sc = scaling(&qp);
     let sd = DMatrix::from_diagonal(&DVector::from_vec(sc.clone()));
@@ -467,7 +290,7 @@ fn run_case(c: &Case, args: &Args, out: &mut dyn Write) -> Result<usize, String>
                 res = Some(r);
             }
             let res = res.ok_or("no solve")?;
-            let (q, b, zc) = qp.fill(&x0, &w, &y_ref, &u, &off);
+            let (q, b, zc) = fill(&qp, &x0, &w, &y_ref, &u, &off);
             let mut times = Vec::with_capacity(args.repeat);
             let mut iters = 0;
             let mut status = SolverStatus::Unsolved;

@@ -53,8 +53,11 @@ use super::condense::Prediction;
 use super::{MpcSettings, PredictionModel};
 
 /// The fixed QP matrices and the affine maps that give `q` and `b` from the per-step data.
+/// Public (hidden from the docs) for the QP trace tool `src/bin/qp_trace.rs`, which dumps the
+/// very QPs the MPC solves for other solvers to compare with.
+#[doc(hidden)]
 #[derive(Clone, Debug)]
-pub(crate) struct Qp {
+pub struct Qp {
     /// number of inputs per move
     pub nu: usize,
     /// `Hc * nu` (input part of `z`)
@@ -68,7 +71,8 @@ pub(crate) struct Qp {
     q_w: DMatrix<f64>,
     q_r: DMatrix<f64>,
     q_up: DMatrix<f64>,
-    q_eps: f64,
+    /// linear slack weight (the slack's entry of `q`)
+    pub q_eps: f64,
     /// Cholesky factor of `P_uu` for the shift (None if `P_uu` is not positive definite)
     p_uu_chol: Option<Cholesky<f64, Dyn>>,
     /// soft rows: `f_s = phi_s x0 + psi_s w`, limit per row
@@ -77,8 +81,9 @@ pub(crate) struct Qp {
     lim_s: Vec<f64>,
     /// per-input move bound `du_max * ts`
     du_step: Vec<f64>,
-    u_min: Vec<f64>,
-    u_max: Vec<f64>,
+    /// bounds on the total input `u + u_offset`
+    pub u_min: Vec<f64>,
+    pub u_max: Vec<f64>,
 }
 
 impl Qp {

@@ -57,7 +57,8 @@ impl SolverTuning {
         }
     }
 
-    fn settings(&self) -> Result<DefaultSettings<f64>, String> {
+    /// The Clarabel settings of this tuning (presolve off, so that data updates are allowed).
+    pub fn settings(&self) -> Result<DefaultSettings<f64>, String> {
         DefaultSettingsBuilder::<f64>::default()
             .verbose(false)
             .presolve_enable(false)
@@ -98,7 +99,7 @@ pub(crate) fn canonical_q(nz: usize, slack_linear: f64) -> Vec<f64> {
 
 /// Dense to CSC, keeping only the nonzeros (of the upper triangle if `upper`). The pattern never changes
 /// afterwards, since `P` and `A` are never updated.
-pub(crate) fn to_csc(m: &DMatrix<f64>, upper: bool) -> CscMatrix<f64> {
+pub fn to_csc(m: &DMatrix<f64>, upper: bool) -> CscMatrix<f64> {
     let (nr, nc) = m.shape();
     let mut colptr = Vec::with_capacity(nc + 1);
     let mut rowval = Vec::new();
