@@ -10,12 +10,11 @@
 //! The QPs have the controller's sizes and data ranges; their numbers are not bit-identical to an
 //! FMU run (whose `x0`, `w` come from the observer).
 //!
-//! The QP data (`mpc::qp::Qp`, the Clarabel wrapper) is `pub(crate)`, so the QP Clarabel solved is
-//! rebuilt here from the public pieces by the same formulas as `mpc/qp.rs` (see its module docs): the
-//! shifted form `min 1/2 d'Pd + q'd, A d + s = b, s in R^m_+`, with `z = z_c + d`. Each step the rebuilt
-//! QP is also solved by a separate Clarabel solver built the same way as the MPC's (same settings,
+//! The QP is the MPC's own (`mpc::qp::Qp`, built by `Qp::new` from the same model and settings; see
+//! `mpc/qp.rs`): the shifted form `min 1/2 d'Pd + q'd, A d + s = b, s in R^m_+`, with `z = z_c + d`.
+//! Each step that QP is also solved by a separate Clarabel solver built the same way as the MPC's (same settings,
 //! canonical `q` at setup, `update_q`/`update_b` per step); its first move must match the MPC's
-//! (`check_du0` in the dump), which checks the rebuild. Timings per QP, each repeated `--repeat` times
+//! (`check_du0` in the dump), which checks that the dumped data is what the MPC solved. Timings per QP, each repeated `--repeat` times
 //! (lists; a solve does not depend on the previous one, Clarabel has no warm start): `t_mpc_s`, the
 //! whole `Mpc::solve` (data fill + Clarabel, what the controller reports as `solve_time`), and
 //! `t_clarabel_s`, the update + solve of the rebuilt QP only (like for like with the Python solvers,
