@@ -19,25 +19,23 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from .scenarios import CONTROLLER_BY_NAME
+
 STYLE = {
     "OFF": dict(color="0.45", ls="-", lw=1.4),
     "LQC": dict(color="tab:blue", ls="-", lw=1.4),
     "LQC_noDRC": dict(color="tab:cyan", ls="--", lw=1.1),
     "MPC": dict(color="tab:red", ls="-", lw=1.4),
     "MPC_paper": dict(color="tab:orange", ls="--", lw=1.1),
-}
-LABEL = {
-    "OFF": "OFF",
-    "LQC": "LQC + DRC",
-    "LQC_noDRC": "LQC no DRC",
-    "MPC": "MPC offset-free",
-    "MPC_paper": "MPC paper + DRC",
+    "LQC_absroll": dict(color="tab:purple", ls="-.", lw=1.1),
+    "MPC_absroll": dict(color="tab:green", ls="-.", lw=1.1),
 }
 EST_RUNS = ("LQC", "MPC")  # whose observer estimates are drawn against the truth
 
 
 def _style(name: str) -> dict:
-    return dict(STYLE.get(name, dict(lw=1.0)), label=LABEL.get(name, name))
+    cfg = CONTROLLER_BY_NAME.get(name)
+    return dict(STYLE.get(name, dict(lw=1.0)), label=cfg.label if cfg else name)
 
 
 def _deg(x) -> np.ndarray:
@@ -62,7 +60,7 @@ def _estimates(ax, runs, true_key, est_key, scale, unit, title):
             ax.plot(r["time"], np.asarray(r[true_key], float) * scale, color="k", lw=2.2, alpha=0.5, label="true")
             drawn = True
         st = _style(name)
-        st["label"] = f"est. ({LABEL.get(name, name)})"
+        st["label"] = f"est. ({_style(name)['label']})"
         st["lw"] = 1.0
         ax.plot(r["time"], np.asarray(r[est_key], float) * scale, **st)
     ax.set_title(title)
