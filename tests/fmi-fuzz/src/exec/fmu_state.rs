@@ -7,36 +7,51 @@ use crate::api::*;
 use crate::ops::*;
 
 impl Exec<'_> {
+    /// Calls `fmi2GetFMUstate` or `fmi2FreeFMUstate` (the same C signature) on instance `i` with
+    /// slot `si`'s state pointer (or a NULL `FMUstate*` if `null_ptr`), records the status and checks
+    /// it against the expectation both share: error without an instance or with a NULL pointer,
+    /// anything in an unknown machine state, OK otherwise. Returns the status and the pointer as the
+    /// FMU left it.
+    fn state_ptr_call(
+        &mut self,
+        f: unsafe extern "C" fn(Comp, *mut *mut c_void) -> Status,
+        func: &str,
+        i: usize,
+        si: usize,
+        null_ptr: bool,
+    ) -> Result<(Status, *mut c_void), Failure> {
+        let c = self.comp(i);
+        let sh = self.shadow(i);
+        let mut ptr = self.states[si]
+            .as_ref()
+            .map_or(std::ptr::null_mut(), |x| x.ptr);
+        let arg = if null_ptr {
+            std::ptr::null_mut()
+        } else {
+            &mut ptr as *mut *mut c_void
+        };
+        // SAFETY: `arg` is NULL or points to `ptr`, which is NULL or a live state of this FMU.
+        let st = unsafe { f(c, arg) };
+        let st = self.rec(func, st)?;
+        let exp = match sh {
+            None => Exp::Error,
+            Some(_) if null_ptr => Exp::Error,
+            Some(sh) if !known(sh.st) => Exp::Any,
+            _ => Exp::Ok,
+        };
+        self.check(func, st, exp, "")?;
+        Ok((st, ptr))
+    }
+
     /// The FMU-state ops.
     pub(super) fn run_fmu_state(&mut self, op: &Op) -> Result<(), Failure> {
         let a = self.api();
         let func = op.function();
         match op {
             Op::GetState { i, s, null_ptr } => {
-                let (i, c, si) = (*i, self.comp(*i), *s);
+                let (i, si) = (*i, *s);
                 let sh = self.shadow(i);
-                let mut ptr = self.states[si]
-                    .as_ref()
-                    .map_or(std::ptr::null_mut(), |x| x.ptr);
-                // SAFETY: &mut ptr is writable; ptr NULL or a live state.
-                let st = unsafe {
-                    (a.get_state)(
-                        c,
-                        if *null_ptr {
-                            std::ptr::null_mut()
-                        } else {
-                            &mut ptr
-                        },
-                    )
-                };
-                let st = self.rec(func, st)?;
-                let exp = match sh {
-                    None => Exp::Error,
-                    Some(_) if *null_ptr => Exp::Error,
-                    Some(sh) if !known(sh.st) => Exp::Any,
-                    _ => Exp::Ok,
-                };
-                self.check(func, st, exp, "")?;
+                let (st, ptr) = self.state_ptr_call(a.get_state, func, i, si, *null_ptr)?;
                 if st == OK {
                     if ptr.is_null() {
                         return Err(fail(
@@ -73,30 +88,8 @@ impl Exec<'_> {
                 }
             }
             Op::FreeState { i, s, null_ptr } => {
-                let (i, c, si) = (*i, self.comp(*i), *s);
-                let sh = self.shadow(i);
-                let mut ptr = self.states[si]
-                    .as_ref()
-                    .map_or(std::ptr::null_mut(), |x| x.ptr);
-                // SAFETY: &mut ptr writable; ptr NULL or live.
-                let st = unsafe {
-                    (a.free_state)(
-                        c,
-                        if *null_ptr {
-                            std::ptr::null_mut()
-                        } else {
-                            &mut ptr
-                        },
-                    )
-                };
-                let st = self.rec(func, st)?;
-                let exp = match sh {
-                    None => Exp::Error,
-                    Some(_) if *null_ptr => Exp::Error,
-                    Some(sh) if !known(sh.st) => Exp::Any,
-                    _ => Exp::Ok,
-                };
-                self.check(func, st, exp, "")?;
+                let (i, si) = (*i, *s);
+                let (st, ptr) = self.state_ptr_call(a.free_state, func, i, si, *null_ptr)?;
                 if st == OK {
                     if !ptr.is_null() {
                         return Err(fail(
