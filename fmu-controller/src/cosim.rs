@@ -213,6 +213,58 @@ impl<P: Model> Coupled<P> {
     }
 }
 
+/// The paper's sensor noise (sec. 3.5) read in degrees, in the plant's SI parameters: mean
+/// 0.1 deg (deg/s), power 3.5e-5 deg^2 s, sample time 0.01 s, seed 1 (as tests/harness/scenarios.py).
+pub fn paper_sensor_noise() -> Vec<(&'static str, Value)> {
+    let deg = 1f64.to_radians();
+    vec![
+        ("noise_mean_roll_rate", Value::Real(0.1 * deg)),
+        ("noise_mean_roll_angle", Value::Real(0.1 * deg)),
+        ("noise_power_roll_rate", Value::Real(3.5e-5 * deg * deg)),
+        ("noise_power_roll_angle", Value::Real(3.5e-5 * deg * deg)),
+        ("noise_sample_time", Value::Real(0.01)),
+        ("seed", Value::Int(1)),
+    ]
+}
+
+/// S2's disturbances as plant profile parameters (design.md sec. 7, as tests/harness/scenarios.py):
+/// sine wind 165 +- 55 km/h at 0.25 Hz and the random bank (mean 2 deg, variance 2 deg^2, 2 Hz),
+/// both from t = 2 s.
+pub fn s2_disturbances(bank_seed: i32) -> Vec<(&'static str, Value)> {
+    let (deg, kmh) = (1f64.to_radians(), 1.0 / 3.6);
+    vec![
+        ("wind_profile", Value::Int(2)),
+        ("wind_t0", Value::Real(2.0)),
+        ("wind_v0", Value::Real(165.0 * kmh)),
+        ("wind_amp", Value::Real(55.0 * kmh)),
+        ("wind_freq", Value::Real(0.25)),
+        ("bank_profile", Value::Int(2)),
+        ("bank_t0", Value::Real(2.0)),
+        ("bank_mean", Value::Real(2.0 * deg)),
+        ("bank_std", Value::Real(2f64.sqrt() * deg)),
+        ("bank_rate", Value::Real(2.0)),
+        ("bank_seed", Value::Int(bank_seed)),
+    ]
+}
+
+/// S2's Q-filters (eqs. 50-51): LQC (`controller` 1) wind 1.2/0.02 s, bank and P_b 1.1/0.01 s;
+/// MPC wind 1.1/0.02 s, bank and P_b 1/0.01 s.
+pub fn s2_qfilters(controller: i32) -> Vec<(&'static str, Value)> {
+    let (gw, gb) = if controller == 1 {
+        (1.2, 1.1)
+    } else {
+        (1.1, 1.0)
+    };
+    vec![
+        ("qf_wind_gain", Value::Real(gw)),
+        ("qf_wind_tau", Value::Real(0.02)),
+        ("qf_bank_gain", Value::Real(gb)),
+        ("qf_bank_tau", Value::Real(0.01)),
+        ("qf_pb_gain", Value::Real(gb)),
+        ("qf_pb_tau", Value::Real(0.01)),
+    ]
+}
+
 /// Run the coupled models from t = 0 to `t_end`.
 pub fn run<P: Model>(s: &Setup) -> Result<Trace, String> {
     let pmd = P::model_description();

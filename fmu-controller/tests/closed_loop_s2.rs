@@ -19,47 +19,22 @@
 //! and its MPC has a lower mean and peak |LTR| than with obs_model 0. (The same ordering held for
 //! bank seeds 1-4 in src/bin/obs_model_compare.rs, except the LQC peak for seeds 3 and 4.)
 
-use fmu_controller::cosim::{metrics, run, Setup, Value};
+use fmu_controller::cosim::{
+    metrics, paper_sensor_noise, run, s2_disturbances, s2_qfilters, Setup, Value,
+};
 use fmu_plant::TruckPlant;
 
 fn s2(controller: i32, obs_model: i32) -> Setup {
-    let deg = 1f64.to_radians();
-    let kmh = 1.0 / 3.6;
-    let (gw, gb) = if controller == 1 {
-        (1.2, 1.1)
-    } else {
-        (1.1, 1.0)
-    };
+    let mut plant = paper_sensor_noise();
+    plant.extend(s2_disturbances(7));
+    let mut ctrl = vec![
+        ("controller", Value::Int(controller)),
+        ("obs_model", Value::Int(obs_model)),
+    ];
+    ctrl.extend(s2_qfilters(controller));
     Setup {
-        plant: vec![
-            ("noise_mean_roll_rate", Value::Real(0.1 * deg)),
-            ("noise_mean_roll_angle", Value::Real(0.1 * deg)),
-            ("noise_power_roll_rate", Value::Real(3.5e-5 * deg * deg)),
-            ("noise_power_roll_angle", Value::Real(3.5e-5 * deg * deg)),
-            ("noise_sample_time", Value::Real(0.01)),
-            ("seed", Value::Int(1)),
-            ("wind_profile", Value::Int(2)),
-            ("wind_t0", Value::Real(2.0)),
-            ("wind_v0", Value::Real(165.0 * kmh)),
-            ("wind_amp", Value::Real(55.0 * kmh)),
-            ("wind_freq", Value::Real(0.25)),
-            ("bank_profile", Value::Int(2)),
-            ("bank_t0", Value::Real(2.0)),
-            ("bank_mean", Value::Real(2.0 * deg)),
-            ("bank_std", Value::Real(2f64.sqrt() * deg)),
-            ("bank_rate", Value::Real(2.0)),
-            ("bank_seed", Value::Int(7)),
-        ],
-        ctrl: vec![
-            ("controller", Value::Int(controller)),
-            ("obs_model", Value::Int(obs_model)),
-            ("qf_wind_gain", Value::Real(gw)),
-            ("qf_wind_tau", Value::Real(0.02)),
-            ("qf_bank_gain", Value::Real(gb)),
-            ("qf_bank_tau", Value::Real(0.01)),
-            ("qf_pb_gain", Value::Real(gb)),
-            ("qf_pb_tau", Value::Real(0.01)),
-        ],
+        plant,
+        ctrl,
         h: 0.01,
         t_end: 15.0,
         y_ref: |_| 0.0,

@@ -4,22 +4,12 @@
 //! |bank estimate error| and relative wind-force error after onset + 3 s.
 //! Run: cargo run --release -p fmu-controller --bin obs_model_compare [-- S2]
 
-use fmu_controller::cosim::{metrics, run, Setup, Value};
+use fmu_controller::cosim::{
+    metrics, paper_sensor_noise, run, s2_disturbances, s2_qfilters, Setup, Value,
+};
 use fmu_plant::TruckPlant;
 
 const KMH: f64 = 1.0 / 3.6;
-
-fn noise() -> Vec<(&'static str, Value)> {
-    let deg = 1f64.to_radians();
-    vec![
-        ("noise_mean_roll_rate", Value::Real(0.1 * deg)),
-        ("noise_mean_roll_angle", Value::Real(0.1 * deg)),
-        ("noise_power_roll_rate", Value::Real(3.5e-5 * deg * deg)),
-        ("noise_power_roll_angle", Value::Real(3.5e-5 * deg * deg)),
-        ("noise_sample_time", Value::Real(0.01)),
-        ("seed", Value::Int(1)),
-    ]
-}
 
 /// S2's bank seed: 7 (tests/harness/scenarios.py) unless BANK_SEED says otherwise.
 fn bank_seed() -> i32 {
@@ -32,7 +22,7 @@ fn bank_seed() -> i32 {
 /// Scenario setup: (plant parameters, controller extras, t_on, y_ref).
 fn scenario(name: &str, controller: i32) -> (Setup, f64) {
     let deg = 1f64.to_radians();
-    let mut plant = noise();
+    let mut plant = paper_sensor_noise();
     let mut ctrl = vec![("controller", Value::Int(controller))];
     let mut y_ref: fn(f64) -> f64 = |_| 0.0;
     let t_on = match name {
@@ -63,32 +53,8 @@ fn scenario(name: &str, controller: i32) -> (Setup, f64) {
             2.0
         }
         "S2" => {
-            plant.extend([
-                ("wind_profile", Value::Int(2)),
-                ("wind_t0", Value::Real(2.0)),
-                ("wind_v0", Value::Real(165.0 * KMH)),
-                ("wind_amp", Value::Real(55.0 * KMH)),
-                ("wind_freq", Value::Real(0.25)),
-                ("bank_profile", Value::Int(2)),
-                ("bank_t0", Value::Real(2.0)),
-                ("bank_mean", Value::Real(2.0 * deg)),
-                ("bank_std", Value::Real(2f64.sqrt() * deg)),
-                ("bank_rate", Value::Real(2.0)),
-                ("bank_seed", Value::Int(bank_seed())),
-            ]);
-            let (gw, gb) = if controller == 1 {
-                (1.2, 1.1)
-            } else {
-                (1.1, 1.0)
-            };
-            ctrl.extend([
-                ("qf_wind_gain", Value::Real(gw)),
-                ("qf_wind_tau", Value::Real(0.02)),
-                ("qf_bank_gain", Value::Real(gb)),
-                ("qf_bank_tau", Value::Real(0.01)),
-                ("qf_pb_gain", Value::Real(gb)),
-                ("qf_pb_tau", Value::Real(0.01)),
-            ]);
+            plant.extend(s2_disturbances(bank_seed()));
+            ctrl.extend(s2_qfilters(controller));
             2.0
         }
         _ => {
