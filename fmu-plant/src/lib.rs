@@ -71,10 +71,25 @@ pub struct Outputs {
     pub delta_r_actual: f64,
     pub wind_speed_total: f64,
     pub drive_torque: f64,
+    /// Body gyro roll rate (absolute roll rate p - theta') plus noise [rad/s].
     pub roll_rate_meas: f64,
+    /// Suspension-height roll angle (body relative to the axles) plus noise [rad].
     pub roll_angle_meas: f64,
+    /// Body gyro yaw rate (r cos phi) plus noise [rad/s].
     pub yaw_rate_meas: f64,
+    /// Accelerometer specific force along the body's lateral axis plus noise [m/s^2].
     pub lateral_acceleration_meas: f64,
+    /// Road-relative roll rate p plus the roll-rate noise [rad/s] (the former roll_rate_meas).
+    pub roll_rate_rel_meas: f64,
+    /// Kinematic a_y plus the lateral-acceleration noise [m/s^2] (the former
+    /// lateral_acceleration_meas).
+    pub lateral_acceleration_kin_meas: f64,
+    /// True absolute (inertial) roll rate of the sprung body p - theta' [rad/s].
+    pub roll_rate_abs: f64,
+    /// True absolute roll angle of the sprung body phi - theta [rad].
+    pub roll_angle_abs: f64,
+    /// True lateral specific force at the IMU, body lateral axis [m/s^2].
+    pub lateral_specific_force: f64,
 }
 
 /// The most internal integration steps one `fmi2DoStep` may take.
@@ -188,21 +203,36 @@ impl TruckPlant {
             drive_torque: ev.drive_torque,
             ..Default::default()
         };
-        y.roll_rate_meas = self
-            .noise(p.noise_power_roll_rate, p.noise_mean_roll_rate)
-            .measure(Channel::RollRate, t, y.roll_rate);
+        // Body-fixed sensors (sensors::body_sensors derives each reading).
+        let body = sensors::body_sensors(&sensors::BodyMotion {
+            phi: x[ix::PHI],
+            p: x[ix::P],
+            r: x[ix::R],
+            a_y: ev.a_y,
+            theta: ev.theta.0,
+            theta_dot: ev.theta.1,
+            phi_susp: x[ix::PHI],
+        });
+        y.roll_rate_abs = body.roll_rate;
+        y.roll_angle_abs = body.roll_angle_abs;
+        y.lateral_specific_force = body.specific_force_y;
+        let roll_rate_noise = self.noise(p.noise_power_roll_rate, p.noise_mean_roll_rate);
+        let lat_noise = self.noise(
+            p.noise_power_lateral_acceleration,
+            p.noise_mean_lateral_acceleration,
+        );
+        y.roll_rate_meas = roll_rate_noise.measure(Channel::RollRate, t, body.roll_rate);
+        y.roll_rate_rel_meas = roll_rate_noise.measure(Channel::RollRate, t, y.roll_rate);
         y.roll_angle_meas = self
             .noise(p.noise_power_roll_angle, p.noise_mean_roll_angle)
-            .measure(Channel::RollAngle, t, y.roll_angle);
+            .measure(Channel::RollAngle, t, body.roll_angle_rel);
         y.yaw_rate_meas = self
             .noise(p.noise_power_yaw_rate, p.noise_mean_yaw_rate)
-            .measure(Channel::YawRate, t, y.yaw_rate);
-        y.lateral_acceleration_meas = self
-            .noise(
-                p.noise_power_lateral_acceleration,
-                p.noise_mean_lateral_acceleration,
-            )
-            .measure(Channel::LateralAcceleration, t, y.lateral_acceleration);
+            .measure(Channel::YawRate, t, body.yaw_rate);
+        y.lateral_acceleration_meas =
+            lat_noise.measure(Channel::LateralAcceleration, t, body.specific_force_y);
+        y.lateral_acceleration_kin_meas =
+            lat_noise.measure(Channel::LateralAcceleration, t, y.lateral_acceleration);
         let finite = [
             y.ltr,
             y.lateral_acceleration,
@@ -213,6 +243,11 @@ impl TruckPlant {
             y.roll_angle_meas,
             y.yaw_rate_meas,
             y.lateral_acceleration_meas,
+            y.roll_rate_rel_meas,
+            y.lateral_acceleration_kin_meas,
+            y.roll_rate_abs,
+            y.roll_angle_abs,
+            y.lateral_specific_force,
             fz[0],
             fz[1],
             fz[2],

@@ -14,6 +14,7 @@
 //! an FMU state saved and restored (or serialized) replays bit for bit, any communication
 //! step sees the same held sample, and the same seed always gives the same run.
 
+use crate::params::G;
 use rand_chacha::rand_core::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -70,6 +71,82 @@ impl NoiseSpec {
             return truth;
         }
         truth + self.value(channel, t)
+    }
+}
+
+/// What the truck's body-fixed sensors see, noise-free: an IMU (roll gyro, yaw gyro,
+/// lateral accelerometer) on the sprung body, on the roll axis, and suspension height
+/// sensors that give the body's roll relative to the axles.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct BodySensors {
+    /// Absolute (inertial) roll rate of the body, the roll gyro's reading [rad/s].
+    pub roll_rate: f64,
+    /// Body roll angle relative to the axles (suspension height sensors) [rad].
+    pub roll_angle_rel: f64,
+    /// Absolute roll angle of the body phi - theta (not measured; for reference) [rad].
+    pub roll_angle_abs: f64,
+    /// Angular velocity along the body's z axis, the yaw gyro's reading [rad/s].
+    pub yaw_rate: f64,
+    /// Specific force along the body's lateral axis, the accelerometer's reading [m/s^2].
+    pub specific_force_y: f64,
+}
+
+/// The motion and road the body sensors respond to.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct BodyMotion {
+    /// Body roll angle phi relative to the road under the body and its rate p [rad, rad/s].
+    pub phi: f64,
+    pub p: f64,
+    /// Yaw rate r about the road normal [rad/s].
+    pub r: f64,
+    /// Lateral acceleration of the roll-axis point above O in the road (yaw) frame,
+    /// a_y = v_y' + r v_x [m/s^2].
+    pub a_y: f64,
+    /// Bank under the body theta and its rate theta' [rad, rad/s].
+    pub theta: f64,
+    pub theta_dot: f64,
+    /// Body roll relative to the axles (suspension height sensors) [rad]: phi on rigid
+    /// axles that stand on the same bank as the body's road frame.
+    pub phi_susp: f64,
+}
+
+/// The body sensors' true readings.
+///
+/// Frames: the road (yaw) frame R has x forward, y left, z along the road normal; the
+/// road under the body is banked by theta, i.e. R is the level frame rolled by -theta
+/// about x (gravity in R is g (0, sin theta, -cos theta): theta > 0 pushes +y). The body
+/// frame B is R rolled by phi about x (phi > 0 moves the CG to -y: the body's z axis is
+/// (0, -sin phi, cos phi) in R, its y axis e_yB = (0, cos phi, sin phi)).
+///
+/// Roll gyro. The angular velocity of B is that of R plus phi' about x; R itself turns
+/// with r about its z axis and rolls with -theta' about x, so in R
+///   omega = (p - theta', 0, r).
+/// The body's x axis is R's x axis (the roll is about x), so the roll gyro reads
+///   omega . e_xB = p - theta'   (the absolute roll rate; theta' = 0 on a constant bank).
+///
+/// Yaw gyro. The body's z axis is e_zB = (0, -sin phi, cos phi), so
+///   omega . e_zB = r cos phi,
+/// exact for this kinematic chain (to first order in phi it is r; the difference
+/// r (1 - cos phi) is second order, 0.14 % at 3 deg).
+///
+/// Accelerometer. It measures the specific force f = a - g_vec (acceleration minus the
+/// gravitational acceleration). Mounted on the roll axis at height r above the ground point
+/// O, its acceleration in R is that of the roll-axis point, a = (a_x, a_y, 0) (no roll-lever
+/// terms; the roll axis' own lateral acceleration r theta'' from the bank's roll is neglected
+/// as in the dynamics), so f = (a_x, a_y - g sin theta, g cos theta) and along e_yB
+///   f_y = (a_y - g sin theta) cos phi + g cos theta sin phi
+///       = a_y cos phi + g sin(phi - theta).
+/// For small angles f_y = a_y + g (phi - theta) = a_y + g phi_abs; a truck standing on a
+/// bank (a_y = 0) reads g sin(phi - theta) with phi its static lean.
+pub fn body_sensors(m: &BodyMotion) -> BodySensors {
+    let (sphi, cphi) = m.phi.sin_cos();
+    let (sth, cth) = m.theta.sin_cos();
+    BodySensors {
+        roll_rate: m.p - m.theta_dot,
+        roll_angle_rel: m.phi_susp,
+        roll_angle_abs: m.phi - m.theta,
+        yaw_rate: m.r * cphi,
+        specific_force_y: (m.a_y - G * sth) * cphi + G * cth * sphi,
     }
 }
 

@@ -174,10 +174,14 @@ pub static REALS: &[RealVar] = &[
     out!("wind_speed_total", wind_speed_total, MS, NONE, "Total lateral wind speed (input plus profile)"),
     out!("drive_torque", drive_torque, NM, NONE, "Speed-hold drive torque on the rear axle (total)"),
     // ---------------- outputs (sensors) ----------------
-    out!("roll_rate_meas", roll_rate_meas, RADS, DEGS, "Measured roll rate (band-limited white noise added)"),
-    out!("roll_angle_meas", roll_angle_meas, RAD, DEGD, "Measured roll angle (band-limited white noise added)"),
-    out!("yaw_rate_meas", yaw_rate_meas, RADS, DEGS, "Measured yaw rate (noise optional)"),
-    out!("lateral_acceleration_meas", lateral_acceleration_meas, MS2, NONE, "Measured lateral acceleration (noise optional)"),
+    out!("roll_rate_meas", roll_rate_meas, RADS, DEGS,
+        "Body gyro roll rate: the sprung body's absolute (inertial) roll rate p - theta' (theta' the bank rate under the body), plus band-limited white noise; the road-relative p is roll_rate_rel_meas"),
+    out!("roll_angle_meas", roll_angle_meas, RAD, DEGD,
+        "Suspension height sensors: roll of the body relative to the axles (phi on rigid axles), plus band-limited white noise"),
+    out!("yaw_rate_meas", yaw_rate_meas, RADS, DEGS,
+        "Body gyro yaw rate: angular velocity along the rolled body's z axis, r cos(phi), plus noise (optional)"),
+    out!("lateral_acceleration_meas", lateral_acceleration_meas, MS2, NONE,
+        "Accelerometer on the roll axis: specific force along the body's lateral axis, (a_y - g sin theta) cos phi + g cos theta sin phi ~ a_y + g (phi - theta), plus noise (optional); the kinematic a_y is lateral_acceleration_kin_meas"),
     // ---------------- vehicle parameters ----------------
     par!("m_s", m_s, 100.0, 1e6, KG, NONE, "Sprung mass (Gaspar 2005 / Vu 2016 Table 2)"),
     par!("m_uf", m_uf, 0.0, 1e5, KG, NONE, "Front unsprung mass (Table 2)"),
@@ -252,6 +256,17 @@ pub static REALS: &[RealVar] = &[
     par!("noise_mean_lateral_acceleration", noise_mean_lateral_acceleration, -10.0, 10.0, MS2, NONE,
         "Lateral-acceleration noise mean"),
     par!("noise_sample_time", noise_sample_time, 1e-5, 10.0, S, NONE, "Sample-and-hold time of the sensor noise"),
+    // ---------------- outputs added later (appended: earlier value references unchanged) ----
+    out!("roll_rate_rel_meas", roll_rate_rel_meas, RADS, DEGS,
+        "Road-relative roll rate p = d(phi)/dt plus the roll-rate noise (same samples as roll_rate_meas); what roll_rate_meas was before it became the body gyro"),
+    out!("lateral_acceleration_kin_meas", lateral_acceleration_kin_meas, MS2, NONE,
+        "Kinematic lateral acceleration a_y = dv_y/dt + r v_x plus the lateral-acceleration noise (same samples as lateral_acceleration_meas); what lateral_acceleration_meas was before it became the accelerometer"),
+    out!("roll_rate_abs", roll_rate_abs, RADS, DEGS,
+        "True absolute (inertial) roll rate of the sprung body, p - theta' (noise-free roll_rate_meas)"),
+    out!("roll_angle_abs", roll_angle_abs, RAD, DEGD,
+        "True absolute roll angle of the sprung body, phi - theta (> 0: CG towards -y)"),
+    out!("lateral_specific_force", lateral_specific_force, MS2, NONE,
+        "True specific force along the body's lateral axis at the roll axis, a_y cos phi + g sin(phi - theta) (noise-free lateral_acceleration_meas)"),
 ];
 
 /// The Integer variables, value reference = VR_INT0 + index.

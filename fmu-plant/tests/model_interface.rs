@@ -63,6 +63,11 @@ fn table_has_the_contract_names_and_is_consistent() {
         "roll_angle_meas",
         "yaw_rate_meas",
         "lateral_acceleration_meas",
+        "roll_rate_rel_meas",
+        "lateral_acceleration_kin_meas",
+        "roll_rate_abs",
+        "roll_angle_abs",
+        "lateral_specific_force",
         "delta_f_actual",
         "delta_r_actual",
         "wind_speed_total",
@@ -245,7 +250,7 @@ fn same_seed_same_run_and_noise_statistics() {
     let p = Params::DEFAULT;
     let mut d = vec![];
     run(p, 60.0, 0.01, |pl| {
-        d.push((pl.y.roll_rate_meas - pl.y.roll_rate) / DEG)
+        d.push((pl.y.roll_rate_meas - pl.y.roll_rate_abs) / DEG)
     });
     let n = d.len() as f64;
     let mean = d.iter().sum::<f64>() / n;
@@ -260,15 +265,49 @@ fn zero_noise_is_exact_truth() {
     let p = quiet();
     let mut q = p;
     q.wind_profile = 1;
+    q.bank_profile = 2;
     run(q, 4.0, 0.01, |pl| {
-        assert_eq!(pl.y.roll_rate_meas.to_bits(), pl.y.roll_rate.to_bits());
-        assert_eq!(pl.y.roll_angle_meas.to_bits(), pl.y.roll_angle.to_bits());
-        assert_eq!(pl.y.yaw_rate_meas.to_bits(), pl.y.yaw_rate.to_bits());
+        let y = &pl.y;
+        assert_eq!(y.roll_rate_meas.to_bits(), y.roll_rate_abs.to_bits());
+        assert_eq!(y.roll_rate_rel_meas.to_bits(), y.roll_rate.to_bits());
+        assert_eq!(y.roll_angle_meas.to_bits(), y.roll_angle.to_bits());
         assert_eq!(
-            pl.y.lateral_acceleration_meas.to_bits(),
-            pl.y.lateral_acceleration.to_bits()
+            y.yaw_rate_meas.to_bits(),
+            (y.yaw_rate * y.roll_angle.cos()).to_bits()
+        );
+        assert_eq!(
+            y.lateral_acceleration_meas.to_bits(),
+            y.lateral_specific_force.to_bits()
+        );
+        assert_eq!(
+            y.lateral_acceleration_kin_meas.to_bits(),
+            y.lateral_acceleration.to_bits()
         );
     });
+}
+
+/// The old readings kept as new outputs carry the same noise samples as the sensors they
+/// replaced (same channel, same values).
+#[test]
+fn relative_and_kinematic_readings_share_the_sensor_noise() {
+    let mut p = Params::DEFAULT;
+    p.noise_power_lateral_acceleration = 1e-3;
+    p.noise_mean_lateral_acceleration = 0.05;
+    p.bank_profile = 2;
+    p.wind_profile = 2;
+    p.wind_v0 = 165.0 * KMH;
+    let mut worst: f64 = 0.0;
+    run(p, 3.0, 0.01, |pl| {
+        let y = &pl.y;
+        let n_rate = y.roll_rate_meas - y.roll_rate_abs;
+        let n_rel = y.roll_rate_rel_meas - y.roll_rate;
+        let n_lat = y.lateral_acceleration_meas - y.lateral_specific_force;
+        let n_kin = y.lateral_acceleration_kin_meas - y.lateral_acceleration;
+        worst = worst.max((n_rate - n_rel).abs()).max((n_lat - n_kin).abs());
+        assert!(n_lat.abs() > 0.0);
+    });
+    println!("noise of old and new readings: max difference {worst:.2e}");
+    assert!(worst < 1e-12);
 }
 
 #[test]
