@@ -51,6 +51,28 @@
 //!   a_y = v_x (beta' + r)   i.e.  y = (C_m T_x + D_w,m T_w) z + D_m u
 //! ```
 //!
+//! Sensors (`obs_model` = 2, [`ObsOptions::imu`]): a truck measures with a body-fixed IMU and
+//! suspension height sensors. The gyro reads the body's absolute roll rate, p_meas = p_abs, and
+//! the accelerometer, mounted on the body on the roll axis, reads the specific force along the
+//! body's lateral axis. With gravity g (0, sin theta, -cos theta) in the road (yaw) frame and the
+//! body rolled by phi about x relative to the road, the body's lateral axis is (0, cos phi,
+//! sin phi) in that frame and the specific force a - g_vec projects to
+//!
+//! ```text
+//!   f_y = (a_y - g sin theta) cos phi + g cos theta sin phi  ~  a_y + g (phi - theta)
+//!       = a_y + g phi_abs
+//! ```
+//!
+//! (a truck at rest on a bank reads g sin(phi - theta): gravity's component on the leaning
+//! body). The suspension roll angle stays relative, phi_meas = phi_abs + theta, so the bank is
+//! the difference of two measured angles, phi_meas - (f_y - a_y) / g, with a_y tied to the tyre
+//! and wind forces by the lateral row: observable from gravity's projection, not only through
+//! the roll mode. So the rows of C_a change from the relative ones only in p (-theta') and a_y
+//! (+g phi_abs). (The conditioning of the steady-state pair barely changes, PBH at s = 0:
+//! smallest / largest singular value 1.41e-5 against 1.42e-5; its weakest direction is not the
+//! bank. What changes is that a road whose bank moves no longer reads as roll: the gyro and the
+//! accelerometer see the body, not the road under it.)
+//!
 //! The controllers and the LTR formula (eq. 19) get the relative state T_x z_hat and w_hat =
 //! [F_w, theta, theta_dd] (P_b is now a state, not the filtered second derivative).
 //!
@@ -66,6 +88,7 @@
 
 use crate::linear_model::{LinearModel, NX, NY};
 use crate::observer::{ObsOptions, FW_SCALE, NZ};
+use crate::vehicle::G;
 use nalgebra::DMatrix;
 
 /// omega_b = 1 / tau_b of the bank-rate model (0: theta''' = 0, a triple integrator).
@@ -120,6 +143,12 @@ pub fn augmented(
     let mut b = DMatrix::zeros(nz, lm.b.ncols());
     b.view_mut((0, 0), (NX, lm.b.ncols())).copy_from(&lm.b);
     let mut c = &lm.c_meas * &tx + &lm.dw_meas * &tw;
+    if opts.imu {
+        // body gyro: p_abs, not p_abs + theta'
+        c[(0, id)] -= 1.0;
+        // accelerometer: specific force a_y + g phi_abs
+        c[(3, 2)] += G;
+    }
     if let Some(i) = opts.i_bias() {
         c[(0, i)] = 1.0;
     }
@@ -144,6 +173,7 @@ mod tests {
             bank_rate_tau: tau,
             bank_rate_pole: -8.0,
             bank_accel_pole: -9.0,
+            imu: false,
         }
     }
 
@@ -207,6 +237,35 @@ mod tests {
         assert!((lhs - rhs).abs() < 1e-8 * rhs.abs(), "{lhs} vs {rhs}");
     }
 
+    /// The IMU rows (obs_model 2) against their definition, computed independently of C_meas:
+    /// the gyro reads p_abs = z_3, the accelerometer a_y + g phi_abs with a_y = v_x (beta' + r)
+    /// from the model's own derivative.
+    #[test]
+    fn imu_rows_are_gyro_and_specific_force() {
+        let m = lm();
+        let o = ObsOptions {
+            imu: true,
+            ..opts(0.5, false)
+        };
+        let (a, b, c, d) = augmented(&m, o);
+        let z = DVector::from_column_slice(&[0.01, 0.05, -0.02, 0.1, 3.0, 0.03, 0.2, -1.5]);
+        let mut u = DVector::zeros(NU);
+        u[0] = 0.02;
+        u[1] = -0.01;
+        let y = &c * &z + &d * &u;
+        let zd = &a * &z + &b * &u;
+        let a_y = m.vx * (zd[0] + z[1]);
+        assert!((y[0] - z[3]).abs() < 1e-15, "gyro {}", y[0]);
+        assert!(
+            (y[1] - (z[2] + z[5])).abs() < 1e-15,
+            "suspension angle {}",
+            y[1]
+        );
+        assert!((y[2] - z[1]).abs() < 1e-15);
+        let f_y = a_y + G * z[2];
+        assert!((y[3] - f_y).abs() < 1e-9 * f_y.abs(), "{} vs {f_y}", y[3]);
+    }
+
     #[test]
     fn observable_and_poles_placed() {
         let m = lm();
@@ -255,7 +314,11 @@ mod tests {
         let m = lm();
         let h = 0.01;
         let pairs = [(-18.0, 6.0), (-15.0, 5.0), (-13.0, 4.0)];
-        for o in [opts(0.0, false), opts(0.5, false), opts(0.5, true)] {
+        let imu = ObsOptions {
+            imu: true,
+            ..opts(0.5, false)
+        };
+        for o in [opts(0.0, false), opts(0.5, false), opts(0.5, true), imu] {
             let d =
                 ObserverDesign::new(&m, &ObserverDesign::pole_list(&pairs, o, -10.0), o).unwrap();
             let mut dob = Dob::new(d, 0.05);
@@ -268,6 +331,11 @@ mod tests {
             for k in 0..400 {
                 let mut y = &m.c_meas * &x + &m.d_meas * &u_old + &m.dw_meas * &w;
                 y[0] += gyro;
+                if o.imu {
+                    // specific force: + g (phi - theta); the bank is constant, so the absolute
+                    // roll rate equals the relative one
+                    y[3] += G * (x[2] - w[1]);
+                }
                 let mut u = DVector::zeros(NU);
                 u[0] = 0.01 * ((k as f64) * 0.05).sin();
                 dob.step(&u, &u_old, &y, h).unwrap();

@@ -132,37 +132,60 @@ pub const MPC_BRAKE_UNIT: f64 = 1e3;
 /// outputs [LTR, phi]; ARS+DBC: states [beta, r, phi, p, Y, psi], inputs [delta_r, T_rl - T_rr]
 /// (the differential acts as +T on the left wheel or -T on the right one: same yaw moment
 /// t_w/(2 R_w) dT), outputs [Y, LTR], the brake input in kN m ([`MPC_BRAKE_UNIT`]).
-/// Disturbances w = [F_w, theta, delta_f,driver] (the driver's steer is measured, so it stays in
-/// the prediction in both MPC forms), held constant over the horizon as in eq. 44.
+/// Disturbances w = [F_w, theta, delta_f,driver]: the estimates held constant over the horizon
+/// as in eq. 44.
 ///
-/// What this costs in S3 (measured with the nonlinear plant, not cured here): the driver's 0.5 s
-/// pulse held for the 1 s horizon makes the MPC counter-steer for a pulse that is already ending
-/// (without the driver term in the prediction the peak |LTR| after t = 1.8 s falls 1.20 -> 1.13,
-/// 0.91 with `obs_model` 1); the bank estimate's transient during the 1 s bank ramp (-18 to +26
-/// deg against 0-10 deg with `obs_model` 0) enters the offset-free prediction unfiltered (peak 1.13
-/// at 0.76 s, OFF 0.78); and the cost drives LTR to 0 while straight driving at Y_ref on this bank
-/// and wind has LTR -0.47, so over a 1 s horizon turning up the bank is cheaper than holding Y
-/// (Y overshoots to 16.8 m; with the LTR weight 0 the RMS Y error is 1.46 m, with Hp 40 2.36 m).
-pub fn prediction_model(lm: &LinearModel, act: Actuation, ts: f64) -> PredictionModel {
-    let (a, b, bw, n) = match act {
+/// The driver's front steer (measured) is forecast, not held, when `driver_tau` > 0: the
+/// prediction gets one more state d, the driver's steer, with d' = -d / driver_tau and d(0) the
+/// measurement, entering through the front-steer column of B (and of the LTR feedthrough, which
+/// becomes a C entry on d); its disturbance column is then zero. Why: a driver's steer pulse
+/// is a transient, and eq. 44's hold tells the MPC that a 10 deg pulse which is already ending
+/// will last the whole horizon, so it counter-steers for it and then unwinds that counter-steer
+/// into a lift (S3). An exponential decay with tau of a fraction of a second is the simplest
+/// forecast that does not assume the pulse's shape; tau = 0 restores eq. 44.
+///
+/// What eq. 44's hold costs in S3 (measured with the nonlinear plant, the paper's observer): the
+/// driver's 0.5 s pulse held for the 1 s horizon makes the MPC counter-steer for a pulse that is
+/// already ending (without the driver term in the prediction the peak |LTR| after t = 1.8 s falls
+/// 1.20 -> 1.13, 0.91 with `obs_model` 1).
+pub fn prediction_model(
+    lm: &LinearModel,
+    act: Actuation,
+    ts: f64,
+    driver_tau: f64,
+) -> PredictionModel {
+    let (a, b, bw, n0) = match act {
         Actuation::Afs => (lm.a.clone(), lm.b.clone(), lm.bw.clone(), NX),
         Actuation::ArsDbc => {
             let (a, b, bw) = lm.extended();
             (a, b, bw, NX + 2)
         }
     };
+    let forecast = driver_tau.is_finite() && driver_tau > 0.0;
+    let n = n0 + forecast as usize;
+    let mut a_full = DMatrix::zeros(n, n);
+    a_full.view_mut((0, 0), (n0, n0)).copy_from(&a);
+    if forecast {
+        a_full
+            .view_mut((0, n0), (n0, 1))
+            .copy_from(&b.column(input::DELTA_F));
+        a_full[(n0, n0)] = -1.0 / driver_tau;
+    }
     let ucols: Vec<usize> = match act {
         Actuation::Afs => vec![input::DELTA_F],
         Actuation::ArsDbc => vec![input::DELTA_R, input::T_RL],
     };
-    let mut bin = DMatrix::zeros(n, ucols.len() + 3);
-    for (k, &c) in ucols.iter().enumerate() {
-        bin.column_mut(k).copy_from(&b.column(c));
-    }
     let nu = ucols.len();
-    bin.column_mut(nu).copy_from(&bw.column(0));
-    bin.column_mut(nu + 1).copy_from(&bw.column(1));
-    bin.column_mut(nu + 2).copy_from(&b.column(input::DELTA_F));
+    let mut bin = DMatrix::zeros(n, nu + 3);
+    for (k, &c) in ucols.iter().enumerate() {
+        bin.view_mut((0, k), (n0, 1)).copy_from(&b.column(c));
+    }
+    bin.view_mut((0, nu), (n0, 1)).copy_from(&bw.column(0));
+    bin.view_mut((0, nu + 1), (n0, 1)).copy_from(&bw.column(1));
+    if !forecast {
+        bin.view_mut((0, nu + 2), (n0, 1))
+            .copy_from(&b.column(input::DELTA_F));
+    }
     // brake differential in kN m (column scaled by the unit)
     let scale: Vec<f64> = match act {
         Actuation::Afs => vec![1.0],
@@ -171,9 +194,13 @@ pub fn prediction_model(lm: &LinearModel, act: Actuation, ts: f64) -> Prediction
     for (k, sc) in scale.iter().enumerate() {
         bin.column_mut(k).scale_mut(*sc);
     }
-    let (ad, bd) = c2d(&a, &bin, ts);
+    let (ad, bd) = c2d(&a_full, &bin, ts);
     let mut cl = DMatrix::zeros(1, n);
     cl.view_mut((0, 0), (1, NX)).copy_from(&lm.c_ltr);
+    let d_driver = lm.d_ltr[(0, input::DELTA_F)];
+    if forecast {
+        cl[(0, n0)] = d_driver;
+    }
     let dl: Vec<f64> = ucols
         .iter()
         .zip(&scale)
@@ -182,7 +209,7 @@ pub fn prediction_model(lm: &LinearModel, act: Actuation, ts: f64) -> Prediction
     let fl = [
         lm.dw_ltr[(0, 0)],
         lm.dw_ltr[(0, 1)],
-        lm.d_ltr[(0, input::DELTA_F)],
+        if forecast { 0.0 } else { d_driver },
     ];
     let mut c = DMatrix::zeros(2, n);
     let mut d = DMatrix::zeros(2, nu);
@@ -255,7 +282,8 @@ impl Designs {
         let lm = LinearModel::new(&s.vehicle, vx)?;
         let opts = ObsOptions {
             gyro_bias: s.obs_roll_rate_bias,
-            abs_roll: s.obs_model == 1,
+            abs_roll: s.obs_model >= 1,
+            imu: s.obs_model == 2,
             bank_rate_tau: s.obs_bank_rate_tau,
             bank_rate_pole: s.obs_pole_bank_rate,
             bank_accel_pole: s.obs_pole_bank_accel,
@@ -283,7 +311,7 @@ impl Designs {
         };
         let mpc = match s.controller {
             ControllerKind::Mpc => Some(Mpc::new(
-                prediction_model(&lm, s.actuation, s.ts),
+                prediction_model(&lm, s.actuation, s.ts, s.driver_forecast_tau),
                 mpc_settings(s),
             )?),
             _ => None,
@@ -576,16 +604,20 @@ impl Controller {
                 let Some(mpc) = self.designs.mpc.as_mut() else {
                     return;
                 };
-                let x0 = match s.actuation {
-                    Actuation::Afs => x_hat.clone(),
-                    Actuation::ArsDbc => {
-                        let mut x = DVector::zeros(NX + 2);
-                        x.rows_mut(0, NX).copy_from(x_hat);
-                        x[NX] = m.y_pos;
-                        x[NX + 1] = m.heading;
-                        x
-                    }
+                let n0 = match s.actuation {
+                    Actuation::Afs => NX,
+                    Actuation::ArsDbc => NX + 2,
                 };
+                // [x_hat, (Y, psi), (driver steer: the forecast's initial value)]
+                let mut x0 = DVector::zeros(mpc.model().a.nrows());
+                x0.rows_mut(0, NX).copy_from(x_hat);
+                if s.actuation == Actuation::ArsDbc {
+                    x0[NX] = m.y_pos;
+                    x0[NX + 1] = m.heading;
+                }
+                if x0.len() > n0 {
+                    x0[n0] = m.delta_f_driver;
+                }
                 let w = if s.mpc_offset_free {
                     DVector::from_column_slice(&[w_hat[0], w_hat[1], m.delta_f_driver])
                 } else {
@@ -660,7 +692,7 @@ mod tests {
         s.actuation = Actuation::ArsDbc;
         s.controller = ControllerKind::Mpc;
         let lm = LinearModel::new(&s.vehicle, 55.0 / 3.6).unwrap();
-        let scaled = prediction_model(&lm, s.actuation, s.ts);
+        let scaled = prediction_model(&lm, s.actuation, s.ts, s.driver_forecast_tau);
         let ms = mpc_settings(&s);
         let mut raw = scaled.clone();
         raw.b.column_mut(1).scale_mut(1.0 / MPC_BRAKE_UNIT);
@@ -674,7 +706,11 @@ mod tests {
         let mut a = Mpc::new(scaled, ms).unwrap();
         let mut b = Mpc::new(raw, ms_raw).unwrap();
         // a truck 2 m right of the reference, yawing and rolling, in wind, bank and a driver steer
-        let x0 = DVector::from_column_slice(&[0.01, 0.05, 0.02, 0.05, -2.0, 0.03]);
+        let mut x0 = vec![0.01, 0.05, 0.02, 0.05, -2.0, 0.03];
+        if a.model().a.nrows() > x0.len() {
+            x0.push(0.1); // the driver-steer forecast's initial value
+        }
+        let x0 = DVector::from_vec(x0);
         let w = DVector::from_column_slice(&[5500.0, 0.17, 0.1]);
         let y_ref = DVector::from_column_slice(&[0.0, 0.0]);
         let u0 = DVector::from_column_slice(&[0.01, 0.2]);

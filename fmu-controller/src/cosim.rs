@@ -57,6 +57,36 @@ pub const PLANT_TO_CTRL: [(&str, &str); 8] = [
     ("longitudinal_velocity", "vx"),
     ("delta_f_driver", "delta_f_driver"),
 ];
+/// The couplings of the road-relative roll rate and the kinematic lateral acceleration, for the
+/// observer models that assume those sensors (`obs_model` 0, the paper's, and 1): the plant's
+/// `roll_rate_meas` and `lateral_acceleration_meas` are a truck's IMU readings (body gyro,
+/// specific force), its `roll_rate_rel_meas` and `lateral_acceleration_kin_meas` the old ones.
+pub const ROAD_RELATIVE_SENSORS: [(&str, &str); 2] = [
+    ("roll_rate_rel_meas", "roll_rate_meas"),
+    ("lateral_acceleration_kin_meas", "lateral_acceleration_meas"),
+];
+
+/// The plant -> controller couplings for a controller configured with `ctrl`: the truck's
+/// sensors, or the road-relative ones when `obs_model` is 0 or 1 ([`ROAD_RELATIVE_SENSORS`]).
+pub fn plant_to_ctrl_for(ctrl: &[(&'static str, Value)]) -> Vec<(&'static str, &'static str)> {
+    let obs_model = ctrl
+        .iter()
+        .rev()
+        .find(|(n, _)| *n == "obs_model")
+        .map(|(_, v)| *v);
+    let road_relative = matches!(obs_model, Some(Value::Int(0)) | Some(Value::Int(1)));
+    PLANT_TO_CTRL
+        .iter()
+        .map(|&(a, b)| {
+            let alt = ROAD_RELATIVE_SENSORS.iter().find(|(_, c)| *c == b);
+            match alt {
+                Some(&(legacy, _)) if road_relative => (legacy, b),
+                _ => (a, b),
+            }
+        })
+        .collect()
+}
+
 pub const CTRL_TO_PLANT: [(&str, &str); 4] = [
     ("delta_f_cmd", "delta_f"),
     ("delta_r_cmd", "delta_r"),
@@ -108,8 +138,12 @@ impl Trace {
 }
 
 /// Plant outputs recorded in a [`Trace`].
-pub const PLANT_RECORD: [&str; 10] = [
+pub const PLANT_RECORD: [&str; 14] = [
     "LTR",
+    "Fz_fl",
+    "Fz_fr",
+    "Fz_rl",
+    "Fz_rr",
     "roll_angle",
     "yaw_rate",
     "heading",
@@ -163,7 +197,7 @@ impl<P: Model> Coupled<P> {
         for (n, v) in &s.ctrl {
             set(&mut ctrl, &cmd, n, *v)?;
         }
-        let p2c: Vec<(u32, u32)> = PLANT_TO_CTRL
+        let p2c: Vec<(u32, u32)> = plant_to_ctrl_for(&s.ctrl)
             .iter()
             .map(|(a, b)| Ok((vr(&pmd, a)?.0, vr(&cmd, b)?.0)))
             .collect::<Result<_, String>>()?;

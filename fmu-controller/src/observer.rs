@@ -65,6 +65,12 @@ pub struct ObsOptions {
     /// Observer poles of the bank-rate and bank-acceleration states (extra, real) [1/s].
     pub bank_rate_pole: f64,
     pub bank_accel_pole: f64,
+    /// The sensors are a truck's (`obs_model` = 2, absolute-roll model only): the roll-rate
+    /// gyro reads the body's absolute roll rate p_abs, the accelerometer the lateral specific
+    /// force a_y + g phi_abs (small angles); the roll angle stays relative to the axles
+    /// ([`crate::abs_roll`], "Sensors"). false: road-relative roll rate and kinematic a_y.
+    #[serde(default)]
+    pub imu: bool,
 }
 
 impl ObsOptions {
@@ -416,6 +422,7 @@ mod tests {
         bank_rate_tau: 0.0,
         bank_rate_pole: -8.0,
         bank_accel_pole: -9.0,
+        imu: false,
     };
     const ALL: [ObsOptions; 2] = [
         PAPER,

@@ -67,13 +67,17 @@ pub struct Settings {
     pub obs_roll_rate_bias: bool,
     pub obs_pole_bias: f64,
     /// Observer internal model (parameter `obs_model`): 0 the paper's (roll relative to the road,
-    /// constant [F_w, theta]), 1 absolute roll with the bank rate as a state ([`crate::abs_roll`]).
+    /// constant [F_w, theta]), 1 absolute roll with the bank rate as a state ([`crate::abs_roll`])
+    /// and road-relative sensors, 2 the same model with a truck's IMU ([`crate::abs_roll`]).
     pub obs_model: i32,
     /// Bank-rate correlation time tau_b [s] and the bank-rate state's observer pole [1/s]
     /// (`obs_model` = 1).
     pub obs_bank_rate_tau: f64,
     pub obs_pole_bank_rate: f64,
     pub obs_pole_bank_accel: f64,
+    /// Time constant of the MPC's forecast of the driver's front steer over the horizon [s]
+    /// (0: held constant, eq. 44).
+    pub driver_forecast_tau: f64,
     pub vx_tolerance: f64,
     pub vx_min: f64,
     pub vehicle: Vehicle,
@@ -105,9 +109,10 @@ impl Settings {
             }
         };
         let obs_model = gi(I::ObsModel);
-        if !(0..=1).contains(&obs_model) {
+        if !(0..=2).contains(&obs_model) {
             return Err(format!(
-                "obs_model = {obs_model}: use 0 (relative roll, paper) or 1 (absolute roll)"
+                "obs_model = {obs_model}: use 0 (relative roll, paper), 1 (absolute roll, \
+                 road-relative sensors) or 2 (absolute roll, truck IMU)"
             ));
         }
         let (hp, hc) = (gi(I::Hp), gi(I::Hc));
@@ -163,6 +168,7 @@ impl Settings {
             obs_bank_rate_tau: g(R::ObsBankRateTau),
             obs_pole_bank_rate: g(R::ObsPoleBankRate),
             obs_pole_bank_accel: g(R::ObsPoleBankAccel),
+            driver_forecast_tau: g(R::DriverForecastTau),
             vx_tolerance: g(R::VxTolerance),
             vx_min: g(R::VxMin),
             vehicle: Vehicle::from_reals(reals),

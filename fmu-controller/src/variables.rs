@@ -119,10 +119,12 @@ pub enum R {
     ObsBankRateTau,
     ObsPoleBankRate,
     ObsPoleBankAccel,
+    // driver-steer forecast of the MPC prediction, appended to keep the earlier value references
+    DriverForecastTau,
 }
 
 /// Number of Real variables.
-pub const N_REAL: usize = R::ObsPoleBankAccel as usize + 1;
+pub const N_REAL: usize = R::DriverForecastTau as usize + 1;
 
 /// Integer variables, value reference `INT_BASE + index`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -145,7 +147,10 @@ pub const N_INT: usize = I::ObsModel as usize + 1;
 /// S1 faster, but its extra bank states make it sensitive to heavy sensor noise (in the test
 /// `step_that_does_not_divide_ts_works`, with rad-read noise, its S1 peak |LTR| moves 0.45 -> 0.75
 /// between h = 0.007 and 0.01 s), so the paper's model stays the default; docs/results.md.
-pub const DEFAULT_OBS_MODEL: i32 = 0;
+pub const DEFAULT_OBS_MODEL: i32 = 2;
+
+/// Default of `driver_forecast_tau` [s] (0 = eq. 44's hold).
+pub const DEFAULT_DRIVER_FORECAST_TAU: f64 = 0.25;
 
 /// Boolean variables, value reference `BOOL_BASE + index`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -334,6 +339,7 @@ fn real_specs() -> Vec<RealSpec> {
         param(ObsBankRateTau, "obs_bank_rate_tau", Some("s"), 0.1, 0.0, 1e4, "obs_model 1: time constant 1/omega_b of the bank-rate model theta_d'' = -omega_b^2 theta_d - 2 omega_b theta_d' (theta_d = theta'; critically damped second-order Gauss-Markov; 0: theta''' = 0)"),
         param(ObsPoleBankRate, "obs_pole_bank_rate", Some("1/s"), -1.0, -1e4, -1e-3, "obs_model 1: observer pole of the bank-rate state theta' (extra, real)"),
         param(ObsPoleBankAccel, "obs_pole_bank_accel", Some("1/s"), -8.0, -1e4, -1e-3, "obs_model 1: observer pole of the bank-acceleration state theta'' = P_b (extra, real)"),
+        param(DriverForecastTau, "driver_forecast_tau", Some("s"), DEFAULT_DRIVER_FORECAST_TAU, 0.0, 100.0, "MPC: the measured driver front steer is forecast over the horizon as decaying with this time constant (delta(t + s) = delta(t) exp(-s / tau)); 0 holds it constant over the horizon (paper eq. 44)"),
     ]
 }
 
@@ -471,7 +477,7 @@ pub fn model_description() -> ModelDescription {
         "Actuators: 1 AFS (front steer), 2 ARS_DBC (rear steer + rear differential braking)",
     ));
     variables.push(int_param(I::MpcDisturbance, "mpc_disturbance", 1, 0, 1, "MPC disturbance treatment: 0 paper form (w = 0 in the prediction + additive DRC, eq. 40), 1 offset-free (estimate in the prediction, no additive DRC)"));
-    variables.push(int_param(I::ObsModel, "obs_model", DEFAULT_OBS_MODEL, 0, 1, "Observer internal model: 0 the paper's (roll relative to the road, constant wind and bank, P_b from the filtered second derivative of the bank estimate), 1 the body's absolute roll with the bank rate as a state (P_b drops out of the roll equation; the sensors measure the roll relative to the road)"));
+    variables.push(int_param(I::ObsModel, "obs_model", DEFAULT_OBS_MODEL, 0, 2, "Observer internal model and the sensors it assumes: 0 the paper's (roll relative to the road, constant wind and bank, P_b from the filtered second derivative of the bank estimate; road-relative roll rate and kinematic lateral acceleration), 1 the body's absolute roll with the bank rate and acceleration as states, for road-relative roll-rate and kinematic lateral-acceleration sensors, 2 (default) the same model for a truck's sensors: a body gyro (absolute roll rate), a lateral accelerometer (specific force, gravity's component on the rolled body included) and the suspension roll angle relative to the axles"));
     variables.push(int_param(
         I::Hp,
         "Hp",

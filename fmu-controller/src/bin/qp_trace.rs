@@ -220,7 +220,7 @@ fn run_case(c: &Case, args: &Args, out: &mut dyn Write) -> Result<usize, String>
     plant.initialize(0.0)?;
     let vx = plant.y.longitudinal_velocity;
     let lm = LinearModel::new(&s.vehicle, vx)?;
-    let model = prediction_model(&lm, s.actuation, s.ts);
+    let model = prediction_model(&lm, s.actuation, s.ts, s.driver_forecast_tau);
     let ms = mpc_settings(&s);
     let tuning = SolverTuning::default();
     let mut mpc = Mpc::with_tuning(model.clone(), ms.clone(), tuning.clone())?;
@@ -264,6 +264,10 @@ fn run_case(c: &Case, args: &Args, out: &mut dyn Write) -> Result<usize, String>
             ];
             if c.actuation == Actuation::ArsDbc {
                 x0.extend([y.y_pos, y.heading]);
+            }
+            if x0.len() < model.a.nrows() {
+                // the driver-steer forecast state
+                x0.push(y.delta_f_driver);
             }
             let x0 = DVector::from_vec(x0);
             let w = DVector::from_column_slice(&[y.wind_force, y.bank_angle, y.delta_f_driver]);

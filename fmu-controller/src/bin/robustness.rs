@@ -1,0 +1,371 @@
+//! Robustness sweep of the closed loop with the real plant (`fmu_plant::TruckPlant`), in Rust
+//! (no FFI, the models through their `fmi2::Model` tables, Jacobi coupling at 0.01 s as the fmpy
+//! harness): the scenarios of tests/harness/scenarios.py over seeds, speeds, driver pulses and a
+//! truck the controller was not tuned for. One line per run: peak |LTR| after the onset, time
+//! with a wheel lifted, mean |LTR|, observer errors, S3's lane error at the end.
+//!
+//! Run: `cargo run --release -p fmu-controller --bin robustness -- [SET ...] [--rows OFF,LQC,MPC]
+//! [--set name=value ...]`, SET one of `S1`, `S1speeds`, `S2`, `S2seeds`, `S3`, `S3pulses`,
+//! `truck` (default: all). `--set` overrides a controller parameter of the default rows (`LQC`,
+//! `MPC`); the paper rows (`LQC_paper`, `MPC_paper`) keep the paper's configuration.
+
+use fmu_controller::cosim::{paper_sensor_noise, run, Setup, Trace, Value};
+use fmu_plant::TruckPlant;
+use std::sync::Mutex;
+
+const KMH: f64 = 1.0 / 3.6;
+
+fn deg() -> f64 {
+    1f64.to_radians()
+}
+
+/// S3's lateral reference: minimum-jerk 0 -> 10 m over 0.5-5.5 s (tests/harness/scenarios.py).
+fn s3_yref(t: f64) -> f64 {
+    let s = ((t - 0.5) / 5.0).clamp(0.0, 1.0);
+    10.0 * s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+}
+
+#[derive(Clone)]
+struct Job {
+    set: &'static str,
+    variant: String,
+    scenario: &'static str,
+    row: String,
+    setup: Setup,
+    t_on: f64,
+}
+
+/// The controller rows: defaults (with overrides) and the paper's configuration
+/// (Tables 2-3, the paper's observer on road-relative sensors, eq. 44's hold, the scenario's
+/// Q-filters).
+fn row_params(
+    row: &str,
+    scenario: &str,
+    over: &[(&'static str, Value)],
+) -> Vec<(&'static str, Value)> {
+    let mut c = Vec::new();
+    let kind = match row {
+        "OFF" => 0,
+        r if r.starts_with("LQC") => 1,
+        _ => 2,
+    };
+    c.push(("controller", Value::Int(kind)));
+    if scenario == "S3" {
+        c.push(("actuation", Value::Int(2)));
+    }
+    if row.ends_with("_paper") {
+        c.extend([
+            ("obs_model", Value::Int(0)),
+            ("driver_forecast_tau", Value::Real(0.0)),
+            ("Hc", Value::Int(9)),
+            ("ltr_limit", Value::Real(1.0)),
+            ("lqc_R", Value::Real(2.0)),
+            ("ars_weight_y", Value::Real(0.00221)),
+            ("mpc_disturbance", Value::Int(0)),
+        ]);
+        let (w, b) = match (scenario, kind) {
+            ("S1", 1) => ((1.5, 0.02), (0.0, 0.01)),
+            ("S1", _) => ((1.1, 0.02), (0.0, 0.01)),
+            ("S2", 1) => ((1.2, 0.02), (1.1, 0.01)),
+            ("S2", _) => ((1.1, 0.02), (1.0, 0.01)),
+            _ => ((1.1, 0.02), (0.0, 0.01)),
+        };
+        c.extend([
+            ("qf_wind_gain", Value::Real(w.0)),
+            ("qf_wind_tau", Value::Real(w.1)),
+            ("qf_bank_gain", Value::Real(b.0)),
+            ("qf_bank_tau", Value::Real(b.1)),
+            ("qf_pb_gain", Value::Real(b.0)),
+            ("qf_pb_tau", Value::Real(b.1)),
+        ]);
+    } else if kind != 0 {
+        c.extend(over.iter().cloned());
+    }
+    c
+}
+
+fn scenario_plant(scenario: &str) -> (Vec<(&'static str, Value)>, f64) {
+    let mut p = paper_sensor_noise();
+    let t_on = match scenario {
+        "S1" => {
+            p.extend([
+                ("wind_profile", Value::Int(1)),
+                ("wind_t0", Value::Real(2.0)),
+                ("wind_v0", Value::Real(220.0 * KMH)),
+            ]);
+            2.0
+        }
+        "S2" => {
+            p.extend(fmu_controller::cosim::s2_disturbances(7));
+            2.0
+        }
+        _ => {
+            p.extend([
+                ("wind_profile", Value::Int(1)),
+                ("wind_t0", Value::Real(0.0)),
+                ("wind_v0", Value::Real(36.0 * KMH)),
+                ("bank_profile", Value::Int(1)),
+                ("bank_t0", Value::Real(0.0)),
+                ("bank_mean", Value::Real(10.0 * deg())),
+                ("driver_profile", Value::Int(1)),
+                ("driver_t0", Value::Real(2.0)),
+                ("driver_peak", Value::Real(10.0 * deg())),
+                ("driver_duration", Value::Real(0.5)),
+            ]);
+            0.0
+        }
+    };
+    (p, t_on)
+}
+
+fn push_jobs(
+    jobs: &mut Vec<Job>,
+    set: &'static str,
+    scenario: &'static str,
+    variant: String,
+    extra: &[(&'static str, Value)],
+    rows: &[String],
+    over: &[(&'static str, Value)],
+) {
+    let (mut plant, t_on) = scenario_plant(scenario);
+    plant.extend(extra.iter().cloned());
+    for row in rows {
+        jobs.push(Job {
+            set,
+            variant: variant.clone(),
+            scenario,
+            row: row.clone(),
+            setup: Setup {
+                plant: plant.clone(),
+                ctrl: row_params(row, scenario, over),
+                h: 0.01,
+                t_end: 15.0,
+                y_ref: if scenario == "S3" { s3_yref } else { |_| 0.0 },
+            },
+            t_on,
+        });
+    }
+}
+
+struct Figures {
+    peak: f64,
+    lift_s: f64,
+    mean: f64,
+    bank_err_deg: f64,
+    fw_err: f64,
+    y_final_err: f64,
+    peak_steer_deg: f64,
+}
+
+fn figures(tr: &Trace, t_on: f64, y_ref: fn(f64) -> f64) -> Figures {
+    let ltr = tr.plant("LTR");
+    let fz: Vec<&[f64]> = ["Fz_fl", "Fz_fr", "Fz_rl", "Fz_rr"]
+        .iter()
+        .map(|n| tr.plant(n))
+        .collect();
+    let h = if tr.t.len() > 1 {
+        tr.t[1] - tr.t[0]
+    } else {
+        0.01
+    };
+    let on: Vec<usize> = (0..tr.t.len()).filter(|&i| tr.t[i] >= t_on).collect();
+    let peak = on.iter().map(|&i| ltr[i].abs()).fold(0.0, f64::max);
+    let mean = on.iter().map(|&i| ltr[i].abs()).sum::<f64>() / on.len().max(1) as f64;
+    let lift = (0..tr.t.len())
+        .filter(|&i| fz.iter().any(|f| f[i] <= 0.0))
+        .count() as f64
+        * h;
+    let late: Vec<usize> = on
+        .iter()
+        .cloned()
+        .filter(|&i| tr.t[i] >= t_on + 2.0)
+        .collect();
+    let (th, thh) = (tr.plant("bank_angle"), tr.ctrl("bank_angle_est"));
+    let bank = late.iter().map(|&i| (thh[i] - th[i]).abs()).sum::<f64>() / late.len().max(1) as f64;
+    let (fw, fwh) = (tr.plant("wind_force"), tr.ctrl("wind_force_est"));
+    let num: f64 = late.iter().map(|&i| (fwh[i] - fw[i]).abs()).sum();
+    let den: f64 = late.iter().map(|&i| fw[i].abs()).sum();
+    let y = tr.plant("Y");
+    let n = tr.t.len();
+    let y_final = if n > 0 {
+        (y[n - 1] - y_ref(tr.t[n - 1])).abs()
+    } else {
+        0.0
+    };
+    let steer = tr
+        .ctrl("delta_f_cmd")
+        .iter()
+        .chain(tr.ctrl("delta_r_cmd"))
+        .map(|x| x.abs())
+        .fold(0.0, f64::max);
+    Figures {
+        peak,
+        lift_s: lift,
+        mean,
+        bank_err_deg: bank.to_degrees(),
+        fw_err: if den > 0.0 { num / den } else { 0.0 },
+        y_final_err: y_final,
+        peak_steer_deg: steer.to_degrees(),
+    }
+}
+
+fn parse_value(v: &str) -> Option<Value> {
+    match v {
+        "true" => Some(Value::Bool(true)),
+        "false" => Some(Value::Bool(false)),
+        _ if v.contains('.') || v.contains('e') => v.parse().ok().map(Value::Real),
+        _ => v.parse().ok().map(Value::Int),
+    }
+}
+
+fn main() -> Result<(), String> {
+    let mut sets: Vec<String> = Vec::new();
+    let mut rows: Vec<String> = ["OFF", "LQC", "MPC", "LQC_paper", "MPC_paper"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let mut over: Vec<(&'static str, Value)> = Vec::new();
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--rows" => {
+                rows = args
+                    .next()
+                    .ok_or("--rows needs a list")?
+                    .split(',')
+                    .map(|s| s.to_string())
+                    .collect()
+            }
+            "--set" => {
+                let kv = args.next().ok_or("--set needs name=value")?;
+                let (k, v) = kv.split_once('=').ok_or("--set needs name=value")?;
+                let v = parse_value(v).ok_or(format!("bad value in {kv}"))?;
+                over.push((Box::leak(k.to_string().into_boxed_str()), v));
+            }
+            _ => sets.push(a),
+        }
+    }
+    if sets.is_empty() {
+        sets = ["S1", "S2", "S3", "S1speeds", "S2seeds", "S3pulses", "truck"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+    }
+    let mut jobs = Vec::new();
+    for set in &sets {
+        match set.as_str() {
+            "S1" => push_jobs(&mut jobs, "S1", "S1", "-".into(), &[], &rows, &over),
+            "S2" => push_jobs(&mut jobs, "S2", "S2", "-".into(), &[], &rows, &over),
+            "S3" => push_jobs(&mut jobs, "S3", "S3", "-".into(), &[], &rows, &over),
+            "S1speeds" => {
+                for v in [40.0, 50.0, 60.0, 70.0, 80.0, 90.0] {
+                    push_jobs(
+                        &mut jobs,
+                        "S1speeds",
+                        "S1",
+                        format!("vx {v} km/h"),
+                        &[("vx0", Value::Real(v * KMH))],
+                        &rows,
+                        &over,
+                    );
+                }
+            }
+            "S2seeds" => {
+                for bank_seed in 1..=10 {
+                    for noise_seed in [1, 2] {
+                        push_jobs(
+                            &mut jobs,
+                            "S2seeds",
+                            "S2",
+                            format!("bank {bank_seed} noise {noise_seed}"),
+                            &[
+                                ("bank_seed", Value::Int(bank_seed)),
+                                ("seed", Value::Int(noise_seed)),
+                            ],
+                            &rows,
+                            &over,
+                        );
+                    }
+                }
+            }
+            "S3pulses" => {
+                for d in [0.3, 0.4, 0.5, 0.6, 0.7] {
+                    push_jobs(
+                        &mut jobs,
+                        "S3pulses",
+                        "S3",
+                        format!("pulse {d} s"),
+                        &[("driver_duration", Value::Real(d))],
+                        &rows,
+                        &over,
+                    );
+                }
+            }
+            "truck" => {
+                // plant mass +20 %, CG height +10 %, cornering stiffness -15 %; controller unchanged
+                let p = fmu_plant::params::Params::DEFAULT;
+                let other = [
+                    ("m_s", Value::Real(p.m_s * 1.2)),
+                    ("h", Value::Real(p.h * 1.1)),
+                    ("C_f", Value::Real(p.c_f * 0.85)),
+                    ("C_r", Value::Real(p.c_r * 0.85)),
+                ];
+                for sc in ["S1", "S2"] {
+                    push_jobs(
+                        &mut jobs,
+                        "truck",
+                        sc,
+                        "m_s+20% h+10% C-15%".into(),
+                        &other,
+                        &rows,
+                        &over,
+                    );
+                }
+            }
+            s => return Err(format!("unknown set {s}")),
+        }
+    }
+    let queue = Mutex::new(jobs.into_iter().enumerate().collect::<Vec<_>>());
+    let results = Mutex::new(Vec::new());
+    std::thread::scope(|sc| {
+        for _ in 0..2 {
+            sc.spawn(|| loop {
+                let next = queue.lock().ok().and_then(|mut q| q.pop());
+                let Some((k, job)) = next else { break };
+                let line = match run::<TruckPlant>(&job.setup) {
+                    Ok(tr) => {
+                        let f = figures(&tr, job.t_on, job.setup.y_ref);
+                        format!(
+                            "{:<8} {:<4} {:<22} {:<10} peak {:6.3} lift {:5.2} mean {:6.4} \
+                             bank_err {:6.2} Fw_err {:6.3} y_end_err {:6.2} steer {:5.1}",
+                            job.set,
+                            job.scenario,
+                            job.variant,
+                            job.row,
+                            f.peak,
+                            f.lift_s,
+                            f.mean,
+                            f.bank_err_deg,
+                            f.fw_err,
+                            f.y_final_err,
+                            f.peak_steer_deg
+                        )
+                    }
+                    Err(e) => format!(
+                        "{:<8} {:<4} {:<22} {:<10} FAILED {e}",
+                        job.set, job.scenario, job.variant, job.row
+                    ),
+                };
+                if let Ok(mut r) = results.lock() {
+                    r.push((k, line));
+                }
+            });
+        }
+    });
+    let mut r = results.into_inner().map_err(|e| e.to_string())?;
+    r.sort_by_key(|(k, _)| *k);
+    for (_, l) in r {
+        println!("{l}");
+    }
+    Ok(())
+}
