@@ -2,6 +2,7 @@
 #
 #   make reproduce   build both FMUs and run the paper's scenarios (results/)
 #   make test        every check: rustfmt, clippy, cargo tests, the FMUs, pytest
+#   make pin         re-pin the reported figures (tests/baseline/) and regenerate the docs
 #
 # Needs: a Rust toolchain (cargo), python3 with venv, and libclang (Debian: libclang-dev) for the
 # second importer's bindgen. `.ci/run` installs the system packages on a fresh machine.
@@ -21,12 +22,12 @@ PYTEST_ARGS ?= -q
 export PIP_DISABLE_PIP_VERSION_CHECK := 1
 export PIP_NO_INPUT := 1
 
-.PHONY: all venv build fmus fmus-check study test fmt-check clippy cargo-test pytest reproduce bench clean distclean help
+.PHONY: all venv build fmus fmus-check study pin pin-study mutants test fmt-check clippy cargo-test pytest reproduce bench clean distclean help
 
 all: fmus
 
 help:
-	@sed -n '2,6p' Makefile
+	@sed -n '2,7p' Makefile
 
 ## Python virtual environment with the pinned requirements (idempotent: a stamp file).
 venv: $(STAMP)
@@ -103,6 +104,20 @@ test:
 reproduce: venv fmus
 	$(PY) tests/make_ssp.py --out $(FMU_DIR)/ClosedLoop.ssp
 	$(PY) tests/reproduce.py --out results
+	$(PY) tests/gen_docs.py --metrics results/metrics.json
+	@$(PY) tests/pin.py --metrics results/metrics.json || echo "== the figures moved from the pinned ones (above); if intended: make pin"
+
+## Re-pin the reported figures after an intended change: a fresh `make reproduce`, then
+## tests/baseline/metrics.json rewritten (the diff of what moved is printed) and the generated
+## parts of docs/results.md and README.md rewritten from it. Commit the baseline and the docs.
+pin: reproduce
+	$(PY) tests/pin.py --metrics results/metrics.json --write
+	$(PY) tests/gen_docs.py --metrics tests/baseline/metrics.json
+
+## Re-pin the crosswind study the docs quote (runs `make study` first).
+pin-study: study
+	$(PY) tests/pin.py --study results/crosswind_study.json
+	$(PY) tests/gen_docs.py --metrics tests/baseline/metrics.json
 
 ## The critical-crosswind study (40-90 km/h, OFF/LQC/MPC) on a local Dask cluster;
 ## SCHEDULER=tcp://host:8786 uses an existing scheduler instead.
