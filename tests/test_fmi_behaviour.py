@@ -7,8 +7,13 @@ fault or an abort inside an FMU fails that one test, with the signal in the mess
 killing pytest. A case passes when the child exits 0.
 
 Conventions checked in every case: a call that is refused returns fmi2Error and sends at least
-one message through the importer's logger callback; afterwards no output reads as NaN/inf, and
-the instance can be reset and run again.
+one message through the importer's logger callback, and is a *refusal*, not a model failure: the
+message does not put the instance into the error state, no output changed, and the instance is
+still in the state it was in, so the next valid call of that state succeeds WITHOUT fmi2Reset
+(`continues`: a step-complete instance steps on from its time, an instance in initialization mode
+exits it, an instantiated one is set up and initialized). Afterwards it can also be reset and run
+again (`recovers`). A model failure (fmi2Error with the instance in the error state, e.g. a step the
+model cannot take) fails these checks even though it returns fmi2Error with a message.
 """
 
 from __future__ import annotations
@@ -111,6 +116,43 @@ class Fmu:
         shutil.rmtree(self.unzip, ignore_errors=True)
 
 
+#: lifecycle state after an fmi2OK/fmi2Warning of each tracked call (FMI 2.0 sec. 4.2.4)
+_MODE_AFTER = {
+    "fmi2SetupExperiment": "setup",
+    "fmi2EnterInitializationMode": "init",
+    "fmi2ExitInitializationMode": "step",
+    "fmi2DoStep": "step",
+    "fmi2SetFMUstate": None,  # keeps the mode
+    "fmi2Terminate": "terminated",
+    "fmi2Reset": "instantiated",
+}
+
+
+class _TrackedRaw:
+    """The FMU's ctypes functions; the lifecycle calls on this instance's component update
+    `inst.mode` when they succeed, so that `continues` knows which call must work next."""
+
+    def __init__(self, dll, inst):
+        self._dll = dll
+        self._inst = inst
+
+    def __getattr__(self, name):
+        f = getattr(self._dll, name)
+        if name not in _MODE_AFTER:
+            return f
+        inst = self._inst
+
+        def call(*args):
+            st = f(*args)
+            if st <= fmi2Warning and args and args[0] is not None and args[0] == inst.c:
+                mode = _MODE_AFTER[name]
+                if mode is not None:
+                    inst.mode = mode
+            return st
+
+        return call
+
+
 class Instance:
     """An fmi2Component with its own logger; `raw.fmi2X(...)` returns the status number."""
 
@@ -120,8 +162,9 @@ class Instance:
         self.fmu = fmu
         self.slave = fmu.FMU2Slave(guid=fmu.md.guid, unzipDirectory=fmu.unzip,
                                    modelIdentifier=fmu.name, instanceName=name)
-        self.raw = self.slave.dll
+        self.raw = _TrackedRaw(self.slave.dll, self)
         self.log = Messages()
+        self.mode = "instantiated"  # lifecycle state, kept by _TrackedRaw from the OK calls
 
         cb = make_callbacks(self.log)
         self.callbacks = cb  # keep alive
@@ -228,25 +271,85 @@ def ok(inst: Instance, status: int, what: str):
                              f"last messages:\n{msgs}")
 
 
+#: what fmi2/src/instance.rs logs when a model failure (not a refusal) ends in the error state
+MODEL_FAILURE_MARK = "error state"
+
+
 def refused(inst: Instance, status: int, what: str, n_before: int):
-    """The call returned fmi2Error and logged at least one message."""
+    """The call returned fmi2Error and logged at least one message, and it was a refusal: no
+    message says the instance went to the error state (a model failure)."""
     new = inst.log.since(n_before)
     assert status == fmi2Error, (f"{inst.fmu.name}: {what} returned {STATUS_NAME[status]} "
                                  f"(want Error); messages: {new}")
     assert new, f"{inst.fmu.name}: {what} returned Error but logged nothing"
     assert all(m.strip() and m.strip() != "%s" for _, _, m in new), f"unformatted: {new}"
+    failed = [m for _, _, m in new if MODEL_FAILURE_MARK in m.lower()]
+    assert not failed, (f"{inst.fmu.name}: {what} was not refused: the model failed and the "
+                        f"instance went to the error state: {failed}")
+
+
+def _readable_outputs(inst: Instance):
+    """Every Real output's bits, or None where the instance does not hand them out."""
+    if not inst.c:
+        return None
+    st, r = inst.get_reals(inst.fmu.out_real_det)
+    return tuple(struct.pack("<d", x) for x in r) if st == fmi2OK else None
 
 
 def expect_refused(inst: Instance, what: str, call):
     n = len(inst.log)
+    before = _readable_outputs(inst)
+    mode = inst.mode
     st = call()
     refused(inst, st, what, n)
     inst.assert_outputs_finite()
+    after = _readable_outputs(inst)
+    if before is not None and after is not None:
+        assert after == before, f"{inst.fmu.name}: refused {what} changed an output"
+    assert inst.mode == mode, f"{inst.fmu.name}: refused {what} changed the mode {mode} -> {inst.mode}"
     return st
 
 
+def last_time(inst: Instance) -> float:
+    """The instance's own time (fmi2GetRealStatus(fmi2LastSuccessfulTime))."""
+    r = c_double(math.nan)
+    ok(inst, inst.raw.fmi2GetRealStatus(inst.c, 2, byref(r)), "GetRealStatus(LastSuccessfulTime)")
+    assert math.isfinite(r.value), r.value
+    return r.value
+
+
+def continues(inst: Instance, steps: int = 3):
+    """After a refusal, WITHOUT fmi2Reset: the instance is still in its state, so the next valid
+    call of that state succeeds, and then it runs on (steps from its own time, outputs finite)."""
+    mode = inst.mode
+    if mode == "terminated":
+        st, _ = inst.get_reals(inst.fmu.out_real_det)
+        ok(inst, st, "GetReal after a refusal in the terminated state")
+        return
+    if mode == "instantiated":
+        ok(inst, inst.raw.fmi2SetupExperiment(inst.c, 0, 0.0, 0.0, 0, 0.0),
+           "SetupExperiment after a refusal (no reset)")
+    if mode in ("instantiated", "setup"):
+        ok(inst, inst.raw.fmi2EnterInitializationMode(inst.c),
+           "EnterInitializationMode after a refusal (no reset)")
+    if mode in ("instantiated", "setup", "init"):
+        ok(inst, inst.raw.fmi2ExitInitializationMode(inst.c),
+           "ExitInitializationMode after a refusal (no reset)")
+    t = last_time(inst) if mode == "step" else 0.0
+    inputs = INPUTS[inst.fmu.name]
+    for j in range(steps):
+        inst.set_values({k: v for k, v in inputs(j).items() if k in inst.fmu.inputs})
+        ok(inst, inst.raw.fmi2DoStep(inst.c, t, H, 1),
+           f"DoStep(t={t:.4g}) after a refusal in mode {mode} (no reset)")
+        t += H
+    assert abs(last_time(inst) - t) <= 1e-9 * max(1.0, t), "the step after a refusal did not advance the time"
+    assert inst.assert_outputs_finite() == fmi2OK
+
+
 def recovers(inst: Instance, steps: int = 3):
-    """After a refusal: reset and a new run work and give finite outputs."""
+    """After a refusal: the instance goes on without a reset (`continues`); then reset and a new
+    run work and give finite outputs."""
+    continues(inst, steps)
     assert inst.raw.fmi2Reset(inst.c) == fmi2OK, inst.log[-3:]
     inst.start()
     inst.step(steps)
