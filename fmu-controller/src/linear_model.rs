@@ -274,33 +274,96 @@ mod tests {
 mod reference_tests {
     use super::*;
 
+    /// Steady state of the same physics, solved by hand instead of through E^-1 F and (-A)^-1:
+    /// with beta' = r' = p = p' = 0 and a_y = v_x r, the lateral and yaw balances are two linear
+    /// equations in (beta, r) with the linear tyres F_yf = C_f (delta_f - beta - l_f r / v_x),
+    /// F_yr = C_r (delta_r - beta + l_r r / v_x) (solved by Cramer's rule); the roll balance gives
+    /// (k_phi - m_s g h) phi = m_s h a_y - (h_w - r) F_w - m_s g h theta + (I_xx + m_s h^2) P_b;
+    /// LTR = 2/(m g t_w) [k_phi phi + (r m_s + h_u m_u) a_y - r F_w - (m_s r + m_u h_u) g theta].
+    /// Returns the steady LTR for constant inputs u and disturbances w.
+    fn steady_ltr(veh: &Vehicle, v: f64, u: [f64; 4], w: [f64; 3]) -> f64 {
+        let (m, ms, mu) = (veh.m(), veh.m_s, veh.m_u());
+        let (cf, cr, lf, lr) = (veh.c_f, veh.c_r, veh.l_f, veh.l_r);
+        let [df, dr, trl, trr] = u;
+        let [fw, th, pb] = w;
+        let mz = veh.t_w / (2.0 * veh.r_w) * (trl - trr);
+        // lateral: (cf + cr) beta + (m v + (cf lf - cr lr)/v) r = cf df + cr dr + F_w + m g theta
+        // yaw:     (cf lf - cr lr) beta + (cf lf^2 + cr lr^2)/v r = cf lf df - cr lr dr + l_w F_w + M_z
+        let (a11, a12) = (cf + cr, m * v + (cf * lf - cr * lr) / v);
+        let (a21, a22) = (cf * lf - cr * lr, (cf * lf * lf + cr * lr * lr) / v);
+        let b1 = cf * df + cr * dr + fw + m * G * th;
+        let b2 = cf * lf * df - cr * lr * dr + veh.l_w * fw + mz;
+        let det = a11 * a22 - a12 * a21;
+        let r = (a11 * b2 - a21 * b1) / det;
+        let ay = v * r;
+        let k = veh.k_phi();
+        let jroll = veh.i_xx + ms * veh.h * veh.h;
+        let phi = (ms * veh.h * ay - (veh.h_w - veh.r) * fw - ms * G * veh.h * th + jroll * pb)
+            / (k - ms * G * veh.h);
+        2.0 / (m * G * veh.t_w)
+            * (k * phi + (veh.r * ms + veh.h_u * mu) * ay
+                - veh.r * fw
+                - (ms * veh.r + mu * veh.h_u) * G * th)
+    }
+
     fn close(a: f64, b: f64, rel: f64) -> bool {
         (a - b).abs() <= rel * b.abs().max(1e-300)
     }
 
-    /// Figures printed by the project's Python linear prototype (an independent implementation
-    /// of the same equations, shared/reference/linear_truck.py, run at 55 km/h).
+    /// The model's DC gains of LTR from every input and disturbance equal the hand-solved steady
+    /// state, at several speeds (replaces figures of a prototype that is not in the repository).
     #[test]
-    fn matches_the_independent_python_prototype() {
-        let lm = LinearModel::new(&Vehicle::default_truck(), 55.0 / 3.6).unwrap();
-        let cl = [-8.1557, 0.0327, 8.3608, 1.5757];
-        for (k, &c) in cl.iter().enumerate() {
-            assert!(
-                close(lm.c_ltr[k], c, 2e-3),
-                "C_ltr[{k}] = {} vs {c}",
-                lm.c_ltr[k]
-            );
+    fn dc_gains_equal_the_hand_solved_steady_state() {
+        let veh = Vehicle::default_truck();
+        for v in [10.0, 55.0 / 3.6, 25.0] {
+            let lm = LinearModel::new(&veh, v).unwrap();
+            let (gu, gw) = lm.ltr_dc_gains().unwrap();
+            for j in 0..NU {
+                let mut u = [0.0; 4];
+                u[j] = 1.0;
+                let want = steady_ltr(&veh, v, u, [0.0; 3]);
+                assert!(
+                    close(gu[j], want, 1e-9),
+                    "v {v}: input {j}: {} vs {want}",
+                    gu[j]
+                );
+            }
+            for j in 0..NW {
+                let mut w = [0.0; 3];
+                w[j] = 1.0;
+                let want = steady_ltr(&veh, v, [0.0; 4], w);
+                assert!(
+                    close(gw[j], want, 1e-9),
+                    "v {v}: disturbance {j}: {} vs {want}",
+                    gw[j]
+                );
+            }
         }
-        assert!(close(lm.d_ltr[0], 3.4555359402182635, 1e-9));
-        assert!(close(lm.dw_ltr[0], -2.3207e-07, 1e-4));
-        let (gu, gw) = lm.ltr_dc_gains().unwrap();
-        assert!(close(gu[0], 13.785382157858134, 1e-9), "{}", gu[0]);
-        assert!(close(gw[0], -1.2074205041710776e-05, 1e-9), "{}", gw[0]);
-        assert!(close(gw[1], -2.022054547169862, 1e-9), "{}", gw[1]);
-        let mut eig: Vec<f64> = lm.a.complex_eigenvalues().iter().map(|z| z.re).collect();
-        eig.sort_by(f64::total_cmp);
-        for (e, r) in eig.iter().zip([-13.574, -6.2755, -2.7653, -2.7653]) {
-            assert!(close(*e, r, 1e-4), "{e} vs {r}");
-        }
+    }
+
+    /// The front steer's LTR feedthrough D_ltr: at x = 0 a unit steer acts only through the
+    /// accelerations; the lateral, yaw and roll balances (m a_y - m_s h p' = C_f,
+    /// I_zz r' - I_xz p' = l_f C_f, (I_xx + m_s h^2) p' - I_xz r' - m_s h a_y = 0) solved by
+    /// elimination give a_y and p', and LTR = 2/(m g t_w) [(r m_s + h_u m_u) a_y - r m_s h p'].
+    #[test]
+    fn ltr_feedthrough_equals_the_instantaneous_balance() {
+        let veh = Vehicle::default_truck();
+        let v = 55.0 / 3.6;
+        let lm = LinearModel::new(&veh, v).unwrap();
+        let (m, ms, mu, h) = (veh.m(), veh.m_s, veh.m_u(), veh.h);
+        let jroll = veh.i_xx + ms * h * h;
+        // x = 0, delta_f = 1: m a_y - m_s h p' = C_f, I_zz r' - I_xz p' = l_f C_f,
+        // jroll p' - I_xz r' - m_s h a_y = 0  ->  three equations in (a_y, r', p')
+        let (cf, lf) = (veh.c_f, veh.l_f);
+        // eliminate r' = (l_f C_f + I_xz p') / I_zz, then a_y from the lateral row
+        let izz = veh.i_zz;
+        let ixz = veh.i_xz;
+        // roll: jroll p' - ixz (lf cf + ixz p')/izz - ms h (cf + ms h p')/m = 0
+        let pd = (ixz * lf * cf / izz + ms * h * cf / m)
+            / (jroll - ixz * ixz / izz - ms * h * ms * h / m);
+        let ay = (cf + ms * h * pd) / m;
+        let c = 2.0 / (m * G * veh.t_w);
+        let want = c * ((veh.r * ms + veh.h_u * mu) * ay - veh.r * ms * h * pd);
+        assert!(close(lm.d_ltr[0], want, 1e-9), "{} vs {want}", lm.d_ltr[0]);
     }
 }

@@ -257,19 +257,36 @@ mod tests {
         assert!(d.p.clone().cholesky().is_some());
     }
 
-    /// The Python prototype (scipy solve_discrete_are on the same problem) printed
-    /// K = [-2.33963141, 0.01119498, 2.38306956, 0.45120494, 0.19908234].
+    /// The gain from an independent algorithm: the Riccati difference equation iterated from
+    /// P = Q until it stops changing (value iteration of the finite-horizon LQ problem with the
+    /// cross term S), K = (R + B'PB)^-1 (B'PA + S'); the structured doubling of `dare` must give
+    /// the same K. (scipy's solve_discrete_are on the Rust problem: tests/test_oracles_scipy.py;
+    /// the problem itself built from the parameters in numpy: tests/test_oracle_linear_model.py.)
     #[test]
-    fn gain_matches_the_python_prototype() {
+    fn gain_equals_the_iterated_riccati_recursion() {
         let d = design();
-        let want = [-2.33963141, 0.01119498, 2.38306956, 0.45120494, 0.19908234];
-        for (k, w) in want.iter().enumerate() {
-            assert!(
-                (d.k[k] - w).abs() < 1e-6 * w.abs().max(0.1),
-                "K[{k}] = {} vs {w}",
-                d.k[k]
-            );
+        let (a, b, q, r, s) = (&d.a, &d.b, &d.q, &d.r, &d.s);
+        let mut p = q.clone();
+        let mut k = DMatrix::zeros(1, a.nrows());
+        for it in 0..200_000 {
+            let g = r + b.transpose() * &p * b;
+            let h = b.transpose() * &p * a + s.transpose();
+            let k_new = g.clone().try_inverse().unwrap() * &h;
+            let p_new = a.transpose() * &p * a - h.transpose() * &k_new + q;
+            let dp = (&p_new - &p).norm();
+            p = p_new;
+            k = k_new;
+            if dp <= 1e-13 * p.norm() {
+                assert!(it > 10, "converged suspiciously fast");
+                break;
+            }
         }
+        assert!(
+            (&k - &d.k).norm() <= 1e-8 * d.k.norm(),
+            "iterated K = {k} vs DARE K = {}",
+            d.k
+        );
+        assert!((&p - &d.p).norm() <= 1e-8 * d.p.norm());
     }
 
     /// The general servo with one input and LTR as both the weighted and the integrated output
