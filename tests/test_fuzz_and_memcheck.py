@@ -6,7 +6,8 @@ process with seeded random call sequences, checking the oracles listed in
 tests/fmi-fuzz/src/exec/mod.rs (no crash or hang, valid statuses, no non-finite Real after an OK
 get, an argument error returns fmi2Error and changes nothing, an OK step advances the time
 exactly). Every file in tests/fmi-fuzz/regressions/ is replayed first; a new failure is
-minimized and written there.
+minimized and written to the test's temporary folder (named in the failure message), and into
+regressions/ only on request: FUZZ_PROMOTE=1 (passed on as the fuzzer's --promote).
 
 Short mode (default, `make test`): 20,000 fuzzed calls per FMU; 100 valgrind lifecycles of
 20 steps each. Long mode (FUZZ_LONG=1): 100,000 calls per FMU; 100 lifecycles of 1,000 steps.
@@ -31,6 +32,7 @@ FUZZ_BIN = FUZZ_DIR / "target" / "release" / "fmi-fuzz"
 LONG = os.environ.get("FUZZ_LONG", "") not in ("", "0")
 CALLS = 100_000 if LONG else 20_000
 SEED = int(os.environ.get("FUZZ_SEED", "20261212"))
+PROMOTE = os.environ.get("FUZZ_PROMOTE", "") not in ("", "0")
 LIFECYCLES = 100
 LIFECYCLE_STEPS = 1000 if LONG else 20
 MODELS = ["TruckPlant", "RolloverController"]
@@ -53,9 +55,13 @@ def summary(stdout: str) -> dict:
 
 
 @pytest.mark.parametrize("model", MODELS)
-def test_fuzz_random_call_sequences(model, fuzz_bin, fmu_paths):
+def test_fuzz_random_call_sequences(model, fuzz_bin, fmu_paths, tmp_path):
     fmu = fmu_paths[model]
-    cmd = [str(fuzz_bin), "--fmu", str(fmu), "--calls", str(CALLS), "--seed", str(SEED)]
+    out_dir = tmp_path / "fuzz-failures"
+    cmd = [str(fuzz_bin), "--fmu", str(fmu), "--calls", str(CALLS), "--seed", str(SEED),
+           "--regressions", str(FUZZ_DIR / "regressions"), "--out", str(out_dir)]
+    if PROMOTE:
+        cmd.append("--promote")
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
     out = proc.stdout
     print(out)  # totals and histogram, shown with -rA / -s
@@ -75,7 +81,8 @@ def test_fuzz_random_call_sequences(model, fuzz_bin, fmu_paths):
     assert proc.returncode == 0 and not s["failures"], (
         f"{model}: {len(s['failures'])} failure(s) "
         f"({s['crashes']} crashes, {s['hangs']} hangs; {s['regressions_failing']} of "
-        f"{s['regressions_replayed']} regressions still failing), replay with "
+        f"{s['regressions_replayed']} regressions still failing), minimized sequences in {out_dir} "
+        f"(FUZZ_PROMOTE=1 keeps them in tests/fmi-fuzz/regressions), replay with "
         f"`{FUZZ_BIN} --fmu {fmu} --replay FILE`:\n{problems}\n--- output tail ---\n{out[-3000:]}"
     )
 

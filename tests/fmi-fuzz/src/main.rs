@@ -8,7 +8,9 @@
 //! ```
 //! PATH is an .fmu or an unpacked FMU directory. Fuzzing runs the calls in a child process
 //! (this binary with `--child`) so that a crash or a hang is caught, attributed to an
-//! episode, minimized and written to `regressions/`.
+//! episode, minimized and written to `--out DIR` (default: a fresh temporary folder); it is
+//! copied into `regressions/` (replayed by later runs) only with `--promote` or
+//! `FMI_FUZZ_PROMOTE=1`.
 
 mod api;
 mod exec;
@@ -35,7 +37,15 @@ pub struct Args {
     pub start_episode: u64,
     pub exclude: Vec<String>,
     pub call_timeout: f64,
+    /// `--regressions DIR`: the committed regression sequences replayed first (read only, unless
+    /// `promote`).
     pub regressions: PathBuf,
+    /// `--out DIR`: where a new minimized failure is written (default: a fresh folder under the
+    /// system's temporary directory, named in the output), never the source tree.
+    pub out: PathBuf,
+    /// `--promote` or `FMI_FUZZ_PROMOTE=1`: also copy each new minimized failure into
+    /// `regressions` (so later runs replay it); off by default.
+    pub promote: bool,
     pub log: bool,
     pub no_regressions: bool,
     /// `--unload`: dlclose the FMU at the end of `--lifecycle` (default: keep it mapped).
@@ -47,7 +57,8 @@ pub struct Args {
 fn usage() -> ! {
     eprintln!(
         "usage: fmi-fuzz --fmu PATH [--calls N] [--seed S] [--replay FILE] [--lifecycle K [--steps N] [--threads T] [--unload]]\n\
-         \x20      [--call-timeout SECS] [--regressions DIR] [--no-regressions] [--exclude CLASS]... [--log]"
+         \x20      [--call-timeout SECS] [--regressions DIR] [--no-regressions] [--out DIR] [--promote]\n\
+         \x20      [--exclude CLASS]... [--log]"
     );
     std::process::exit(2)
 }
@@ -65,6 +76,8 @@ fn parse() -> Args {
         exclude: Vec::new(),
         call_timeout: 5.0,
         regressions: PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("regressions"),
+        out: std::env::temp_dir().join(format!("fmi-fuzz-failures-{}", std::process::id())),
+        promote: std::env::var("FMI_FUZZ_PROMOTE").is_ok_and(|v| !v.is_empty() && v != "0"),
         log: false,
         no_regressions: false,
         unload: false,
@@ -86,6 +99,8 @@ fn parse() -> Args {
             "--call-timeout" => a.call_timeout = val().parse().unwrap_or_else(|_| usage()),
             "--regressions" => a.regressions = val().into(),
             "--no-regressions" => a.no_regressions = true,
+            "--out" => a.out = val().into(),
+            "--promote" => a.promote = true,
             "--log" => a.log = true,
             "--unload" => a.unload = true,
             "--threads" => a.threads = val().parse().unwrap_or_else(|_| usage()),

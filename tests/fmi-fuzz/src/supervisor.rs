@@ -1,7 +1,8 @@
 //! The fuzzing loop: a child process runs episodes and reports on stdout; the parent
 //! catches oracle failures, crashes (signals) and hangs, regenerates the failing episode,
 //! shrinks it by dropping calls while it still fails the same way (each candidate replayed
-//! in a fresh child), writes it to `regressions/`, and goes on with the next episode.
+//! in a fresh child), writes it to the `--out` folder (and into `regressions/` only when asked:
+//! `--promote`), and goes on with the next episode.
 //!
 //! Child protocol (stdout lines): `EP e`, `STATS {json}` after each episode (cumulative),
 //! `FAIL e {json}` (exit 1), `HANG {json}` (exit 3, from the watchdog), `END`.
@@ -391,8 +392,9 @@ pub fn parent(args: &Args, dir: &Path) -> Result<i32, String> {
                     func.trim_start_matches("fmi2"),
                     args.seed
                 );
-                let path = args.regressions.join(name.replace(['/', ' ', ':'], "_"));
-                let _ = std::fs::create_dir_all(&args.regressions);
+                let name = name.replace(['/', ' ', ':'], "_");
+                let path = args.out.join(&name);
+                let _ = std::fs::create_dir_all(&args.out);
                 std::fs::write(&path, write_seq(&header, &min))
                     .map_err(|e| format!("{}: {e}", path.display()))?;
                 say(format!(
@@ -400,6 +402,21 @@ pub fn parent(args: &Args, dir: &Path) -> Result<i32, String> {
                     min.len(),
                     path.display()
                 ));
+                if args.promote {
+                    let kept = args.regressions.join(&name);
+                    let _ = std::fs::create_dir_all(&args.regressions);
+                    std::fs::write(&kept, write_seq(&header, &min))
+                        .map_err(|e| format!("{}: {e}", kept.display()))?;
+                    say(format!(
+                        "promoted to {} (replayed by later runs)",
+                        kept.display()
+                    ));
+                } else {
+                    say(format!(
+                        "not promoted: to keep it as a regression, copy it to {} (or rerun with --promote / FMI_FUZZ_PROMOTE=1)",
+                        args.regressions.display()
+                    ));
+                }
                 for o in &min {
                     say(format!(
                         "    {}",
