@@ -1,6 +1,7 @@
 //! The 8-DoF equations of motion: longitudinal v_x, lateral v_y, yaw rate r, roll (phi, p)
 //! of the sprung mass about the roll axis, four wheel spins; plus X, Y, heading, the two
-//! steer actuators and the speed-hold integrator.
+//! steer actuators, the speed-hold integrator, the travelled distance (road.rs) and the two
+//! axles' roll on their tyres (loads.rs).
 //!
 //! Frames: the "yaw frame" moves with the truck in the road plane (x forward, y left,
 //! z up) and turns with the yaw rate r. The sprung mass m_s rolls by phi about the roll
@@ -48,6 +49,18 @@
 //! Kinematics (eq. 7, exact in the heading): X' = v_x cos psi - v_y sin psi,
 //! Y' = v_x sin psi + v_y cos psi, psi' = r.
 //!
+//! Road per axle and tyre roll (road.rs, loads.rs): theta above is the bank under the body
+//! theta_c = (l_r theta_f + l_f theta_r) / L (the yaw frame's bank: gravity, the body's
+//! absolute roll phi - theta_c, the road-roll inertia (I_xx + m_s h^2) theta_c''). The
+//! suspension term k_phi phi + b_phi p of the roll equation is the sum of the two axles'
+//! suspension moments M_sj. Rigid axles: M_sj = k_j phi_j + b_j p_j with the body's roll
+//! relative to axle j, phi_j = phi + theta_j - theta_c, p_j = p + theta_j' - theta_c', so
+//!   sum M_sj = k_phi phi + b_phi p + sum_j [k_j (theta_j - theta_c) + b_j (theta_j' - theta_c')]
+//! (the road's twist between the axles winds up the suspensions). Compliant tyres:
+//! M_sj = k_tj,eff phi_aj - A_j with the axle roll states phi_aj (loads.rs), which carry the
+//! lateral force a_y through A_j: it is taken from the previous pass of the load/tyre loop
+//! below, which then also waits for a_y to settle (to 1e-9 g).
+//!
 //! Loads and tyre forces depend on each other (the loads need a_y and p', which need the
 //! tyre forces, which need the loads); a fixed-point iteration resolves this algebraic loop
 //! at every evaluation. It starts from the static split and stops when no load moves by more
@@ -55,16 +68,18 @@
 //! transfer, faster in the linear tyre range where the axle's lateral force does not depend
 //! on the left/right split), so it takes 2-12 passes (at most 20).
 
+use crate::loads::{axle_lateral_moment, tyre_roll_stiffness_eff};
 use crate::loads::{vertical_loads, LoadInputs, Loads};
 use crate::params::{Params, G};
 use crate::profiles;
+use crate::road::{self, Banks, RoadHistory};
 use crate::tyre::{slip_angle, slip_ratio, slip_speed_floor, Tyre};
 use crate::wind;
 use crate::Inputs;
 use nalgebra::{Matrix4, Vector4};
 
 /// Number of states.
-pub const NX: usize = 15;
+pub const NX: usize = 18;
 /// State indices.
 pub mod ix {
     pub const VX: usize = 0;
@@ -81,6 +96,12 @@ pub mod ix {
     pub const DR: usize = 13;
     /// Speed-hold integrator of the speed error [m].
     pub const INT: usize = 14;
+    /// Travelled distance s [m], s' = v_x (road.rs: where the rear axle is on the road).
+    pub const S: usize = 15;
+    /// Tyre roll of the front and rear axle phi_af, phi_ar [rad] (loads.rs; 0 and constant
+    /// with rigid tyres).
+    pub const PHI_AF: usize = 16;
+    pub const PHI_AR: usize = 17;
 }
 
 /// The state vector.
@@ -99,8 +120,10 @@ pub struct Eval {
     /// Crosswind side force F_w [N] and the total wind speed [m/s].
     pub f_w: f64,
     pub v_w: f64,
-    /// Bank theta, theta', theta'' [rad, rad/s, rad/s^2].
-    pub theta: (f64, f64, f64),
+    /// Bank (theta, theta', theta'') under the front axle, the rear axle and the body.
+    pub banks: Banks,
+    /// Suspension deflection of each axle: the body's roll relative to the axle [rad].
+    pub susp: [f64; 2],
     /// Lateral acceleration a_y = v_y' + r v_x [m/s^2].
     pub a_y: f64,
     /// Driver profile steer [rad].
@@ -203,8 +226,15 @@ fn steer_rate(p: &Params, command: f64, actual: f64) -> f64 {
     ((cmd - actual) / p.steer_tau).clamp(-p.steer_rate_max, p.steer_rate_max)
 }
 
-/// Evaluate the equations of motion at (t, x) with inputs u held.
-pub fn evaluate(p: &Params, u: &Inputs, t: f64, x: &State) -> Result<Eval, String> {
+/// Evaluate the equations of motion at (t, x) with inputs u held; `road` holds the bank
+/// input the front axle met (road.rs).
+pub fn evaluate(
+    p: &Params,
+    u: &Inputs,
+    road: &RoadHistory,
+    t: f64,
+    x: &State,
+) -> Result<Eval, String> {
     let (vx, vy, r, phi, pr) = (x[ix::VX], x[ix::VY], x[ix::R], x[ix::PHI], x[ix::P]);
     let m = p.m();
     let (sphi, cphi) = phi.sin_cos();
@@ -212,8 +242,28 @@ pub fn evaluate(p: &Params, u: &Inputs, t: f64, x: &State) -> Result<Eval, Strin
     // Disturbances and driver.
     let v_w = u.wind_speed + profiles::wind(p, t);
     let f_w = wind::side_force(p.rho_air, p.c_y, p.s_w, p.wind_beta_sat, vx, v_w);
-    let (th_p, dth, ddth) = profiles::bank(p, t);
-    let theta = u.road_bank + th_p;
+    let banks = road::banks(p, u, road, t, x);
+    // The yaw frame's bank (under the body) and each axle's.
+    let (theta, ddth) = (banks.body.0, banks.body.2);
+    let theta_axle = [banks.front.0, banks.rear.0];
+    // Body roll relative to the road at each axle (phi_j, p_j), and the twist the road's
+    // bank difference puts into the rigid-axle suspensions (module doc).
+    let (susp_rel, twist) = if p.road_axle_delay {
+        let rel = |b: road::Bank| (phi + (b.0 - theta), pr + (b.1 - banks.body.1));
+        let (f, r) = (rel(banks.front), rel(banks.rear));
+        let twist = p.k_f * (banks.front.0 - theta)
+            + p.k_r * (banks.rear.0 - theta)
+            + p.b_f * (banks.front.1 - banks.body.1)
+            + p.b_r * (banks.rear.1 - banks.body.1);
+        ([f, r], twist)
+    } else {
+        ([(phi, pr); 2], 0.0)
+    };
+    let compliant = p.tyre_roll_compliance;
+    let phi_a = [x[ix::PHI_AF], x[ix::PHI_AR]];
+    let tyre_roll = compliant.then_some(phi_a);
+    let k_t_eff = tyre_roll_stiffness_eff(p);
+    let m_uj = [p.m_uf, p.m_ur];
     let delta_driver = profiles::driver(p, t);
 
     // Actuators.
@@ -281,12 +331,15 @@ pub fn evaluate(p: &Params, u: &Inputs, t: f64, x: &State) -> Result<Eval, Strin
         &LoadInputs {
             phi,
             p: pr,
-            theta,
+            theta: theta_axle,
+            susp: susp_rel,
+            tyre_roll,
             ..Default::default()
         },
     );
     let mut acc = Vector4::zeros();
     let mut fxw = [0.0; 4];
+    let mut fy_last = [0.0; 2];
     let mut passes = 0;
     for pass in 1..=MAX_PASSES {
         passes = pass;
@@ -304,13 +357,28 @@ pub fn evaluate(p: &Params, u: &Inputs, t: f64, x: &State) -> Result<Eval, Strin
             fy_axle[i / 2] += fyb;
             mz += xs[i] * fyb - ys[i] * fxb;
         }
+        // Suspension moments on the body (module doc): [spring, damper, twist] for rigid
+        // axles, [sum M_sj, 0, 0] with compliant tyres (a_y from the previous pass).
+        let a_y_prev = acc[1] + r * vx;
+        let susp = if compliant {
+            let m_s: f64 = (0..2)
+                .map(|j| {
+                    k_t_eff[j] * phi_a[j]
+                        - axle_lateral_moment(p, fy_axle[j], m_uj[j], a_y_prev, theta_axle[j])
+                })
+                .sum();
+            [m_s, 0.0, 0.0]
+        } else {
+            [p.k_phi() * phi, p.b_phi() * pr, twist]
+        };
         let rhs = Vector4::new(
             fx_sum + m * r * vy - 2.0 * msh * r * pr * cphi,
             fy_sum + f_w + m * G * theta.sin() - m * r * vx - msh * sphi * (r * r + pr * pr),
             mz + p.l_w * f_w + msh * sphi * (r * vy - 2.0 * r * p.h * pr * cphi),
             msh * G * (phi - theta).sin()
-                - p.k_phi() * phi
-                - p.b_phi() * pr
+                - susp[0]
+                - susp[1]
+                - susp[2]
                 - (p.h_w - p.r) * cphi * f_w
                 + msh * cphi * r * vx
                 + msh * p.h * r * r * sphi * cphi
@@ -327,7 +395,9 @@ pub fn evaluate(p: &Params, u: &Inputs, t: f64, x: &State) -> Result<Eval, Strin
                 fy_front: fy_axle[0],
                 fy_rear: fy_axle[1],
                 fx_total: fx_sum,
-                theta,
+                theta: theta_axle,
+                susp: susp_rel,
+                tyre_roll,
             },
         );
         let change = new
@@ -336,7 +406,9 @@ pub fn evaluate(p: &Params, u: &Inputs, t: f64, x: &State) -> Result<Eval, Strin
             .zip(loads.fz.iter())
             .fold(0.0f64, |a, (n, o)| a.max((n - o).abs()));
         loads = new;
-        if change <= 1e-9 * m * G {
+        fy_last = fy_axle;
+        let a_y_settled = !compliant || (acc[1] + r * vx - a_y_prev).abs() <= 1e-9 * G;
+        if change <= 1e-9 * m * G && a_y_settled {
             break;
         }
     }
@@ -371,6 +443,22 @@ pub fn evaluate(p: &Params, u: &Inputs, t: f64, x: &State) -> Result<Eval, Strin
     dx[ix::DF] = steer_rate(p, u.delta_f + delta_driver, df);
     dx[ix::DR] = steer_rate(p, u.delta_r, dr);
     dx[ix::INT] = d_int;
+    dx[ix::S] = vx;
+    // Suspension deflection (body relative to each axle) and, with compliant tyres, the
+    // axle roll rates phi_aj' = [k_j (phi_j - phi_aj) + b_j p_j + A_j - k_tj,eff phi_aj] / b_j
+    // (loads.rs).
+    let mut susp = [susp_rel[0].0, susp_rel[1].0];
+    if compliant {
+        let a_y = acc[1] + r * vx;
+        let (k, b) = ([p.k_f, p.k_r], [p.b_f, p.b_r]);
+        for j in 0..2 {
+            let a_j = axle_lateral_moment(p, fy_last[j], m_uj[j], a_y, theta_axle[j]);
+            let (phi_j, p_j) = susp_rel[j];
+            dx[ix::PHI_AF + j] =
+                (k[j] * (phi_j - phi_a[j]) + b[j] * p_j + a_j - k_t_eff[j] * phi_a[j]) / b[j];
+            susp[j] = phi_j - phi_a[j];
+        }
+    }
 
     if dx.iter().any(|v| !v.is_finite()) {
         return Err(format!("state derivative is not finite at t = {t}"));
@@ -380,7 +468,8 @@ pub fn evaluate(p: &Params, u: &Inputs, t: f64, x: &State) -> Result<Eval, Strin
         loads,
         f_w,
         v_w,
-        theta: (theta, dth, ddth),
+        banks,
+        susp,
         a_y: acc[1] + r * vx,
         delta_driver,
         drive_torque: t_drive,

@@ -6,6 +6,7 @@
 
 use crate::dynamics::{evaluate, State, NX};
 use crate::params::Params;
+use crate::road::RoadHistory;
 use crate::Inputs;
 
 fn axpy(x: &State, a: f64, k: &State) -> State {
@@ -18,11 +19,18 @@ fn axpy(x: &State, a: f64, k: &State) -> State {
 
 /// One classical RK4 step of size dt from (t, x):
 /// x+ = x + dt/6 (k1 + 2 k2 + 2 k3 + k4).
-pub fn rk4_step(p: &Params, u: &Inputs, t: f64, x: &State, dt: f64) -> Result<State, String> {
-    let k1 = evaluate(p, u, t, x)?.dx;
-    let k2 = evaluate(p, u, t + 0.5 * dt, &axpy(x, 0.5 * dt, &k1))?.dx;
-    let k3 = evaluate(p, u, t + 0.5 * dt, &axpy(x, 0.5 * dt, &k2))?.dx;
-    let k4 = evaluate(p, u, t + dt, &axpy(x, dt, &k3))?.dx;
+pub fn rk4_step(
+    p: &Params,
+    u: &Inputs,
+    road: &RoadHistory,
+    t: f64,
+    x: &State,
+    dt: f64,
+) -> Result<State, String> {
+    let k1 = evaluate(p, u, road, t, x)?.dx;
+    let k2 = evaluate(p, u, road, t + 0.5 * dt, &axpy(x, 0.5 * dt, &k1))?.dx;
+    let k3 = evaluate(p, u, road, t + 0.5 * dt, &axpy(x, 0.5 * dt, &k2))?.dx;
+    let k4 = evaluate(p, u, road, t + dt, &axpy(x, dt, &k3))?.dx;
     let mut y = *x;
     for i in 0..NX {
         y[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
@@ -36,7 +44,14 @@ pub fn rk4_step(p: &Params, u: &Inputs, t: f64, x: &State, dt: f64) -> Result<St
 /// Advance x from t to t + h with n = ceil(h / internal_step - 1e-9) RK4 sub-steps: sub-step
 /// k covers [t + k dt, t + (k+1) dt] (no accumulated rounding) and the last one ends exactly
 /// at t + h (shortened, or longer by at most 1e-9 dt).
-pub fn advance(p: &Params, u: &Inputs, t: f64, h: f64, x: &mut State) -> Result<(), String> {
+pub fn advance(
+    p: &Params,
+    u: &Inputs,
+    road: &RoadHistory,
+    t: f64,
+    h: f64,
+    x: &mut State,
+) -> Result<(), String> {
     if !(h.is_finite() && h > 0.0) {
         return Err(format!(
             "communication step must be finite and > 0 (got {h})"
@@ -52,7 +67,7 @@ pub fn advance(p: &Params, u: &Inputs, t: f64, h: f64, x: &mut State) -> Result<
         } else {
             t + (k + 1) as f64 * dt
         };
-        state = rk4_step(p, u, t0, &state, t1 - t0)?;
+        state = rk4_step(p, u, road, t0, &state, t1 - t0)?;
     }
     *x = state;
     Ok(())

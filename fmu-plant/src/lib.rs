@@ -4,7 +4,7 @@
 //!
 //! Plain Rust: the FMI C ABI lives in the `fmi2` crate; this crate implements
 //! [`fmi2::Model`] for [`TruckPlant`]. Physics modules:
-//! [`params`], [`tyre`], [`loads`], [`wind`], [`profiles`], [`sensors`], [`dynamics`],
+//! [`params`], [`tyre`], [`loads`], [`wind`], [`profiles`], [`road`], [`sensors`], [`dynamics`],
 //! [`integrator`]; the FMI variable table is [`variables`].
 //!
 //! Sign convention (NAMES.md, reference prototype): x forward, y left, z up; phi right-hand
@@ -16,6 +16,7 @@ pub mod integrator;
 pub mod loads;
 pub mod params;
 pub mod profiles;
+pub mod road;
 pub mod sensors;
 pub mod tyre;
 pub mod variables;
@@ -27,6 +28,7 @@ use dynamics::State;
 use fmi2::{InstanceInfo, Logger, Model, ModelResult};
 use model_description::ModelDescription;
 use params::Params;
+use road::RoadHistory;
 use sensors::{Channel, NoiseSpec};
 use serde::{Deserialize, Serialize};
 
@@ -64,7 +66,13 @@ pub struct Outputs {
     pub fz: (f64, f64, f64, f64),
     pub wheel_lift: bool,
     pub wind_force: f64,
+    /// Bank under the front axle (input plus profile) [rad].
     pub bank_angle: f64,
+    /// Bank under the rear axle (the front's a wheelbase earlier with `road_axle_delay`) [rad].
+    pub bank_angle_rear: f64,
+    /// Tyre roll of the front and rear axle relative to the road [rad] (0 with rigid tyres).
+    pub axle_roll_front: f64,
+    pub axle_roll_rear: f64,
     pub bank_accel: f64,
     pub delta_f_driver: f64,
     pub delta_f_actual: f64,
@@ -86,8 +94,11 @@ pub struct Outputs {
     pub lateral_acceleration_kin_meas: f64,
     /// True absolute (inertial) roll rate of the sprung body p - theta' [rad/s].
     pub roll_rate_abs: f64,
-    /// True absolute roll angle of the sprung body phi - theta [rad].
+    /// True absolute roll angle of the sprung body phi - theta_c [rad].
     pub roll_angle_abs: f64,
+    /// True roll of the body relative to the axles (mean of the two suspension
+    /// deflections; noise-free roll_angle_meas) [rad].
+    pub roll_angle_susp: f64,
     /// True lateral specific force at the IMU, body lateral axis [m/s^2].
     pub lateral_specific_force: f64,
 }
@@ -108,6 +119,8 @@ pub struct TruckPlant {
     pub t: f64,
     /// Outputs at `t`.
     pub y: Outputs,
+    /// The bank input the front axle met, for the rear axle (road.rs).
+    pub road: RoadHistory,
 }
 
 impl TruckPlant {
@@ -119,6 +132,7 @@ impl TruckPlant {
             x: [0.0; dynamics::NX],
             t: 0.0,
             y: Outputs::default(),
+            road: RoadHistory::default(),
         }
     }
 
@@ -131,6 +145,7 @@ impl TruckPlant {
         }
         self.t = start_time;
         self.x = dynamics::initial_state(&self.p);
+        self.road = RoadHistory::default();
         self.update_outputs()
     }
 
@@ -150,13 +165,18 @@ impl TruckPlant {
             }
         }
         let mut x = self.x;
-        integrator::advance(&self.p, &u, self.t, h, &mut x)?;
+        // From here on the front axle meets this step's bank input (road.rs).
+        let mut road = self.road.clone();
+        road.push(x[dynamics::ix::S], u.road_bank, self.p.wheelbase());
+        integrator::advance(&self.p, &u, &road, self.t, h, &mut x)?;
         let t_new = self.t + h;
+        let old_road = std::mem::replace(&mut self.road, road);
         let old = (self.x, self.t, self.y);
         self.x = x;
         self.t = t_new;
         if let Err(e) = self.update_outputs() {
             (self.x, self.t, self.y) = old;
+            self.road = old_road;
             return Err(e);
         }
         Ok(())
@@ -177,7 +197,7 @@ impl TruckPlant {
         let p = &self.p;
         let x = &self.x;
         let t = self.t;
-        let ev = dynamics::evaluate(p, &self.u, t, x)?;
+        let ev = dynamics::evaluate(p, &self.u, &self.road, t, x)?;
         use dynamics::ix;
         let fz = ev.loads.fz;
         let mut y = Outputs {
@@ -194,8 +214,11 @@ impl TruckPlant {
             fz: (fz[0], fz[1], fz[2], fz[3]),
             wheel_lift: ev.loads.wheel_lift(),
             wind_force: ev.f_w,
-            bank_angle: ev.theta.0,
-            bank_accel: ev.theta.2,
+            bank_angle: ev.banks.front.0,
+            bank_angle_rear: ev.banks.rear.0,
+            axle_roll_front: x[ix::PHI_AF],
+            axle_roll_rear: x[ix::PHI_AR],
+            bank_accel: ev.banks.front.2,
             delta_f_driver: ev.delta_driver,
             delta_f_actual: x[ix::DF],
             delta_r_actual: x[ix::DR],
@@ -209,12 +232,13 @@ impl TruckPlant {
             p: x[ix::P],
             r: x[ix::R],
             a_y: ev.a_y,
-            theta: ev.theta.0,
-            theta_dot: ev.theta.1,
-            phi_susp: x[ix::PHI],
+            theta: ev.banks.body.0,
+            theta_dot: ev.banks.body.1,
+            phi_susp: 0.5 * (ev.susp[0] + ev.susp[1]),
         });
         y.roll_rate_abs = body.roll_rate;
         y.roll_angle_abs = body.roll_angle_abs;
+        y.roll_angle_susp = body.roll_angle_rel;
         y.lateral_specific_force = body.specific_force_y;
         let roll_rate_noise = self.noise(p.noise_power_roll_rate, p.noise_mean_roll_rate);
         let lat_noise = self.noise(
@@ -248,6 +272,8 @@ impl TruckPlant {
             y.roll_rate_abs,
             y.roll_angle_abs,
             y.lateral_specific_force,
+            y.roll_angle_susp,
+            y.bank_angle_rear,
             fz[0],
             fz[1],
             fz[2],

@@ -24,13 +24,47 @@
 //! vertical acceleration a_s,z = -h (cos phi p^2 + sin phi p')), split statically by
 //! l_r/L and l_f/L, plus the longitudinal load transfer h_cg sum(F_x) / L
 //! (h_cg = (m_s (r + h cos phi) + m_u h_u) / m, no aerodynamic drag).
+//!
+//! **Each axle on its own bank** (road.rs): axle j stands on the road banked by theta_j and
+//! the body's road frame is banked by theta_c. The axle's balance above is taken in the
+//! axle's own road frame, so gravity's lateral component on its unsprung mass is
+//! m_uj g sin theta_j and its vertical load share m g cos theta_j; the suspension deflection
+//! is the body's roll relative to that axle, phi_j = phi + theta_j - theta_c (the body's
+//! absolute roll is phi - theta_c, the rigid axle's -theta_j), with rate
+//! p_j = p + theta_j' - theta_c'. The axle's lateral acceleration in its own frame differs
+//! from a_y only in second order (a_y cos(theta_j - theta_c)), and the normal-force
+//! components that the axles' different tilts give along the body's y cancel to first
+//! order with the static split (Fz_f (theta_f - theta_c) + Fz_r (theta_r - theta_c) =
+//! (m g / L^2)(l_r l_f - l_f l_r)(theta_f - theta_r) = 0), so both are neglected:
+//!
+//!   Fz_r - Fz_l = (2/t_w) [k_j phi_j + b_j p_j + r F_y,j - (r - h_u) m_uj (a_y - g sin theta_j)].
+//!
+//! **Tyre roll compliance** (`tyre_roll_compliance`): the tyres are vertical springs, so the
+//! axle rolls relative to its road by phi_aj (> 0 in the phi sense: right side down) with
+//!   (t_w/2)(Fz_r - Fz_l) = k_tj phi_aj        (k_tj the axle's tyre roll stiffness),
+//! and the load difference follows from the state phi_aj instead of from the balance. The
+//! suspension deflection becomes phi_j - phi_aj. The rolled axle's CG moves to -y by
+//! h_u phi_aj and the roll centre, where the body's weight share W_sj (W_sf = m_s g l_r / L,
+//! W_sr = m_s g l_f / L) rests on the axle, by r phi_aj: their weights add
+//! (m_uj g h_u + W_sj r) phi_aj to the left side of the axle balance above, which with the
+//! massless-axle roll (no unsprung roll inertia, as in the rigid balance) becomes
+//!   k_tj,eff phi_aj = k_j (phi_j - phi_aj) + b_j (p_j - phi_aj') + A_j,
+//!   k_tj,eff = k_tj - r W_sj - h_u m_uj g,   A_j = r F_y,j - (r - h_u) m_uj (a_y - g sin theta_j),
+//! a first-order equation for phi_aj (time constant b_j / (k_j + k_tj,eff): 41 ms front,
+//! 25 ms rear by default):
+//!   phi_aj' = [k_j (phi_j - phi_aj) + b_j p_j + A_j - k_tj,eff phi_aj] / b_j.
+//! The moment the suspension passes to the body is then M_sj = k_j (phi_j - phi_aj) +
+//! b_j (p_j - phi_aj') = k_tj,eff phi_aj - A_j. As k_tj -> infinity, phi_aj -> 0 and
+//! k_tj phi_aj -> the rigid balance. The body's roll about the roll axis is unchanged; the
+//! roll axis' lateral motion -r phi_aj'' is neglected in its acceleration (as r theta'' is).
 
 use crate::params::{Params, G};
 
 /// What the load balance needs from the motion.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct LoadInputs {
-    /// Roll angle [rad] and rate [rad/s].
+    /// Body roll angle relative to the road under the body [rad] and rate [rad/s] (for the
+    /// sprung CG's vertical acceleration and height).
     pub phi: f64,
     pub p: f64,
     /// Roll acceleration [rad/s^2].
@@ -42,8 +76,30 @@ pub struct LoadInputs {
     pub fy_rear: f64,
     /// Sum of the body-frame longitudinal tyre forces [N].
     pub fx_total: f64,
-    /// Road bank [rad].
-    pub theta: f64,
+    /// Road bank under the front and the rear axle [rad].
+    pub theta: [f64; 2],
+    /// Body roll relative to the road at each axle, phi_j [rad], and its rate p_j [rad/s]
+    /// (both phi and p without the axle delay).
+    pub susp: [(f64, f64); 2],
+    /// Tyre roll phi_aj of each axle [rad] when the tyres are compliant (None: rigid).
+    pub tyre_roll: Option<[f64; 2]>,
+}
+
+/// The effective tyre roll stiffness of each axle, k_tj,eff = k_tj - r W_sj - h_u m_uj g
+/// [N m/rad] (module doc).
+pub fn tyre_roll_stiffness_eff(p: &Params) -> [f64; 2] {
+    let l = p.wheelbase();
+    let w_s = [p.m_s * G * p.l_r / l, p.m_s * G * p.l_f / l];
+    [
+        p.k_tf - p.r * w_s[0] - p.h_u * p.m_uf * G,
+        p.k_tr - p.r * w_s[1] - p.h_u * p.m_ur * G,
+    ]
+}
+
+/// A_j = r F_y,j - (r - h_u) m_uj (a_y - g sin theta_j): the lateral forces' moment that
+/// axle j carries to the ground besides the suspension's (module doc) [N m].
+pub fn axle_lateral_moment(p: &Params, fy: f64, m_u: f64, a_y: f64, theta: f64) -> f64 {
+    p.r * fy - (p.r - p.h_u) * m_u * (a_y - G * theta.sin())
 }
 
 /// Vertical loads, wheel order fl, fr, rl, rr.
@@ -72,20 +128,28 @@ pub fn vertical_loads(p: &Params, q: &LoadInputs) -> Loads {
     let l = p.wheelbase();
     let (sphi, cphi) = q.phi.sin_cos();
     let a_sz = -p.h * (cphi * q.p * q.p + sphi * q.p_dot);
-    let w = m * G * q.theta.cos() + p.m_s * a_sz;
+    let w = |theta: f64| m * G * theta.cos() + p.m_s * a_sz;
     let h_cg = (p.m_s * (p.r + p.h * cphi) + p.m_u() * p.h_u) / m;
     let f_axle = [
-        w * p.l_r / l - h_cg * q.fx_total / l,
-        w * p.l_f / l + h_cg * q.fx_total / l,
+        w(q.theta[0]) * p.l_r / l - h_cg * q.fx_total / l,
+        w(q.theta[1]) * p.l_f / l + h_cg * q.fx_total / l,
     ];
-    let gs = G * q.theta.sin();
-    let delta = |k: f64, b: f64, fy: f64, mu: f64| {
-        2.0 / p.t_w * (k * q.phi + b * q.p + p.r * fy - (p.r - p.h_u) * mu * (q.a_y - gs))
+    let d = match q.tyre_roll {
+        Some(phi_a) => [
+            2.0 / p.t_w * p.k_tf * phi_a[0],
+            2.0 / p.t_w * p.k_tr * phi_a[1],
+        ],
+        None => {
+            let delta = |k: f64, b: f64, fy: f64, mu: f64, (phi, pr): (f64, f64), th: f64| {
+                let gs = G * th.sin();
+                2.0 / p.t_w * (k * phi + b * pr + p.r * fy - (p.r - p.h_u) * mu * (q.a_y - gs))
+            };
+            [
+                delta(p.k_f, p.b_f, q.fy_front, p.m_uf, q.susp[0], q.theta[0]),
+                delta(p.k_r, p.b_r, q.fy_rear, p.m_ur, q.susp[1], q.theta[1]),
+            ]
+        }
     };
-    let d = [
-        delta(p.k_f, p.b_f, q.fy_front, p.m_uf),
-        delta(p.k_r, p.b_r, q.fy_rear, p.m_ur),
-    ];
     let fz = [
         0.5 * (f_axle[0] - d[0]),
         0.5 * (f_axle[0] + d[0]),

@@ -56,9 +56,12 @@ pub struct Params {
     pub b_f: f64,
     /// Rear suspension roll damping b_r [N m s/rad] (Table 2: 100 kN m s/rad).
     pub b_r: f64,
-    /// Front tyre roll stiffness k_tf [N m/rad] (Table 2: 2060 kN m/rad). Declared for
-    /// parameter compatibility with the controller's model; the 8-DoF plant has rigid
-    /// unsprung masses (no unsprung roll DoF), so it does not enter the dynamics.
+    /// Front tyre roll stiffness k_tf [N m/rad] (Table 2: 2060 kN m/rad): the axle's roll on
+    /// its tyres, (t_w/2)(Fz_fr - Fz_fl) = k_tf phi_af, with `tyre_roll_compliance` (loads.rs).
+    /// Measured (tests/road_axles.rs): with the compliance on, the steady-cornering LTR at
+    /// 2 deg steer is 5.2 % higher (0.4987 vs 0.4739 rigid; the quasi-static statics give
+    /// 5.3 %), the 220 km/h wind step's peak |LTR| 15 % higher (1.380 vs 1.196; the
+    /// uncontrolled truck then stays on two wheels, final LTR -1.01 vs -0.96).
     pub k_tf: f64,
     /// Rear tyre roll stiffness k_tr [N m/rad] (Table 2: 3337 kN m/rad). See `k_tf`.
     pub k_tr: f64,
@@ -140,15 +143,15 @@ pub struct Params {
     pub wind_freq: f64,
 
     // ---- bank profile ----
-    /// 0 none, 1 smooth step, 2 smoothed random Gaussian knots.
+    /// 0 none, 1 smooth step, 2 smoothed random Gaussian knots, 3 sine.
     pub bank_profile: i32,
     /// Start time [s].
     pub bank_t0: f64,
-    /// Step value or random mean [rad] (S2: 2 deg).
+    /// Step value, random mean [rad] (S2: 2 deg) or sine amplitude.
     pub bank_mean: f64,
     /// Random standard deviation [rad] (S2: variance 2 deg^2, so sqrt(2) deg).
     pub bank_std: f64,
-    /// Rate of new random values [Hz] (S2: 2 Hz).
+    /// Rate of new random values [Hz] (S2: 2 Hz) or sine frequency.
     pub bank_rate: f64,
     /// Seed of the random bank.
     pub bank_seed: i32,
@@ -190,6 +193,15 @@ pub struct Params {
     pub noise_sample_time: f64,
     /// Seed of the sensor noise.
     pub seed: i32,
+
+    // ---- road and tyre roll (road.rs, loads.rs) ----
+    /// The rear axle meets the road bank a wheelbase after the front axle (road.rs); false:
+    /// both axles and the body get the front axle's bank at once (the plant before the
+    /// delay existed).
+    pub road_axle_delay: bool,
+    /// Tyre roll compliance on: each axle rolls on its tyres, k_tj phi_aj = (t_w/2)(Fz_r -
+    /// Fz_l) (loads.rs); false: rigid axles on the road (k_tf, k_tr unused).
+    pub tyre_roll_compliance: bool,
 }
 
 /// The paper's noise PSD 3.5e-5 in deg units, converted to rad units (x (pi/180)^2).
@@ -264,6 +276,8 @@ impl Params {
         noise_mean_lateral_acceleration: 0.0,
         noise_sample_time: 0.01,
         seed: 1,
+        road_axle_delay: true,
+        tyre_roll_compliance: true,
     };
 
     /// Unsprung mass m_u = m_uf + m_ur [kg].
@@ -337,6 +351,34 @@ impl Params {
                 "steer_tau = {} s must be >= internal_step = {} s (RK4 stability of the servo)",
                 self.steer_tau, self.internal_step
             ));
+        }
+        // Compliant tyres: the axle roll phi_aj is a first-order state with time constant
+        // b_j / (k_j + k_tj,eff) (loads.rs); it needs k_tj,eff > 0 (the tyres hold the axle
+        // up against the weights that roll it) and a time constant of at least one internal
+        // step (RK4 is stable to 2.8 steps per time constant; one keeps it accurate).
+        if self.tyre_roll_compliance {
+            let k_eff = crate::loads::tyre_roll_stiffness_eff(self);
+            for (axle, k, b, k_t) in [
+                ("front", self.k_f, self.b_f, k_eff[0]),
+                ("rear", self.k_r, self.b_r, k_eff[1]),
+            ] {
+                if k_t.is_nan() || k_t <= 0.0 {
+                    return Err(format!(
+                        "{axle} tyre roll stiffness too small for tyre_roll_compliance (effective \
+                         {k_t:.0} N m/rad after the weights' roll moment); raise k_t or switch \
+                         tyre_roll_compliance off"
+                    ));
+                }
+                if b.is_nan() || b < (k + k_t) * self.internal_step {
+                    return Err(format!(
+                        "{axle} suspension damping {b} N m s/rad too small for tyre_roll_compliance: \
+                         the axle roll time constant b / (k + k_t) must be >= internal_step = {} s \
+                         (needs b >= {:.0}); switch tyre_roll_compliance off for rigid axles",
+                        self.internal_step,
+                        (k + k_t) * self.internal_step
+                    ));
+                }
+            }
         }
         if self.steer_tau > 0.5 {
             return Err(format!(

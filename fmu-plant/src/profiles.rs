@@ -8,7 +8,10 @@
 //!   `bank_rise`; 2 = Gaussian knots theta_k = bank_mean + bank_std N_k at
 //!   t_k = bank_t0 + k / bank_rate (k >= 1; theta_0 = 0 at bank_t0, so the run starts on a
 //!   flat road), joined by the quintic smoothstep q(u) = 10u^3 - 15u^4 + 6u^5, which has
-//!   q' = q'' = 0 at both knots: theta, theta' and theta'' = P_b (eq. 6) are continuous.
+//!   q' = q'' = 0 at both knots: theta, theta' and theta'' = P_b (eq. 6) are continuous;
+//!   3 = from `bank_t0`, the sine theta = bank_mean sin(2 pi bank_rate (t - bank_t0)) with
+//!   theta' = bank_mean w cos(.), theta'' = -bank_mean w^2 sin(.) (w = 2 pi bank_rate; a
+//!   single-frequency road twist, e.g. 2 Hz for the axle-delay checks of road.rs).
 //! - driver: 1 = raised-cosine front-steer pulse
 //!   delta = peak (1 + cos(2 pi (t - t0) / D)) / 2 for |t - t0| <= D/2 (S3: 10 deg peak at 2 s).
 
@@ -79,6 +82,15 @@ pub fn bank(p: &Params, t: f64) -> (f64, f64, f64) {
                 d * ddq * p.bank_rate * p.bank_rate,
             )
         }
+        3 if t > p.bank_t0 => {
+            let w = 2.0 * PI * p.bank_rate;
+            let (sn, cs) = (w * (t - p.bank_t0)).sin_cos();
+            (
+                p.bank_mean * sn,
+                p.bank_mean * w * cs,
+                -p.bank_mean * w * w * sn,
+            )
+        }
         _ => (0.0, 0.0, 0.0),
     }
 }
@@ -129,6 +141,24 @@ mod tests {
         // knot values hit at knot times
         let (th, _, _) = bank(&p, 3.0 / p.bank_rate + 1e-12);
         assert!((th - bank_knot(&p, 3)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn sine_bank_derivatives_are_consistent() {
+        let mut p = Params::DEFAULT;
+        p.bank_profile = 3;
+        p.bank_mean = 0.5 * DEG;
+        let h = 1e-5;
+        for i in 1..400 {
+            let t = i as f64 * 0.0123;
+            let (th_m, d_m, _) = bank(&p, t - h);
+            let (th, d0, dd0) = bank(&p, t);
+            let (th_p, d_p, _) = bank(&p, t + h);
+            assert!(((th_p - th_m) / (2.0 * h) - d0).abs() < 1e-6);
+            assert!(((d_p - d_m) / (2.0 * h) - dd0).abs() < 1e-4);
+            assert!((th - p.bank_mean * (2.0 * PI * 2.0 * t).sin()).abs() < 1e-15);
+        }
+        assert_eq!(bank(&p, -0.1), (0.0, 0.0, 0.0));
     }
 
     #[test]

@@ -102,11 +102,13 @@ pub struct BodyMotion {
     /// Lateral acceleration of the roll-axis point above O in the road (yaw) frame,
     /// a_y = v_y' + r v_x [m/s^2].
     pub a_y: f64,
-    /// Bank under the body theta and its rate theta' [rad, rad/s].
+    /// Bank under the body theta (theta_c of road.rs) and its rate theta' [rad, rad/s].
     pub theta: f64,
     pub theta_dot: f64,
-    /// Body roll relative to the axles (suspension height sensors) [rad]: phi on rigid
-    /// axles that stand on the same bank as the body's road frame.
+    /// Body roll relative to the axles (suspension height sensors) [rad]: the mean of the
+    /// front and rear suspension deflections phi_j - phi_aj (phi_j = phi + theta_j - theta_c
+    /// the body's roll relative to the road at axle j, phi_aj the axle's tyre roll; loads.rs).
+    /// phi itself on rigid axles without the axle delay.
     pub phi_susp: f64,
 }
 

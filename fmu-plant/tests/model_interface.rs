@@ -68,6 +68,10 @@ fn table_has_the_contract_names_and_is_consistent() {
         "roll_rate_abs",
         "roll_angle_abs",
         "lateral_specific_force",
+        "roll_angle_susp",
+        "bank_angle_rear",
+        "axle_roll_front",
+        "axle_roll_rear",
         "delta_f_actual",
         "delta_r_actual",
         "wind_speed_total",
@@ -132,6 +136,8 @@ fn table_has_the_contract_names_and_is_consistent() {
         "noise_mean_yaw_rate",
         "noise_power_lateral_acceleration",
         "noise_mean_lateral_acceleration",
+        "road_axle_delay",
+        "tyre_roll_compliance",
     ];
     for (names, c) in [
         (&inputs[..], Causality::Input),
@@ -270,7 +276,7 @@ fn zero_noise_is_exact_truth() {
         let y = &pl.y;
         assert_eq!(y.roll_rate_meas.to_bits(), y.roll_rate_abs.to_bits());
         assert_eq!(y.roll_rate_rel_meas.to_bits(), y.roll_rate.to_bits());
-        assert_eq!(y.roll_angle_meas.to_bits(), y.roll_angle.to_bits());
+        assert_eq!(y.roll_angle_meas.to_bits(), y.roll_angle_susp.to_bits());
         assert_eq!(
             y.yaw_rate_meas.to_bits(),
             (y.yaw_rate * y.roll_angle.cos()).to_bits()

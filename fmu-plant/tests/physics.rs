@@ -19,7 +19,10 @@ fn rel(a: f64, b: f64) -> f64 {
 /// plant's per-axle suspension form:
 /// (t_w/2) sum(Fz_r - Fz_l) = m_s (r + h cos phi)(a_s,y - g sin theta)
 ///     + m_u h_u (a_y - g sin theta) + m_s g h sin phi cos theta - h_w F_w,
-/// a_s,y = a_y + h sin phi r_yaw^2, normalised by m g cos theta.
+/// a_s,y = a_y + h sin phi r_yaw^2, normalised by m g cos theta. With tyre roll compliance
+/// each axle j is rolled by phi_aj on its tyres, which moves its unsprung CG by h_u phi_aj
+/// and the roll centre carrying the sprung weight share W_sj (m_s g l_r / L front,
+/// m_s g l_f / L rear) by r phi_aj towards -y: + sum_j (W_sj r + m_uj g h_u) phi_aj.
 fn ground_form_ltr(p: &Params, pl: &TruckPlant) -> f64 {
     let y = &pl.y;
     let (phi, th, ay, r) = (
@@ -32,16 +35,28 @@ fn ground_form_ltr(p: &Params, pl: &TruckPlant) -> f64 {
     let mom = p.m_s * (p.r + p.h * phi.cos()) * (asy - G * th.sin())
         + p.m_u() * p.h_u * (ay - G * th.sin())
         + p.m_s * G * p.h * phi.sin() * th.cos()
-        - p.h_w * y.wind_force;
+        - p.h_w * y.wind_force
+        + (p.m_s * G * p.l_r / p.wheelbase() * p.r + p.m_uf * G * p.h_u) * y.axle_roll_front
+        + (p.m_s * G * p.l_f / p.wheelbase() * p.r + p.m_ur * G * p.h_u) * y.axle_roll_rear;
     2.0 / p.t_w * mom / (p.m() * G * th.cos())
 }
 
-/// Steady roll angle from the roll equation with p' = r' = 0 (small angles):
-/// phi = [m_s h (a_y - g theta) - (h_w - r) F_w] / (k_phi - m_s g h).
+/// Steady roll angle from the roll equation with p' = r' = 0 (small angles), the
+/// suspensions deflected by phi - phi_aj (phi_aj the axles' tyre roll, 0 on rigid tyres):
+/// phi = [m_s h (a_y - g theta) - (h_w - r) F_w + k_f phi_af + k_r phi_ar] / (k_phi - m_s g h).
 fn quasi_static_roll(p: &Params, pl: &TruckPlant) -> f64 {
     let y = &pl.y;
-    (p.m_s * p.h * (y.lateral_acceleration - G * y.bank_angle) - (p.h_w - p.r) * y.wind_force)
+    (p.m_s * p.h * (y.lateral_acceleration - G * y.bank_angle) - (p.h_w - p.r) * y.wind_force
+        + p.k_f * y.axle_roll_front
+        + p.k_r * y.axle_roll_rear)
         / (p.k_phi() - p.m_s * G * p.h)
+}
+
+/// The independent linear model has rigid axles: compare it with the plant's rigid-tyre
+/// variant.
+fn rigid(mut p: Params) -> Params {
+    p.tyre_roll_compliance = false;
+    p
 }
 
 #[test]
@@ -121,19 +136,24 @@ fn steady_cornering_ltr_matches_moment_balance() {
         phi_qs / DEG,
         100.0 * rel(pl.y.roll_angle, phi_qs)
     );
-    // the independent linear model's steady state (design.md sec. 8 LTR formula)
+    // the independent linear model's steady state (design.md sec. 8 LTR formula), against
+    // the plant with rigid tyres like the model
     let mut lin = Linear::new(p, p.vx0);
     for _ in 0..1200 {
         lin.step(0.01, 0.001, 2.0 * DEG, 0.0, 0.0);
     }
     let lo = lin.out(2.0 * DEG, 0.0, 0.0);
+    let pl_rigid = run(rigid(p), 12.0, 0.01, |pl| pl.u.delta_f = 2.0 * DEG);
     println!(
-        "  linear model: a_y {:.3} m/s2, LTR {:.4} ({:.2} % from the plant)",
+        "  linear model: a_y {:.3} m/s2, LTR {:.4} ({:.2} % from the rigid-tyre plant {:.4}); \
+         compliant tyres add {:.2} %",
         lo.a_y,
         lo.ltr,
-        100.0 * rel(pl.y.ltr, lo.ltr)
+        100.0 * rel(pl_rigid.y.ltr, lo.ltr),
+        pl_rigid.y.ltr,
+        100.0 * (pl.y.ltr / pl_rigid.y.ltr - 1.0)
     );
-    assert!(rel(pl.y.ltr, lo.ltr) < 0.03);
+    assert!(rel(pl_rigid.y.ltr, lo.ltr) < 0.03);
     assert!(pl.y.ltr > 0.2, "a left turn loads the right wheels");
     assert!(rel(pl.y.ltr, ltr_g) < 0.01);
     assert!(rel(pl.y.roll_angle, phi_qs) < 0.02);
@@ -245,7 +265,7 @@ fn braking_rear_left_yaws_left() {
 /// independent linear model: max error over the run relative to the signal's peak.
 #[test]
 fn small_amplitude_matches_linear_model() {
-    let p = quiet();
+    let p = rigid(quiet());
     let h = 0.01;
     let mut lin = Linear::new(p, p.vx0);
     let mut plant = TruckPlant::with_params(p);

@@ -36,8 +36,10 @@ fn specific_force_by_rotation(a_y: f64, phi: f64, theta: f64) -> f64 {
 #[test]
 fn accelerometer_on_a_standing_truck_reads_g_sin_of_the_absolute_lean() {
     // 1 m/s straight (the lowest vx0), so a_y is negligible: the truck stands on the bank.
+    // Rigid tyres for the closed-form lean; the compliant truck's reading is checked below.
     let mut p = quiet();
     p.vx0 = 1.0;
+    p.tyre_roll_compliance = false;
     let th = 4.0 * DEG;
     let pl = run(p, 15.0, 0.01, |pl| pl.u.road_bank = th);
     let y = &pl.y;
@@ -60,6 +62,23 @@ fn accelerometer_on_a_standing_truck_reads_g_sin_of_the_absolute_lean() {
     // the body leans downhill in space: the accelerometer reads towards -y
     assert!(y.lateral_acceleration_meas < -0.9 * G * th.sin());
     assert!((y.roll_angle_abs - (y.roll_angle - th)).abs() < 1e-15);
+    // compliant tyres: the body leans further (the axles roll on their tyres too), and the
+    // accelerometer still reads g sin(phi - theta) of the body's lean
+    p.tyre_roll_compliance = true;
+    let pl = run(p, 15.0, 0.01, |pl| pl.u.road_bank = th);
+    let y = &pl.y;
+    let f_an = G * (y.roll_angle - th).sin();
+    println!(
+        "  compliant tyres: lean {:.4} deg (axles {:.4} / {:.4} deg on their tyres), f_y {:.5} vs \
+         g sin(phi - theta) {:.5}",
+        y.roll_angle / DEG,
+        y.axle_roll_front / DEG,
+        y.axle_roll_rear / DEG,
+        y.lateral_acceleration_meas,
+        f_an
+    );
+    assert!(y.roll_angle < phi_st);
+    assert!(((y.lateral_acceleration_meas - f_an) / f_an).abs() < 1e-3);
 }
 
 #[test]
@@ -94,6 +113,8 @@ fn accelerometer_in_steady_cornering_on_a_bank() {
 #[test]
 fn roll_gyro_reads_the_absolute_roll_rate_under_a_bank_ramp() {
     // quintic bank step 0 -> 3 deg over 0.5 s from t = 0.5 s: theta' known in closed form.
+    // With the axle delay the bank rate under the body is (l_r theta'(t) + l_f theta'(t_r))/L,
+    // t_r = t - L / v_x (road.rs); without it theta'(t).
     let mut p = quiet();
     p.bank_profile = 1;
     p.bank_t0 = 0.5;
@@ -103,11 +124,22 @@ fn roll_gyro_reads_the_absolute_roll_rate_under_a_bank_ramp() {
         let u = ((t - p.bank_t0) / p.bank_rise).clamp(0.0, 1.0);
         p.bank_mean * 30.0 * u * u * (1.0 - u) * (1.0 - u) / p.bank_rise
     };
+    let l = p.wheelbase();
+    let body_rate = |t: f64, v: f64| (p.l_r * theta_dot(t) + p.l_f * theta_dot(t - l / v)) / l;
+    let mut q = p;
+    q.road_axle_delay = false;
+    let mut err_q = 0.0f64;
+    let mut tq = 0.0;
+    run(q, 3.0, 0.01, |pl| {
+        err_q = err_q.max((pl.y.roll_rate_meas - (pl.y.roll_rate - theta_dot(tq))).abs());
+        tq += 0.01;
+    });
     let (mut err, mut peak_th, mut peak_meas, mut peak_rel) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     let mut t = 0.0;
     run(p, 3.0, 0.01, |pl| {
         let y = &pl.y;
-        err = err.max((y.roll_rate_meas - (y.roll_rate - theta_dot(t))).abs());
+        let th_dot_c = body_rate(t, y.longitudinal_velocity);
+        err = err.max((y.roll_rate_meas - (y.roll_rate - th_dot_c)).abs());
         peak_th = peak_th.max(theta_dot(t).abs());
         peak_meas = peak_meas.max(y.roll_rate_meas.abs());
         peak_rel = peak_rel.max(y.roll_rate.abs());
@@ -115,12 +147,14 @@ fn roll_gyro_reads_the_absolute_roll_rate_under_a_bank_ramp() {
     });
     println!(
         "bank ramp 3 deg in 0.5 s: peak theta' {:.3} deg/s; roll gyro p - theta' peak {:.3} deg/s, \
-         road-relative p peak {:.3} deg/s; max |gyro - (p - theta'_analytic)| {:.1e} rad/s",
+         road-relative p peak {:.3} deg/s; max |gyro - (p - theta'_analytic)| {:.1e} rad/s \
+         ({:.1e} without the axle delay)",
         peak_th / DEG,
         peak_meas / DEG,
         peak_rel / DEG,
-        err
+        err,
+        err_q
     );
-    assert!(err < 1e-12);
+    assert!(err < 1e-12 && err_q < 1e-12);
     assert!(peak_th > 5.0 * DEG);
 }
