@@ -93,11 +93,47 @@ fn step_that_does_not_divide_ts_works() {
     assert!((a.peak_abs_ltr - b.peak_abs_ltr).abs() < 0.15);
 }
 
-/// Communication steps longer than Ts (0.3 s, 1.1 s, 5 s) are taken as sub-steps of at most Ts:
-/// the controller keeps working (no error, finite outputs) instead of failing in the observer's
-/// pole placement, which is ill-conditioned for a 1 s discretization step.
+/// Communication steps longer than Ts (0.3 s, 1.1 s, 5 s) are taken as sub-steps of at most Ts
+/// with the measurements held, instead of failing in the observer's pole placement (which is
+/// ill-conditioned for a 1 s discretization step). Oracle: from the same saved controller state
+/// (2.5 s into S1, the wind blowing, so the observer and the MPC are busy) and the same held
+/// inputs, one `do_step(t, h)` gives exactly the outputs of n = ceil(h / Ts) steps of h / n; and
+/// a closed loop with long steps keeps running with finite outputs.
 #[test]
 fn steps_longer_than_ts_work() {
+    let md = RolloverController::model_description();
+    let ts_vr = md.by_name("Ts").unwrap().value_reference;
+    for controller in [1, 2] {
+        let mut c = Coupled::<TruckPlant>::new(&s1(controller, 0.01)).unwrap();
+        for _ in 0..250 {
+            c.step().unwrap();
+        }
+        let ts = c.ctrl.get_real(ts_vr).unwrap();
+        let saved = c.ctrl.clone();
+        for h in [0.3, 1.1, 5.0] {
+            let mut long = saved.clone();
+            long.do_step(c.t, h, &mut c.log)
+                .unwrap_or_else(|e| panic!("h = {h}: {e}"));
+            let n = (h / ts).ceil();
+            let sub = h / n;
+            let mut short = saved.clone();
+            for k in 0..n as u64 {
+                short
+                    .do_step(c.t + k as f64 * sub, sub, &mut c.log)
+                    .unwrap_or_else(|e| panic!("h = {sub}: {e}"));
+            }
+            assert_eq!(
+                outputs(&long),
+                outputs(&short),
+                "controller {controller}: one step of {h} s differs from {n} steps of {sub} s"
+            );
+            assert_ne!(
+                outputs(&long),
+                outputs(&saved),
+                "controller {controller}: a step of {h} s changed nothing (weak test)"
+            );
+        }
+    }
     for h in [0.3, 1.1, 5.0] {
         let r = run::<TruckPlant>(&Setup {
             t_end: 20.0,
