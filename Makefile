@@ -124,6 +124,22 @@ pin-study: study
 study: venv fmus
 	$(PY) tests/crosswind_study.py --out-dir results $(if $(SCHEDULER),--scheduler $(SCHEDULER),)
 
+## Mutation testing (opt-in, not part of `make test`: slow on 2 cores): cargo-mutants on the
+## physics, control and FMI-state files, one mutant at a time, niced; report in target/mutants/
+## (mutants.out/caught.txt, missed.txt, timeout.txt). Installs cargo-mutants from crates.io if
+## missing. Narrow it with MUTANTS_FILES='fmi2/src/snapshot.rs', extra flags with MUTANTS_ARGS
+## (e.g. MUTANTS_ARGS='--list' to only list the mutants, or '-j 2').
+MUTANTS_FILES ?= fmu-plant/src/dynamics.rs fmu-plant/src/loads.rs fmu-plant/src/tyre.rs \
+  fmu-plant/src/wind.rs fmu-controller/src/linear_model.rs fmu-controller/src/c2d.rs \
+  fmu-controller/src/dare.rs fmu-controller/src/lqc.rs fmu-controller/src/observer.rs \
+  fmu-controller/src/place.rs fmu-controller/src/controller.rs fmi2/src/snapshot.rs \
+  fmi2/src/machine.rs fmi2/src/instance.rs
+MUTANTS_ARGS ?=
+mutants:
+	@command -v cargo-mutants >/dev/null 2>&1 || $(CARGO) install cargo-mutants --locked
+	nice -n 19 $(CARGO) mutants --profile release --no-shuffle -j 1 --output target/mutants \
+	  $(foreach f,$(MUTANTS_FILES),--file $(f)) $(MUTANTS_ARGS)
+
 ## Every bench_* binary of the workspace (bench_plant, bench_mpc, bench_controller, ...).
 bench:
 	@benches=$$($(CARGO) metadata --no-deps --format-version 1 | $(PYTHON) -c \

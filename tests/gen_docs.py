@@ -41,7 +41,8 @@ README_MD = REPO / "README.md"
 METRICS = REPO / "results" / "metrics.json"
 STUDY = TESTS / "baseline" / "crosswind_study.json"
 
-BLOCK = re.compile(r"(<!-- generated:(?P<name>[\w-]+)[^>]*-->\n)(?P<body>.*?)(<!-- /generated -->)", re.S)
+#: a block: the markers each on a line of their own (a marker quoted inside a line is prose)
+BLOCK = re.compile(r"^(<!-- generated:(?P<name>[\w-]+)[^>\n]*-->\n)(?P<body>.*?)^(<!-- /generated -->)$", re.S | re.M)
 
 
 class TemplateError(KeyError):
@@ -247,8 +248,8 @@ def replace_blocks(text: str, blocks: dict[str, str], path: Path) -> str:
     missing = set(blocks) - seen
     if missing:
         raise SystemExit(f"gen_docs: {path}: no marker for {sorted(missing)} (<!-- generated:NAME --> ... <!-- /generated -->)")
-    opened = len(re.findall(r"<!-- generated:", text))
-    closed = len(re.findall(r"<!-- /generated -->", text))
+    opened = len(re.findall(r"^<!-- generated:", text, re.M))
+    closed = len(re.findall(r"^<!-- /generated -->$", text, re.M))
     if opened != closed or opened != len(seen):
         raise SystemExit(f"gen_docs: {path}: unbalanced markers ({opened} open, {closed} close)")
     return new
