@@ -306,6 +306,59 @@ mod tests {
         }
     }
 
+    /// The Kalman design (obs_model 2, obs_gain 1) with the default noise: a stable filter that
+    /// converges on the linear truck with a truck's sensors to the true wind and bank.
+    #[test]
+    fn kalman_design_converges_on_the_linear_model() {
+        use crate::variables::{bool_starts, int_starts, real_starts};
+        let s =
+            crate::settings::Settings::from_storage(&real_starts(), &int_starts(), &bool_starts())
+                .unwrap();
+        let m = lm();
+        let o = ObsOptions {
+            imu: true,
+            ..opts(s.obs_bank_rate_tau, s.obs_roll_rate_bias)
+        };
+        let d = ObserverDesign::with_kalman(&m, o, s.kalman).unwrap();
+        let h = 0.01;
+        let dd = d.discretize(h).unwrap();
+        let rho = eigenvalues(&(&dd.ad - &dd.l * &d.c))
+            .iter()
+            .map(|z| z.norm())
+            .fold(0.0, f64::max);
+        eprintln!("Kalman: spectral radius {rho}, L = {}", dd.l);
+        assert!(rho < 1.0);
+        let mut dob = Dob::new(d, 0.05);
+        let (ad, bw) = c2d(&m.a, &m.bw, h);
+        let (_, bu) = c2d(&m.a, &m.b, h);
+        let w = DVector::from_column_slice(&[20_000.0, 0.03, 0.0]);
+        let mut x = DVector::zeros(NX);
+        let mut u_old = DVector::zeros(NU);
+        // a gyro with a bias of 0.1 deg/s, which the filter learns
+        let gyro = 0.1f64.to_radians();
+        for k in 0..3000 {
+            let mut y = &m.c_meas * &x + &m.d_meas * &u_old + &m.dw_meas * &w;
+            y[3] += G * (x[2] - w[1]);
+            y[0] += gyro;
+            let mut u = DVector::zeros(NU);
+            u[0] = 0.01 * ((k as f64) * 0.05).sin();
+            dob.step(&u, &u_old, &y, h).unwrap();
+            x = &ad * &x + &bw * &w + &bu * &u;
+            u_old = u;
+        }
+        let wh = dob.w_hat();
+        eprintln!("w_hat {wh}, gyro bias {}", dob.gyro_bias());
+        assert!((wh[0] - w[0]).abs() < 1e-3 * w[0], "F_w {}", wh[0]);
+        // 30 s after a bank step at t = 0 (the filter's slowest mode has a time constant of
+        // about 80 s: the split of a constant bank between theta and the gyro bias)
+        assert!((wh[1] - w[1]).abs() < 2e-4, "theta {}", wh[1]);
+        assert!(
+            (dob.gyro_bias() - gyro).abs() < 0.05 * gyro,
+            "{}",
+            dob.gyro_bias()
+        );
+    }
+
     /// On the linear truck (plant-sign P_b) with a constant wind and bank the absolute-roll
     /// observer converges to the true disturbances and the relative state (whole chain: model,
     /// gain, discretization, state update, conversion back to relative coordinates).

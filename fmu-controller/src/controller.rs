@@ -288,11 +288,15 @@ impl Designs {
             bank_rate_pole: s.obs_pole_bank_rate,
             bank_accel_pole: s.obs_pole_bank_accel,
         };
-        let obs = ObserverDesign::new(
-            &lm,
-            &ObserverDesign::pole_list(&s.poles, opts, s.obs_pole_bias),
-            opts,
-        )?;
+        let obs = if s.obs_kalman && opts.abs_roll {
+            ObserverDesign::with_kalman(&lm, opts, s.kalman)?
+        } else {
+            ObserverDesign::new(
+                &lm,
+                &ObserverDesign::pole_list(&s.poles, opts, s.obs_pole_bias),
+                opts,
+            )?
+        };
         let drc_gains = drc_gains(&lm, s.drc_input())?;
         let lqc = match (s.controller, s.actuation) {
             (ControllerKind::Lqc, Actuation::Afs) => Some(LqcDesign::new(

@@ -42,13 +42,27 @@ pub fn residual(
 }
 
 /// Solve the DARE; error if the data are inconsistent, the iteration fails or the result does
-/// not satisfy the equation or does not stabilise.
+/// not satisfy the equation (relative residual below 1e-9) or does not stabilise.
 pub fn solve_dare(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
     q: &DMatrix<f64>,
     r: &DMatrix<f64>,
     s: &DMatrix<f64>,
+) -> Result<DareSolution, String> {
+    solve_dare_tol(a, b, q, r, s, 1e-9)
+}
+
+/// [`solve_dare`] with the accepted relative residual `tol` (the Kalman filter's DARE spans more
+/// decades than the LQ's: its covariances run from 1e-12 to 1, and 1e-6 of the largest is far
+/// below what moves its gain).
+pub fn solve_dare_tol(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    s: &DMatrix<f64>,
+    tol: f64,
 ) -> Result<DareSolution, String> {
     let n = a.nrows();
     let m = b.ncols();
@@ -111,7 +125,7 @@ pub fn solve_dare(
         .iter()
         .map(|z| z.norm())
         .fold(0.0, f64::max);
-    if residual.is_nan() || residual >= 1e-9 {
+    if residual.is_nan() || residual >= tol {
         return Err(format!("DARE: residual {residual:e} too large"));
     }
     if rho.is_nan() || rho >= 1.0 {

@@ -38,6 +38,7 @@
 //! angle remains in the estimates.
 
 use crate::c2d::c2d;
+use crate::kalman::{predictor_gain, KalmanNoise};
 use crate::linear_model::{LinearModel, NU, NX, NY};
 use crate::place::{controllability_matrix, controllability_rank, place};
 use nalgebra::{Complex, DMatrix, DVector};
@@ -106,9 +107,13 @@ pub struct ObserverDesign {
     pub d: DMatrix<f64>,
     /// Observer gain L (NZ x NY): eig(A_a - L C_a) = the requested poles.
     pub l: DMatrix<f64>,
-    /// The requested poles (re, im).
+    /// The requested poles (re, im) (empty for a Kalman design).
     pub poles: Vec<(f64, f64)>,
     pub opts: ObsOptions,
+    /// Kalman design ([`crate::kalman`]): the gain of each step size comes from these noise
+    /// intensities instead of the poles (`l` is then unused and zero).
+    #[serde(default)]
+    pub kalman: Option<KalmanNoise>,
 }
 
 impl ObserverDesign {
@@ -168,7 +173,61 @@ impl ObserverDesign {
             l: k.transpose(),
             poles: poles.to_vec(),
             opts,
+            kalman: None,
         })
+    }
+
+    /// A Kalman design ([`crate::kalman`]) of the absolute-roll model: observability check, the
+    /// gains come per step size from [`Self::discretize`].
+    pub fn with_kalman(
+        lm: &LinearModel,
+        opts: ObsOptions,
+        noise: KalmanNoise,
+    ) -> Result<ObserverDesign, String> {
+        if !opts.abs_roll {
+            return Err(
+                "the Kalman observer needs the absolute-roll model (obs_model 1 or 2)".into(),
+            );
+        }
+        noise.validate()?;
+        let (a, b, c, d) = Self::augmented(lm, opts);
+        let nz = a.nrows();
+        let r = controllability_rank(&a.transpose(), &c.transpose());
+        if r < nz {
+            return Err(format!(
+                "disturbance observer: the augmented pair (A_a, C_a) with measurements \
+                 [p, phi, r, a_y] is not observable (rank {r} < {nz})"
+            ));
+        }
+        Ok(ObserverDesign {
+            l: DMatrix::zeros(nz, c.nrows()),
+            a,
+            b,
+            c,
+            d,
+            poles: Vec::new(),
+            opts,
+            kalman: Some(noise),
+        })
+    }
+
+    /// The continuous process-noise intensity W of the Kalman design (diagonal: beta, r, p_abs,
+    /// F_w in kN, theta'' and the gyro bias, a slow random walk: a noise-free constant would get
+    /// a gain that vanishes, and a mean of 0.1 deg/s then reads as 0.7-0.9 deg of bank).
+    fn process_noise(&self, n: &KalmanNoise) -> DMatrix<f64> {
+        let nz = self.a.nrows();
+        let mut w = DMatrix::zeros(nz, nz);
+        w[(0, 0)] = n.q_beta;
+        w[(1, 1)] = n.q_yaw;
+        w[(3, 3)] = n.q_roll;
+        w[(NX, NX)] = n.q_wind;
+        if let Some(i) = self.opts.i_bank_accel() {
+            w[(i, i)] = n.q_bank;
+        }
+        if let Some(i) = self.opts.i_bias() {
+            w[(i, i)] = n.q_gyro_bias;
+        }
+        w
     }
 
     /// The observer poles for `opts`: Table 1's three (re, im) pairs (re +- j im each), the
@@ -193,6 +252,20 @@ impl ObserverDesign {
     /// eig(A_d - L_h C_a) = exp(lambda_i h).
     pub fn discretize(&self, h: f64) -> Result<DiscreteObserver, String> {
         let (ad, bd) = c2d(&self.a, &self.b, h);
+        if let Some(noise) = &self.kalman {
+            let w = self.process_noise(noise);
+            let r = DMatrix::from_diagonal(&DVector::from_iterator(
+                noise.sigma.len(),
+                noise.sigma.iter().map(|s| s * s),
+            ));
+            let l = predictor_gain(&self.a, &ad, &self.c, &w, &r, h)?;
+            return Ok(DiscreteObserver {
+                h_bits: h.to_bits(),
+                ad,
+                bd,
+                l,
+            });
+        }
         // Placement in the delta-operator form: eig(A_d - L C) = z  <=>
         // eig((A_d - I)/h - (L/h) C) = (z - 1)/h. For small h the z's cluster near 1 and a direct
         // placement loses digits to that cluster; (A_d - I)/h = A_a (1/h) int_0^h e^{A_a s} ds is

@@ -1,5 +1,7 @@
 //! The controller's configuration, read from the FMU parameters once at initialization.
 
+use crate::kalman::KalmanNoise;
+use crate::observer::FW_SCALE;
 use crate::variables::{Bo, I, R};
 use crate::vehicle::Vehicle;
 use serde::{Deserialize, Serialize};
@@ -78,6 +80,10 @@ pub struct Settings {
     /// Time constant of the MPC's forecast of the driver's front steer over the horizon [s]
     /// (0: held constant, eq. 44).
     pub driver_forecast_tau: f64,
+    /// Kalman gain for the absolute-roll observer (`obs_gain` 1) and its noise intensities
+    /// (wind in kN, the observer's unit).
+    pub obs_kalman: bool,
+    pub kalman: KalmanNoise,
     pub vx_tolerance: f64,
     pub vx_min: f64,
     pub vehicle: Vehicle,
@@ -113,6 +119,12 @@ impl Settings {
             return Err(format!(
                 "obs_model = {obs_model}: use 0 (relative roll, paper), 1 (absolute roll, \
                  road-relative sensors) or 2 (absolute roll, truck IMU)"
+            ));
+        }
+        if !(0..=1).contains(&gi(I::ObsGain)) {
+            return Err(format!(
+                "obs_gain = {}: use 0 (pole placement) or 1 (Kalman)",
+                gi(I::ObsGain)
             ));
         }
         let (hp, hc) = (gi(I::Hp), gi(I::Hc));
@@ -169,6 +181,21 @@ impl Settings {
             obs_pole_bank_rate: g(R::ObsPoleBankRate),
             obs_pole_bank_accel: g(R::ObsPoleBankAccel),
             driver_forecast_tau: g(R::DriverForecastTau),
+            obs_kalman: gi(I::ObsGain) == 1,
+            kalman: KalmanNoise {
+                q_beta: g(R::KfQBeta),
+                q_yaw: g(R::KfQYaw),
+                q_roll: g(R::KfQRoll),
+                q_wind: g(R::KfQWind) / (FW_SCALE * FW_SCALE),
+                q_bank: g(R::KfQBank),
+                q_gyro_bias: g(R::KfQGyroBias),
+                sigma: [
+                    g(R::KfSigmaRollRate),
+                    g(R::KfSigmaRollAngle),
+                    g(R::KfSigmaYawRate),
+                    g(R::KfSigmaLatAcc),
+                ],
+            },
             vx_tolerance: g(R::VxTolerance),
             vx_min: g(R::VxMin),
             vehicle: Vehicle::from_reals(reals),

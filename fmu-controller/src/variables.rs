@@ -121,10 +121,21 @@ pub enum R {
     ObsPoleBankAccel,
     // driver-steer forecast of the MPC prediction, appended to keep the earlier value references
     DriverForecastTau,
+    // Kalman gain of the absolute-roll observer (obs_gain 1)
+    KfQBeta,
+    KfQYaw,
+    KfQRoll,
+    KfQWind,
+    KfQBank,
+    KfSigmaRollRate,
+    KfSigmaRollAngle,
+    KfSigmaYawRate,
+    KfSigmaLatAcc,
+    KfQGyroBias,
 }
 
 /// Number of Real variables.
-pub const N_REAL: usize = R::DriverForecastTau as usize + 1;
+pub const N_REAL: usize = R::KfQGyroBias as usize + 1;
 
 /// Integer variables, value reference `INT_BASE + index`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -138,9 +149,14 @@ pub enum I {
     SolverStatus,
     SolverIterations,
     ObsModel,
+    ObsGain,
 }
 /// Number of Integer variables.
-pub const N_INT: usize = I::ObsModel as usize + 1;
+pub const N_INT: usize = I::ObsGain as usize + 1;
+
+/// Default of the parameter `obs_gain`: 1, the Kalman gain of [`crate::kalman`] (used with
+/// `obs_model` 1 and 2; the paper's model 0 always uses its pole placement).
+pub const DEFAULT_OBS_GAIN: i32 = 1;
 
 /// Default of the parameter `obs_model` (0 the paper's relative-roll observer model, 1 the
 /// absolute-roll model of [`crate::abs_roll`]). 1 estimates the bank 2-3x better in S2 and settles
@@ -148,6 +164,13 @@ pub const N_INT: usize = I::ObsModel as usize + 1;
 /// `step_that_does_not_divide_ts_works`, with rad-read noise, its S1 peak |LTR| moves 0.45 -> 0.75
 /// between h = 0.007 and 0.01 s), so the paper's model stays the default; docs/results.md.
 pub const DEFAULT_OBS_MODEL: i32 = 2;
+
+/// Default of `obs_roll_rate_bias`: on (with `obs_model` 2 and the Kalman gain, the paper's
+/// 0.1 deg/s gyro mean otherwise reads as 0.7-0.9 deg of bank in S1 and S2; with it 0.1-0.3).
+pub const DEFAULT_OBS_ROLL_RATE_BIAS: bool = true;
+
+/// Default MPC control horizon (Table 2: 9).
+pub const DEFAULT_HC: i32 = 9;
 
 /// Default of `driver_forecast_tau` [s] (0 = eq. 44's hold).
 pub const DEFAULT_DRIVER_FORECAST_TAU: f64 = 0.25;
@@ -340,6 +363,16 @@ fn real_specs() -> Vec<RealSpec> {
         param(ObsPoleBankRate, "obs_pole_bank_rate", Some("1/s"), -1.0, -1e4, -1e-3, "obs_model 1: observer pole of the bank-rate state theta' (extra, real)"),
         param(ObsPoleBankAccel, "obs_pole_bank_accel", Some("1/s"), -8.0, -1e4, -1e-3, "obs_model 1: observer pole of the bank-acceleration state theta'' = P_b (extra, real)"),
         param(DriverForecastTau, "driver_forecast_tau", Some("s"), DEFAULT_DRIVER_FORECAST_TAU, 0.0, 100.0, "MPC: the measured driver front steer is forecast over the horizon as decaying with this time constant (delta(t + s) = delta(t) exp(-s / tau)); 0 holds it constant over the horizon (paper eq. 44)"),
+        param(KfQBeta, "kf_q_beta", Some("rad2/s"), 1e-4, 0.0, 1e6, "Kalman observer: process-noise intensity on the side-slip row (lateral-force model error)"),
+        param(KfQYaw, "kf_q_yaw", Some("rad2/s3"), 1e-3, 0.0, 1e6, "Kalman observer: process-noise intensity on the yaw-rate row (yaw-moment model error)"),
+        param(KfQRoll, "kf_q_roll", Some("rad2/s3"), 1e-3, 0.0, 1e6, "Kalman observer: process-noise intensity on the absolute roll-rate row (roll-moment model error)"),
+        param(KfQWind, "kf_q_wind", Some("N2/s"), 1e9, 0.0, 1e15, "Kalman observer: intensity of the wind-force random walk (1e9 N^2/s: 32 kN of change per second)"),
+        param(KfQBank, "kf_q_bank", Some("rad2/s5"), 1.0, 0.0, 1e9, "Kalman observer: intensity of the white noise driving the bank acceleration theta''"),
+        param(KfSigmaRollRate, "kf_sigma_roll_rate", Some("rad/s"), 0.1 * DEG, 1e-9, 10.0, "Kalman observer: standard deviation of the roll-rate sensor per communication step"),
+        param(KfSigmaRollAngle, "kf_sigma_roll_angle", Some("rad"), 0.1 * DEG, 1e-9, 10.0, "Kalman observer: standard deviation of the roll-angle sensor per communication step"),
+        param(KfSigmaYawRate, "kf_sigma_yaw_rate", Some("rad/s"), 0.1 * DEG, 1e-9, 10.0, "Kalman observer: standard deviation of the yaw-rate sensor per communication step"),
+        param(KfSigmaLatAcc, "kf_sigma_lat_acc", Some("m/s2"), 0.1, 1e-9, 100.0, "Kalman observer: standard deviation of the lateral-acceleration sensor per communication step"),
+        param(KfQGyroBias, "kf_q_gyro_bias", Some("rad2/s3"), 1e-6, 0.0, 1.0, "Kalman observer: intensity of the random walk of the roll-rate gyro's bias (obs_roll_rate_bias): 1e-6 lets a 0.1 deg/s bias be learnt within seconds"),
     ]
 }
 
@@ -350,12 +383,22 @@ pub fn real_starts() -> Vec<f64> {
 
 /// Start values of all Integers.
 pub fn int_starts() -> Vec<i32> {
-    vec![2, 1, 1, 20, 9, 0, 0, DEFAULT_OBS_MODEL]
+    vec![
+        2,
+        1,
+        1,
+        20,
+        DEFAULT_HC,
+        0,
+        0,
+        DEFAULT_OBS_MODEL,
+        DEFAULT_OBS_GAIN,
+    ]
 }
 
 /// Start values of all Booleans.
 pub fn bool_starts() -> Vec<bool> {
-    vec![true, false]
+    vec![true, DEFAULT_OBS_ROLL_RATE_BIAS]
 }
 
 fn units() -> Vec<Unit> {
@@ -392,6 +435,10 @@ fn units() -> Vec<Unit> {
         u("1/s", 0, 0, -1, 0),
         u("1/s2", 0, 0, -2, 0),
         u("1/rad2", 0, 0, 0, -2),
+        u("rad2/s", 0, 0, -1, 2),
+        u("rad2/s3", 0, 0, -3, 2),
+        u("rad2/s5", 0, 0, -5, 2),
+        u("N2/s", 2, 2, -5, 0),
         u("1/m2", 0, -2, 0, 0),
         u("1/(N2.m2)", -2, -4, 4, 0),
         u("1/(m2.s2)", 0, -2, -2, 0),
@@ -478,6 +525,7 @@ pub fn model_description() -> ModelDescription {
     ));
     variables.push(int_param(I::MpcDisturbance, "mpc_disturbance", 1, 0, 1, "MPC disturbance treatment: 0 paper form (w = 0 in the prediction + additive DRC, eq. 40), 1 offset-free (estimate in the prediction, no additive DRC)"));
     variables.push(int_param(I::ObsModel, "obs_model", DEFAULT_OBS_MODEL, 0, 2, "Observer internal model and the sensors it assumes: 0 the paper's (roll relative to the road, constant wind and bank, P_b from the filtered second derivative of the bank estimate; road-relative roll rate and kinematic lateral acceleration), 1 the body's absolute roll with the bank rate and acceleration as states, for road-relative roll-rate and kinematic lateral-acceleration sensors, 2 (default) the same model for a truck's sensors: a body gyro (absolute roll rate), a lateral accelerometer (specific force, gravity's component on the rolled body included) and the suspension roll angle relative to the axles"));
+    variables.push(int_param(I::ObsGain, "obs_gain", DEFAULT_OBS_GAIN, 0, 1, "Observer gain of obs_model 1 and 2: 0 pole placement (Table 1's poles and obs_pole_bank_*), 1 steady-state Kalman gain from the noise intensities kf_* (obs_model 0 always uses its pole placement)"));
     variables.push(int_param(
         I::Hp,
         "Hp",
@@ -489,7 +537,7 @@ pub fn model_description() -> ModelDescription {
     variables.push(int_param(
         I::Hc,
         "Hc",
-        9,
+        DEFAULT_HC,
         1,
         200,
         "MPC control horizon in samples, Hc <= Hp (Table 2)",
@@ -525,11 +573,11 @@ pub fn model_description() -> ModelDescription {
     variables.push(Variable {
         name: "obs_roll_rate_bias",
         value_reference: Bo::ObsRollRateBias.vr(),
-        description: "Observer also estimates a constant roll-rate sensor bias (7th state, pole obs_pole_bias); default off: the paper's 6-state observer",
+        description: "Observer also estimates the roll-rate sensor's bias (one more state: pole obs_pole_bias with pole placement, a random walk of intensity kf_q_gyro_bias with the Kalman gain); default on: a gyro's bias (the paper's 0.1 deg/s noise mean) otherwise reads as bank; off for the paper's 6-state observer",
         causality: Causality::Parameter,
         variability: Variability::Fixed,
         initial: Some(Initial::Exact),
-        var_type: VarType::Boolean { start: Some(false) },
+        var_type: VarType::Boolean { start: Some(DEFAULT_OBS_ROLL_RATE_BIAS) },
     });
     ModelDescription {
         model_name: "RolloverController",

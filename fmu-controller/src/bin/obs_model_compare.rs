@@ -99,7 +99,7 @@ fn main() -> Result<(), String> {
     };
     for sc in scen {
         for (c, cname) in [(0, "OFF"), (1, "LQC"), (2, "MPC")] {
-            for om in [0, 1] {
+            for om in [0, 1, 2] {
                 let (mut setup, t_on) = scenario(sc, c);
                 setup.ctrl.push(("obs_model", Value::Int(om)));
                 // optional override of the absolute-roll model's extras: OBS_EXTRA=tau,pole_rate,pole_accel

@@ -7,7 +7,8 @@
 //! Run: `cargo run --release -p fmu-controller --bin robustness -- [SET ...] [--rows OFF,LQC,MPC]
 //! [--set name=value ...]`, SET one of `S1`, `S1speeds`, `S2`, `S2seeds`, `S3`, `S3pulses`,
 //! `truck` (default: all). `--set` overrides a controller parameter of the default rows (`LQC`,
-//! `MPC`); the paper rows (`LQC_paper`, `MPC_paper`) keep the paper's configuration.
+//! `MPC`); the paper rows (`LQC_paper`, `MPC_paper`) keep the paper's configuration. `--plant
+//! name=value` overrides a plant parameter in every run.
 
 use fmu_controller::cosim::{paper_sensor_noise, run, Setup, Trace, Value};
 use fmu_plant::TruckPlant;
@@ -56,6 +57,7 @@ fn row_params(
     if row.ends_with("_paper") {
         c.extend([
             ("obs_model", Value::Int(0)),
+            ("obs_roll_rate_bias", Value::Bool(false)),
             ("driver_forecast_tau", Value::Real(0.0)),
             ("Hc", Value::Int(9)),
             ("ltr_limit", Value::Real(1.0)),
@@ -225,6 +227,7 @@ fn main() -> Result<(), String> {
         .map(|s| s.to_string())
         .collect();
     let mut over: Vec<(&'static str, Value)> = Vec::new();
+    let mut plant_over: Vec<(&'static str, Value)> = Vec::new();
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -235,6 +238,12 @@ fn main() -> Result<(), String> {
                     .split(',')
                     .map(|s| s.to_string())
                     .collect()
+            }
+            "--plant" => {
+                let kv = args.next().ok_or("--plant needs name=value")?;
+                let (k, v) = kv.split_once('=').ok_or("--plant needs name=value")?;
+                let v = parse_value(v).ok_or(format!("bad value in {kv}"))?;
+                plant_over.push((Box::leak(k.to_string().into_boxed_str()), v));
             }
             "--set" => {
                 let kv = args.next().ok_or("--set needs name=value")?;
@@ -324,6 +333,9 @@ fn main() -> Result<(), String> {
             }
             s => return Err(format!("unknown set {s}")),
         }
+    }
+    for j in jobs.iter_mut() {
+        j.setup.plant.extend(plant_over.iter().cloned());
     }
     let queue = Mutex::new(jobs.into_iter().enumerate().collect::<Vec<_>>());
     let results = Mutex::new(Vec::new());
