@@ -24,6 +24,7 @@ pub mod controller;
 pub mod cosim;
 pub mod dare;
 pub mod drc;
+pub mod kalman;
 pub mod linear_model;
 pub mod lqc;
 pub mod mpc;
