@@ -27,6 +27,7 @@ pub mod drc;
 pub mod kalman;
 pub mod linear_model;
 pub mod lqc;
+pub mod monitor;
 pub mod mpc;
 pub mod observer;
 pub mod place;
