@@ -250,8 +250,9 @@ pub struct MonitorSettings {
     /// ... if another channel's spread reaches its activity level [SI per channel]: 1.2 deg/s,
     /// 1.2 deg, 1.2 deg/s, 0.4 m/s^2 (8x the assumed noise std: noise alone is no motion).
     pub activity: [f64; 4],
-    /// ... or the steer (driver + controller, front - rear) moved by this [rad]: 0.5 deg
-    /// (2 deg/s of yaw rate at 15 m/s).
+    /// ... or the steer (driver + controller, front - rear) moved by this [rad] at a speed
+    /// of at least v_off: 0.5 deg (2 deg/s of yaw rate at 15 m/s; at standstill the driver
+    /// may turn the wheel without any sensor moving).
     pub activity_steer: f64,
     /// ... or the channel itself was noisy: its slow noise estimate (low-pass 5 s) is at
     /// least this [SI per channel]: 0.02 deg/s, 0.02 deg, 0.02 deg/s, 0.007 m/s^2 (a third of
@@ -938,7 +939,8 @@ impl Monitor {
         }
         if self.win[0].ready() {
             let moving: [bool; 4] = std::array::from_fn(|ch| spread[ch] >= s.activity[ch]);
-            let steer_moving = self.steer_win.spread() >= s.activity_steer;
+            // a steer move moves the truck only when it rolls: counted from v_off up
+            let steer_moving = vx.abs() >= s.v_off && self.steer_win.spread() >= s.activity_steer;
             for ch in 0..4 {
                 let flat = spread[ch] <= s.stuck_band[ch];
                 // motion of the truck: the steer, or at least two other channels (one other

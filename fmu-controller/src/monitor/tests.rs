@@ -575,6 +575,20 @@ fn monitor_no_response_bounds_the_authority() {
     );
     assert!(r.first_fault.is_some_and(|(t, _, _)| t < 10.1));
     assert!(r.max_cmd_deg < 1.0);
+    // standstill, the driver turns the wheel 30 deg with noise-free sensors all at 0: no
+    // alarm (the truck does not move)
+    let mut mon = Monitor::new(MonitorSettings::default());
+    for k in 0..1000 {
+        let o = mon.step(
+            H,
+            &MonitorInput {
+                vx: 0.0,
+                driver_steer: 30.0 * DEG * (k as f64 * H * 0.5).sin(),
+                ..Default::default()
+            },
+        );
+        assert!(o.events.is_empty() && o.sensor_fault == 0, "{k}: {o:?}");
+    }
     // below v_on: nothing at all
     for vx in [0.0, 3.0, 7.9] {
         let mut mon = Monitor::new(MonitorSettings::default());
