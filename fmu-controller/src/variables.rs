@@ -169,8 +169,10 @@ pub const DEFAULT_OBS_MODEL: i32 = 2;
 /// 0.1 deg/s gyro mean otherwise reads as 0.7-0.9 deg of bank in S1 and S2; with it 0.1-0.3).
 pub const DEFAULT_OBS_ROLL_RATE_BIAS: bool = true;
 
-/// Default MPC control horizon (Table 2: 9).
-pub const DEFAULT_HC: i32 = 9;
+/// Default MPC control horizon (Table 2: 9; default 4: with the LTR limit at 0.7 it is the
+/// longest that keeps every S3 driver pulse of 0.3-0.7 s from lifting a wheel, measured with
+/// src/bin/robustness.rs; the input is held from Hc to Hp, so a short Hc also smooths the moves).
+pub const DEFAULT_HC: i32 = 4;
 
 /// Default of `driver_forecast_tau` [s] (0 = eq. 44's hold).
 pub const DEFAULT_DRIVER_FORECAST_TAU: f64 = 0.25;
@@ -301,10 +303,10 @@ fn real_specs() -> Vec<RealSpec> {
         param(MpcWeightLtr, "mpc_weight_ltr", None, 4.5, 0.0, 1e6, "MPC output weight on LTR (S_q1, Table 2; LTR is dimensionless)"),
         param(MpcWeightRoll, "mpc_weight_roll", Some("1/rad2"), 2.5, 0.0, 1e6, "MPC output weight on the roll angle (S_q2, Table 2; per rad^2)"),
         param(MpcWeightDu, "mpc_weight_du", Some("1/rad2"), 0.1, 1e-9, 1e6, "MPC weight on the steer move per sample (S_r, Table 2; per rad^2)"),
-        param(LtrLimit, "ltr_limit", None, 1.0, 0.01, 10.0, "Soft MPC constraint |LTR| <= ltr_limit (Table 2)"),
+        param(LtrLimit, "ltr_limit", None, 0.7, 0.01, 10.0, "Soft MPC constraint |LTR| <= ltr_limit (Table 2: 1; default 0.7, because a wheel lifts before |LTR| = 1: the rear inner wheel at |LTR| 0.82-0.92 in S3 and steady cornering)"),
         param(SlackWeightQuadratic, "slack_weight_quadratic", None, 1e4, 0.0, 1e12, "Quadratic weight of the LTR-constraint slack"),
         param(SlackWeightLinear, "slack_weight_linear", None, 1e3, 0.0, 1e12, "Linear weight of the LTR-constraint slack"),
-        param(LqcR, "lqc_R", Some("1/rad2"), 2.0, 1e-9, 1e6, "LQC input weight R_lq (Table 2; per rad^2 of steer)"),
+        param(LqcR, "lqc_R", Some("1/rad2"), 100.0, 1e-9, 1e6, "LQC input weight R_lq per rad^2 of steer (Table 2: 2; default 100: with 2 the LQ nearly inverts steer -> LTR, its fastest mode needs more than the 30 deg/s steer rate above 70 km/h and the truck lifts at a lower crosswind than without control)"),
         param(LqcQ1, "lqc_Q1", None, 10.0, 0.0, 1e6, "LQC weight Q_lq1 on LTR (Table 2; dimensionless LTR)"),
         param(LqcQ2, "lqc_Q2", Some("1/s2"), 5.0, 0.0, 1e6, "LQC weight Q_lq2 on the LTR integral (Table 2; per (LTR s)^2)"),
         param(SteerMax, "steer_max", Some("rad"), 20.0 * DEG, 0.0, 1.0, "Front steer command limit |delta_f| (Table 2: 20 deg), applies to the total command"),
@@ -313,12 +315,12 @@ fn real_specs() -> Vec<RealSpec> {
         param(RearSteerRateMax, "rear_steer_rate_max", Some("rad/s"), 20.0 * DEG, 1e-3, 10.0, "Rear steer command rate limit (Table 3: 20 deg/s)"),
         param(BrakeTorqueMax, "brake_torque_max", Some("N.m"), 1500.0, 0.0, 1e5, "Limit of the signed rear brake-torque differential T_rl - T_rr (Table 3: 1500 N.m)"),
         param(BrakeTorqueRateMax, "brake_torque_rate_max", Some("N.m/s"), 1000.0, 1e-3, 1e7, "Rate limit of the brake-torque differential (Table 3: 1000 N.m/s)"),
-        param(ArsWeightY, "ars_weight_y", Some("1/m2"), 0.00221, 0.0, 1e6, "ARS+DBC MPC weight on the lateral error Y - Y_ref (Table 3 S_q11)"),
+        param(ArsWeightY, "ars_weight_y", Some("1/m2"), 0.01, 0.0, 1e6, "ARS+DBC MPC weight on the lateral error Y - Y_ref (Table 3 S_q11: 0.00221; default 0.01, so that the MPC keeps the lane while its LTR limit guards the lift)"),
         param(ArsWeightLtr, "ars_weight_ltr", None, 0.00951, 0.0, 1e6, "ARS+DBC MPC weight on LTR (Table 3 S_q22)"),
         param(ArsWeightDuSteer, "ars_weight_du_steer", Some("1/rad2"), 0.1, 1e-12, 1e6, "ARS+DBC MPC weight on the rear-steer move (Table 3 S_r1)"),
         param(ArsWeightDuBrake, "ars_weight_du_brake", Some("1/(N2.m2)"), 0.1, 1e-12, 1e6, "ARS+DBC MPC weight on the brake-differential move, per (kN.m)^2 (Table 3 S_r2)"),
         param(ArsLqcWeightY, "ars_lqc_weight_y", Some("1/m2"), 0.00521, 0.0, 1e6, "ARS+DBC LQC weight on the lateral error Y - Y_ref (Table 3 LQC S_q11)"),
-        param(ArsLqcWeightLtr, "ars_lqc_weight_ltr", None, 0.01505, 0.0, 1e6, "ARS+DBC LQC weight on LTR (Table 3 LQC S_q22)"),
+        param(ArsLqcWeightLtr, "ars_lqc_weight_ltr", None, 5.0, 0.0, 1e6, "ARS+DBC LQC weight on LTR (Table 3 LQC S_q22: 0.01505; default 5: with Table 3's weight the LQ servo tracks the lane change exactly and lifts a wheel where the uncontrolled truck does not)"),
         param(ArsLqcRSteer, "ars_lqc_r_steer", Some("1/rad2"), 5.0, 1e-12, 1e6, "ARS+DBC LQC weight on the rear steer (Table 3 LQC S_r1)"),
         param(ArsLqcRBrake, "ars_lqc_r_brake", Some("1/(N2.m2)"), 5.0, 1e-12, 1e6, "ARS+DBC LQC weight on the brake differential, per (kN.m)^2 (Table 3 LQC S_r2)"),
         param(ArsLqcWeightInt, "ars_lqc_weight_int", Some("1/(m2.s2)"), 0.001, 1e-12, 1e6, "ARS+DBC LQC weight on the integral of Y - Y_ref (our choice; the paper gives none)"),

@@ -63,6 +63,7 @@ fn row_params(
             ("ltr_limit", Value::Real(1.0)),
             ("lqc_R", Value::Real(2.0)),
             ("ars_weight_y", Value::Real(0.00221)),
+            ("ars_lqc_weight_ltr", Value::Real(0.01505)),
             ("mpc_disturbance", Value::Int(0)),
         ]);
         let (w, b) = match (scenario, kind) {
@@ -211,6 +212,92 @@ fn figures(tr: &Trace, t_on: f64, y_ref: fn(f64) -> f64) -> Figures {
     }
 }
 
+/// Does a 15 s S1 run with a step wind of `v_w` from 2 s lift a wheel?
+fn lifts(setup: &Setup) -> Result<bool, String> {
+    let tr = run::<TruckPlant>(setup)?;
+    let fz: Vec<&[f64]> = ["Fz_fl", "Fz_fr", "Fz_rl", "Fz_rr"]
+        .iter()
+        .map(|n| tr.plant(n))
+        .collect();
+    Ok((0..tr.t.len()).any(|i| fz.iter().any(|f| f[i] <= 0.0)))
+}
+
+/// The critical crosswind study of tests/study/crosswind.py (S1's step wind at 2 s, sensor
+/// noise, bisection over 0-300 km/h to 1 km/h for the lowest wind that lifts a wheel within
+/// 15 s), at 40-90 km/h, every row; two threads.
+fn critical(
+    rows: &[String],
+    over: &[(&'static str, Value)],
+    plant_over: &[(&'static str, Value)],
+) -> Result<(), String> {
+    let mut points = Vec::new();
+    for v in [40.0, 50.0, 60.0, 70.0, 80.0, 90.0] {
+        for row in rows {
+            points.push((v, row.clone()));
+        }
+    }
+    let queue = Mutex::new(points.into_iter().enumerate().collect::<Vec<_>>());
+    let results = Mutex::new(Vec::new());
+    std::thread::scope(|sc| {
+        for _ in 0..2 {
+            sc.spawn(|| loop {
+                let next = queue.lock().ok().and_then(|mut q| q.pop());
+                let Some((k, (v, row))) = next else { break };
+                let setup_for = |vw: f64| {
+                    let (mut plant, _) = scenario_plant("S1");
+                    plant.extend([
+                        ("vx0", Value::Real(v * KMH)),
+                        ("wind_v0", Value::Real(vw * KMH)),
+                    ]);
+                    plant.extend(plant_over.iter().cloned());
+                    Setup {
+                        plant,
+                        ctrl: row_params(&row, "S1", over),
+                        h: 0.01,
+                        t_end: 15.0,
+                        y_ref: |_| 0.0,
+                    }
+                };
+                let (mut lo, mut hi) = (0.0, 300.0);
+                let text = match lifts(&setup_for(hi)) {
+                    Ok(false) => "> 300".to_string(),
+                    Err(e) => format!("failed: {e}"),
+                    Ok(true) => {
+                        let mut err = None;
+                        while hi - lo > 1.0 {
+                            let mid = 0.5 * (lo + hi);
+                            match lifts(&setup_for(mid)) {
+                                Ok(true) => hi = mid,
+                                Ok(false) => lo = mid,
+                                Err(e) => {
+                                    err = Some(e);
+                                    break;
+                                }
+                            }
+                        }
+                        match err {
+                            Some(e) => format!("failed: {e}"),
+                            None => format!("{hi:.0}"),
+                        }
+                    }
+                };
+                if let Ok(mut r) = results.lock() {
+                    r.push((
+                        k,
+                        format!("critical vx {v:>3} km/h {row:<10} v_crit {text} km/h"),
+                    ));
+                }
+            });
+        }
+    });
+    let mut r = results.into_inner().map_err(|e| e.to_string())?;
+    r.sort_by_key(|(k, _)| *k);
+    for (_, l) in r {
+        println!("{l}");
+    }
+    Ok(())
+}
+
 fn parse_value(v: &str) -> Option<Value> {
     match v {
         "true" => Some(Value::Bool(true)),
@@ -331,12 +418,17 @@ fn main() -> Result<(), String> {
                     );
                 }
             }
+            "critical" => {}
             s => return Err(format!("unknown set {s}")),
         }
     }
     for j in jobs.iter_mut() {
         j.setup.plant.extend(plant_over.iter().cloned());
     }
+    if sets.iter().any(|s| s == "critical") {
+        critical(&rows, &over, &plant_over)?;
+    }
+    jobs.retain(|j| j.set != "critical");
     let queue = Mutex::new(jobs.into_iter().enumerate().collect::<Vec<_>>());
     let results = Mutex::new(Vec::new());
     std::thread::scope(|sc| {
