@@ -58,6 +58,25 @@ PLANT_TO_CTRL: dict[str, str] = {
     "delta_f_driver": "delta_f_driver",
 }
 
+#: The plant's road-relative roll rate and kinematic lateral acceleration, coupled instead of the
+#: truck's IMU readings (`roll_rate_meas`: body gyro; `lateral_acceleration_meas`: specific force)
+#: when the controller's observer model assumes those sensors (`obs_model` 0, the paper's, or 1).
+ROAD_RELATIVE_SENSORS: dict[str, str] = {
+    "roll_rate_rel_meas": "roll_rate_meas",
+    "lateral_acceleration_kin_meas": "lateral_acceleration_meas",
+}
+
+
+def plant_to_ctrl_for(controller_params: Mapping[str, object] | None) -> dict[str, str]:
+    """The plant -> controller couplings for a controller with these parameters: the truck's sensors,
+    or the road-relative ones (ROAD_RELATIVE_SENSORS) when `obs_model` is 0 or 1."""
+    obs_model = (controller_params or {}).get("obs_model")
+    if obs_model is None or int(obs_model) == 2:
+        return dict(PLANT_TO_CTRL)
+    legacy = {ctrl_in: out for out, ctrl_in in ROAD_RELATIVE_SENSORS.items()}
+    return {legacy.get(i, o): i for o, i in PLANT_TO_CTRL.items()}
+
+
 #: controller output -> plant input (NAMES.md "Coupling").
 CTRL_TO_PLANT: dict[str, str] = {
     "delta_f_cmd": "delta_f",
@@ -442,7 +461,7 @@ def _run(
     plant_out_names = plant.names("output")
     ctrl_out_names = ctrl.names("output") if coupled else []
 
-    p2c = {o: i for o, i in PLANT_TO_CTRL.items() if coupled}
+    p2c = plant_to_ctrl_for(c_params) if coupled else {}
     c2p = {o: i for o, i in CTRL_TO_PLANT.items() if coupled}
     for o in p2c:
         plant.var(o)

@@ -27,8 +27,7 @@ STYLE = {
     "LQC_noDRC": dict(color="tab:cyan", ls="--", lw=1.1),
     "MPC": dict(color="tab:red", ls="-", lw=1.4),
     "MPC_paper": dict(color="tab:orange", ls="--", lw=1.1),
-    "LQC_absroll": dict(color="tab:purple", ls="-.", lw=1.1),
-    "MPC_absroll": dict(color="tab:green", ls="-.", lw=1.1),
+    "LQC_paper": dict(color="tab:purple", ls="-.", lw=1.1),
 }
 EST_RUNS = ("LQC", "MPC")  # whose observer estimates are drawn against the truth
 

@@ -3,13 +3,13 @@
 All numbers are SI at the FMU boundary (m/s, rad); the paper's km/h and degrees are converted here.
 
 S1, step wind (paper Fig. 7): wind_profile 1 (step), v_w = 220 km/h from t = 2 s; straight road, no bank.
-    Q-filters eqs. 48-49: LQC M_w = 1.5/(0.02 s + 1), MPC O_w = 1.1/(0.02 s + 1), bank and P_b filters 0.
+    Q-filters (paper rows only) eqs. 48-49: LQC M_w = 1.5/(0.02 s + 1), MPC O_w = 1.1/(0.02 s + 1), bank and P_b filters 0.
 S2, sine wind on a random bank (paper Fig. 8): wind_profile 2 (sine) with mean 165 km/h, frequency 0.25 Hz
     and amplitude 55 km/h (the paper gives no amplitude: our choice, 1/3 of the mean, so that the wind
     stays between 110 and 220 km/h, i.e. within the paper's typhoon range); bank_profile 2 (smoothed
     random Gaussian), mean 2 deg, variance 2 deg^2 (std sqrt(2) deg), a new value at 2 Hz, bank_seed 7.
     Both disturbances start at t = 2 s (as in S1; the paper says LQC's oscillation starts at 2 s).
-    Q-filters eqs. 50-51: LQC wind 1.2/0.02, bank and P_b 1.1/0.01; MPC wind 1.1/0.02, bank and P_b 1/0.01.
+    Q-filters (paper rows only) eqs. 50-51: LQC wind 1.2/0.02, bank and P_b 1.1/0.01; MPC wind 1.1/0.02, bank and P_b 1/0.01.
 S3, ARS + DBC (paper Fig. 9): actuation 2 (rear steer + rear differential braking), wind step 36 km/h at
     t = 0 and road bank 10 deg from t = 0 (the plant's bank "step" is a quintic smooth step over
     bank_rise, 1 s by default, so that theta' and P_b = theta'' exist); the driver's front-steer
@@ -62,28 +62,45 @@ class ControllerConfig:
     """One row of the results: a controller and its disturbance treatment."""
 
     name: str  # file-name safe id, e.g. "MPC_paper"
-    kind: str  # "off", "lqc" or "mpc": which Q-filter set of the scenario applies
+    kind: str  # "off", "lqc" or "mpc"
     params: dict[str, object]
     label: str  # legend text
+    paper: bool = False  # the paper's configuration: the scenario's Q-filters (eqs. 48-51) apply
 
     def __hash__(self):  # dict field: hash by name
         return hash(self.name)
 
 
-#: OFF = controller 0 (zero command; the observer still runs). LQC with DRC is the paper's LQC; the
-#: MPC rows are the offset-free default (mpc_disturbance 1) and the paper's form (0, with additive DRC).
+#: The paper's configuration (Tables 1-3 and eq. 44) where the controller's defaults differ from it:
+#: the paper's observer (obs_model 0: roll relative to the road, constant wind and bank, pole
+#: placement at Table 1's poles, no gyro-bias state) on the sensors it assumes (road-relative roll
+#: rate, kinematic lateral acceleration: harness.cosim.plant_to_ctrl_for), the driver's steer held
+#: over the horizon (eq. 44), Hc 9, |LTR| <= 1, LQC R 2, Table 3's lane and LTR weights.
+PAPER_PARAMS: dict[str, object] = {
+    "obs_model": 0,
+    "obs_roll_rate_bias": False,
+    "driver_forecast_tau": 0.0,
+    "Hc": 9,
+    "ltr_limit": 1.0,
+    "lqc_R": 2.0,
+    "ars_weight_y": 0.00221,
+    "ars_lqc_weight_ltr": 0.01505,
+}
+
+#: Rows: OFF = controller 0 (zero command; the observer still runs). LQC and MPC are the controller's
+#: shipped defaults (the truck-IMU Kalman observer, offset-free MPC, no scenario-specific tuning);
+#: LQC_noDRC the same LQC without the disturbance compensation; LQC_paper and MPC_paper the paper's
+#: configuration (PAPER_PARAMS, the paper's MPC form: disturbance-free prediction plus additive DRC,
+#: and the scenario's Q-filters).
 CONTROLLERS: list[ControllerConfig] = [
     ControllerConfig("OFF", "off", {"controller": 0}, "OFF"),
-    ControllerConfig("LQC", "lqc", {"controller": 1, "drc": True}, "LQC + DRC"),
+    ControllerConfig("LQC", "lqc", {"controller": 1, "drc": True}, "LQC (defaults)"),
     ControllerConfig("LQC_noDRC", "lqc", {"controller": 1, "drc": False}, "LQC, no DRC"),
-    ControllerConfig("MPC", "mpc", {"controller": 2, "mpc_disturbance": 1, "drc": True}, "MPC offset-free"),
-    ControllerConfig("MPC_paper", "mpc", {"controller": 2, "mpc_disturbance": 0, "drc": True}, "MPC paper form + DRC"),
-    # Variants with the absolute-roll observer (obs_model 1: bank, bank rate and P_b as observer
-    # states, the road's roll acceleration consistent with the plant); not the default because it
-    # makes the S3 MPC worse (see fmu-controller/src/abs_roll.rs).
-    ControllerConfig("LQC_absroll", "lqc", {"controller": 1, "drc": True, "obs_model": 1}, "LQC + DRC, abs-roll DOB"),
-    ControllerConfig("MPC_absroll", "mpc", {"controller": 2, "mpc_disturbance": 1, "drc": True, "obs_model": 1},
-                     "MPC offset-free, abs-roll DOB"),
+    ControllerConfig("MPC", "mpc", {"controller": 2, "mpc_disturbance": 1}, "MPC (defaults)"),
+    ControllerConfig("LQC_paper", "lqc", {"controller": 1, "drc": True, **PAPER_PARAMS}, "LQC paper (Table 2, DRC)",
+                     paper=True),
+    ControllerConfig("MPC_paper", "mpc", {"controller": 2, "mpc_disturbance": 0, "drc": True, **PAPER_PARAMS},
+                     "MPC paper (eq. 40 DRC, eq. 44)", paper=True),
 ]
 CONTROLLER_BY_NAME = {c.name: c for c in CONTROLLERS}
 
@@ -113,10 +130,11 @@ class Scenario:
     ltr_push_sign: float | None = None  # sign of the LTR the disturbance causes (None: mixed)
 
     def controller_params(self, cfg: ControllerConfig | None) -> dict[str, object]:
-        """Scenario-specific controller parameters (actuation and the Q-filters of cfg's kind)."""
+        """Scenario-specific controller parameters: the actuation, and for the paper's rows the
+        Q-filters of cfg's kind (the default rows run on the controller's own defaults)."""
         p: dict[str, object] = {"actuation": self.actuation}
-        kind = cfg.kind if cfg is not None else "off"
-        p.update(self.filters.get(kind, {}))
+        if cfg is not None and cfg.paper:
+            p.update(self.filters.get(cfg.kind, {}))
         return p
 
     def __hash__(self):
