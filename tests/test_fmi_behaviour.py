@@ -733,7 +733,8 @@ def case_fmu_state_replay(fmu: Fmu):
         corrupt.append((f"byte {pos} flipped", bytes(b2)))
     corrupt += [("truncated", blob[: len(blob) // 2]), ("one byte short", blob[:-1]),
                 ("random", bytes(rng.randrange(256) for _ in range(len(blob)))),
-                ("one byte", b"\x00"), ("extra byte", blob + b"\x00")]
+                ("one byte", b"\x00"), ("extra byte", blob + b"\x00"),
+                ("shorter than the header", blob[:24]), ("one byte short of a frame", blob[:31])]
     for what, data in corrupt:
         i = fresh(fmu, steps=4)
         before = i.outputs()

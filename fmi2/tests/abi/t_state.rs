@@ -134,6 +134,10 @@ fn corrupted_truncated_and_foreign_bytes_are_rejected_and_change_nothing() {
             [b"XXXXXXXX".to_vec(), good[8..].to_vec()].concat(),
         ),
         ("too short", vec![]),
+        // one byte short of the smallest frame (28-byte header, 4-byte CRC), and shorter than
+        // the header itself: refused as too short, never read past the end
+        ("too short", good[..31].to_vec()),
+        ("too short", good[..24].to_vec()),
     ];
     for (what, b) in cases {
         let (st, p) = deserialize(&f, &b);
@@ -162,6 +166,15 @@ fn corrupted_truncated_and_foreign_bytes_are_rejected_and_change_nothing() {
     let crc = crc32fast::hash(&garbage);
     garbage.extend_from_slice(&crc.to_le_bytes());
     let (st, _) = deserialize(&f, &garbage);
+    f.expect_error(st, &["does not decode"]);
+    // the smallest frame (32 bytes: an empty payload, a valid CRC) is long enough: it is its
+    // payload that does not decode
+    let mut empty = good[..28].to_vec();
+    empty[20..28].copy_from_slice(&0u64.to_le_bytes());
+    let crc = crc32fast::hash(&empty);
+    empty.extend_from_slice(&crc.to_le_bytes());
+    assert_eq!(empty.len(), 32);
+    let (st, _) = deserialize(&f, &empty);
     f.expect_error(st, &["does not decode"]);
     // NULL bytes
     let mut p: fmi2FMUstate = null_mut();
