@@ -110,6 +110,7 @@ fn small_buffer_is_refused() {
 fn corrupted_truncated_and_foreign_bytes_are_rejected_and_change_nothing() {
     let f = Fmu::initialized("corrupt", 0.0);
     f.run(0.0, 10);
+    let t_saved = f.time();
     let s = get_state(&f);
     let good = serialize(&f, s);
     f.run(f.time(), 5);
@@ -167,6 +168,21 @@ fn corrupted_truncated_and_foreign_bytes_are_rejected_and_change_nothing() {
     garbage.extend_from_slice(&crc.to_le_bytes());
     let (st, _) = deserialize(&f, &garbage);
     f.expect_error(st, &["does not decode"]);
+    // a valid frame whose state holds a non-finite time (the payload starts with the machine
+    // state, one postcard byte, then the time as 8 little-endian bytes)
+    let mut bad_time = good.clone();
+    let at = 28 + 1;
+    assert_eq!(
+        f64::from_le_bytes(bad_time[at..at + 8].try_into().unwrap()),
+        t_saved,
+        "the payload layout changed: the time is not where this test looks for it"
+    );
+    bad_time[at..at + 8].copy_from_slice(&f64::NAN.to_le_bytes());
+    let crc = crc32fast::hash(&bad_time[..body]);
+    bad_time[body..].copy_from_slice(&crc.to_le_bytes());
+    let (st, p) = deserialize(&f, &bad_time);
+    f.expect_error(st, &["invalid time"]);
+    assert!(p.is_null());
     // the smallest frame (32 bytes: an empty payload, a valid CRC) is long enough: it is its
     // payload that does not decode
     let mut empty = good[..28].to_vec();
