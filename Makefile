@@ -104,7 +104,8 @@ test:
 reproduce: venv fmus
 	$(PY) tests/make_ssp.py --out $(FMU_DIR)/ClosedLoop.ssp
 	$(PY) tests/reproduce.py --out results
-	$(PY) tests/gen_docs.py --metrics results/metrics.json
+	$(PY) tests/robustness_table.py --out results
+	$(PY) tests/gen_docs.py --metrics results/metrics.json --robustness results/robustness.json
 	@$(PY) tests/pin.py --metrics results/metrics.json || echo "== the figures moved from the pinned ones (above); if intended: make pin"
 
 ## Re-pin the reported figures after an intended change: a fresh `make reproduce`, then
@@ -112,6 +113,7 @@ reproduce: venv fmus
 ## parts of docs/results.md and README.md rewritten from it. Commit the baseline and the docs.
 pin: reproduce
 	$(PY) tests/pin.py --metrics results/metrics.json --write
+	$(PY) -c 'import json; d = json.load(open("results/robustness.json")); json.dump({"summary": d["summary"]}, open("tests/baseline/robustness.json", "w"), indent=1)'
 	$(PY) tests/gen_docs.py --metrics tests/baseline/metrics.json
 
 ## Re-pin the crosswind study the docs quote (runs `make study` first).

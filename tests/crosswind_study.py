@@ -1,4 +1,4 @@
-"""Critical crosswind speed against vehicle speed, for OFF, LQC and MPC (tests/study/crosswind.py).
+"""Critical crosswind speed against vehicle speed, for OFF, LQC, MPC and the paper rows (tests/study/crosswind.py).
 
     python tests/crosswind_study.py                      # 40..90 km/h every 10, LocalCluster, 2 workers
     python tests/crosswind_study.py --scheduler tcp://host:8786
@@ -37,7 +37,7 @@ def parse(argv=None):
     ap.add_argument("--vx-min", type=float, default=40.0, help="[km/h]")
     ap.add_argument("--vx-max", type=float, default=90.0, help="[km/h]")
     ap.add_argument("--vx-step", type=float, default=10.0, help="[km/h]")
-    ap.add_argument("--controllers", nargs="+", default=["OFF", "LQC", "MPC"], choices=list(CONTROLLER_BY_NAME))
+    ap.add_argument("--controllers", nargs="+", default=["OFF", "LQC", "MPC", "LQC_paper", "MPC_paper"], choices=list(CONTROLLER_BY_NAME))
     ap.add_argument("--criterion", nargs="+", default=["lift", "ltr"], choices=cw.CRITERIA,
                     help="lift: plant wheel_lift set; ltr: |LTR| >= 1 (default: both)")
     ap.add_argument("--lo", type=float, default=0.0, help="bracket lower end [km/h]")
@@ -166,6 +166,7 @@ def plot(results, path: Path) -> Path:
         "LQC_noDRC": "tab:cyan",
         "MPC": "tab:red",
         "MPC_paper": "tab:orange",
+        "LQC_paper": "tab:purple",
     }
     styles = {"lift": ("-", "o"), "ltr": ("--", "s")}
     fig, ax = plt.subplots(figsize=(10, 5.5))

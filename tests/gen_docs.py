@@ -12,7 +12,8 @@ study's JSON, between marker comments:
 
 Blocks: in docs/results.md `metrics-table` (every row of metrics.json, in its order), `claims` (the
 claims table, from tests/docs_templates.py CLAIMS), `study-table` and `study-claims` (the critical
-crosswind study); in README.md `headline`. The study's figures come from --study (default
+crosswind study), `robustness-table` (tests/robustness_table.py's summary, from --robustness, default
+the committed tests/baseline/robustness.json that `make pin` writes); in README.md `headline`. The study's figures come from --study (default
 tests/baseline/crosswind_study.json, the committed copy that `make pin-study` writes from
 `make study`'s results/crosswind_study.json). Text outside the markers is never touched; a marker
 that is missing or unbalanced is an error. `make reproduce` runs this on results/metrics.json,
@@ -40,6 +41,7 @@ RESULTS_MD = REPO / "docs" / "results.md"
 README_MD = REPO / "README.md"
 METRICS = REPO / "results" / "metrics.json"
 STUDY = TESTS / "baseline" / "crosswind_study.json"
+ROBUSTNESS = TESTS / "baseline" / "robustness.json"
 
 #: a block: the markers each on a line of their own (a marker quoted inside a line is prose)
 BLOCK = re.compile(r"^(<!-- generated:(?P<name>[\w-]+)[^>\n]*-->\n)(?P<body>.*?)^(<!-- /generated -->)$", re.S | re.M)
@@ -221,7 +223,27 @@ def headline(fields: _Fields) -> str:
 
 
 # ------------------------------------------------------------------------------------ documents
-def render(rows: list[dict], study: dict | None) -> dict[Path, dict[str, str]]:
+def robustness_table(rob: dict | None) -> str:
+    """The summary of tests/robustness_table.py (its JSON's "summary"), one row per set x controller."""
+    if rob is None:
+        return "(no robustness JSON: run `make pin`)"
+    head = ["set", "controller", "runs", "lifted", "max peak \\|LTR\\|", "max lift [s]", "max bank err [deg]",
+            "max F_w err", "max \\|Y - Y_ref\\| at 15 s [m]", "lifted in"]
+    out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rob["summary"]:
+        ye = f"{r['max_y_err_end_m']:.2f}" if "max_y_err_end_m" in r else "-"
+        lifted_in = ", ".join(r["lifted_in"])
+        if len(r["lifted_in"]) > 4:
+            lifted_in = f"{len(r['lifted_in'])} of {r['runs']} runs"
+        out.append(
+            f"| {r['set']} | {r['controller']} | {r['runs']} | {r['lifted']} | {_g3(r['max_peak_abs_ltr'])} | "
+            f"{r['max_lift_s']:.2f} | {r['max_bank_est_err_deg']:.2f} | {100 * r['max_wind_force_est_rel_err']:.1f} % | "
+            f"{ye} | {lifted_in or '-'} |"
+        )
+    return "\n".join(out)
+
+
+def render(rows: list[dict], study: dict | None, rob: dict | None = None) -> dict[Path, dict[str, str]]:
     fields = _Fields(Rows(rows), study_lookup(study) if study is not None else None)
     return {
         RESULTS_MD: {
@@ -229,6 +251,7 @@ def render(rows: list[dict], study: dict | None) -> dict[Path, dict[str, str]]:
             "claims": claims_table(fields),
             "study-table": study_table(study),
             "study-claims": study_claims(fields),
+            "robustness-table": robustness_table(rob),
         },
         README_MD: {"headline": headline(fields)},
     }
@@ -260,12 +283,13 @@ def load_rows(path: Path) -> list[dict]:
     return doc["rows"] if isinstance(doc, dict) else doc
 
 
-def generate(metrics: Path, study: Path | None) -> dict[Path, tuple[str, str]]:
+def generate(metrics: Path, study: Path | None, robustness: Path | None = ROBUSTNESS) -> dict[Path, tuple[str, str]]:
     """path -> (current text, generated text)."""
     rows = load_rows(metrics)
     st = json.loads(Path(study).read_text()) if study is not None and Path(study).is_file() else None
+    rb = json.loads(Path(robustness).read_text()) if robustness is not None and Path(robustness).is_file() else None
     out = {}
-    for path, blocks in render(rows, st).items():
+    for path, blocks in render(rows, st, rb).items():
         cur = path.read_text()
         out[path] = (cur, replace_blocks(cur, blocks, path))
     return out
@@ -275,13 +299,14 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--metrics", type=Path, default=METRICS)
     ap.add_argument("--study", type=Path, default=STUDY)
+    ap.add_argument("--robustness", type=Path, default=ROBUSTNESS, help="robustness JSON (tests/robustness_table.py)")
     ap.add_argument("--check", action="store_true", help="do not write; exit 1 with a diff if a document is stale")
     args = ap.parse_args(argv)
     if not args.metrics.is_file():
         print(f"gen_docs: no {args.metrics} (run `make reproduce`)", file=sys.stderr)
         return 2
     stale = 0
-    for path, (cur, new) in generate(args.metrics, args.study).items():
+    for path, (cur, new) in generate(args.metrics, args.study, args.robustness).items():
         rel = path.relative_to(REPO)
         if cur == new:
             print(f"gen_docs: {rel} is current")

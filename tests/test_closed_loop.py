@@ -1,14 +1,15 @@
 """The paper's claims (design.md sec. 9), each a test, on the packaged FMUs coupled with fmpy.
 
-Configurations: "LQC" is LQC with DRC (the paper's LQC), "MPC" the controller's default MPC
-(offset-free, mpc_disturbance 1). The other rows (LQC without DRC, MPC in the paper's form with
-additive DRC) are printed side by side by `test_results_table` and are not claims.
+Each claim is judged for two configurations: the controller's shipped defaults (rows "LQC" and
+"MPC": the truck-IMU Kalman observer, offset-free MPC) and the paper's (rows "LQC_paper" and
+"MPC_paper": Tables 1-3, the paper's observer on road-relative sensors, eq. 44, eq. 40's DRC, the
+scenario's Q-filters; harness.scenarios.PAPER_PARAMS). LQC_noDRC is printed by `test_results_table`.
 The figures are in each assertion message and printed (pytest -s).
 
 Tolerances, stated once and not tuned:
 - "settles": |LTR| < 0.05 for good, at least the last 1 s of the run (metrics.settling_time).
 - DOB convergence (claim 4): mean |F_w_hat - F_w| within 10 % of mean |F_w| and mean |theta_hat -
-  theta| within 0.5 deg, over the window from 2 s after the disturbance onset to the end. These are
+  theta| within 0.5 deg (theta: the bank under the front axle, the plant's `bank_angle`), over the window from 2 s after the disturbance onset to the end. These are
   what a wind-force/bank estimate for a rollover controller must achieve to be useful (the paper's
   "within the accuracy of the wind measurement"), with the sensor noise of paper sec. 3.5 on.
 - S3 "misses the lane": |Y - Y_ref| beyond half a 3.5 m lane at some time in the last 2 s of the run.
@@ -32,6 +33,8 @@ from harness.scenarios import CONTROLLERS, SCENARIOS
 pytestmark = pytest.mark.slow
 
 CONTROLLED = ("LQC", "MPC")
+#: (LQC row, MPC row) per configuration
+CONFIGS = {"defaults": ("LQC", "MPC"), "paper": ("LQC_paper", "MPC_paper")}
 
 
 def not_reproduced(figures: str):
@@ -62,7 +65,17 @@ def test_s1_uncontrolled_truck_lifts_its_wheels(get):
     assert m["lift_s"] > 0.0, msg
 
 
-@pytest.mark.parametrize("ctrl", CONTROLLED)
+@pytest.mark.parametrize(
+    "ctrl",
+    (
+        "LQC",
+        "MPC",
+        pytest.param("LQC_paper", marks=not_reproduced(
+            "the paper's LQC keeps |LTR| at 0.59 but does not settle: 0.05 < |LTR| until the end (its bank "
+            "estimate is 2.5 deg off with no bank, so it holds a lean)")),
+        "MPC_paper",
+    ),
+)
 def test_s1_controller_keeps_ltr_below_one_and_brings_it_to_zero(get, ctrl):
     _, m = get("S1", ctrl)
     msg = _fig(
@@ -84,31 +97,45 @@ def test_s1_controller_keeps_ltr_below_one_and_brings_it_to_zero(get, ctrl):
     assert abs(m["final_ltr"]) < metrics.LTR_BAND, msg
 
 
-@not_reproduced("settling MPC offset-free 2.27 s vs LQC 1.92 s with the Table 2 weights read in SI "
-                "(S_r 0.1 per rad^2): the MPC steer oscillates at ~2 Hz until ~8 s")
-def test_s1_mpc_settles_faster_than_lqc(get):
-    _, lqc = get("S1", "LQC")
-    _, mpc = get("S1", "MPC")
+@pytest.mark.parametrize(
+    "config",
+    (
+        pytest.param("defaults", marks=not_reproduced(
+            "defaults: MPC 9.0 s vs LQC 1.4 s (the MPC's LTR creeps along the 0.05 band; LQC with R 100 "
+            "settles fast)")),
+        "paper",
+    ),
+)
+def test_s1_mpc_settles_faster_than_lqc(get, config):
+    lqc_row, mpc_row = CONFIGS[config]
+    _, lqc = get("S1", lqc_row)
+    _, mpc = get("S1", mpc_row)
     msg = (
-        f"settling MPC {mpc['settling_s']:.2f} s (settled {mpc['settled']}) vs LQC {lqc['settling_s']:.2f} s "
-        f"(settled {lqc['settled']})"
+        f"{config}: settling MPC {mpc['settling_s']:.2f} s (settled {mpc['settled']}) vs LQC "
+        f"{lqc['settling_s']:.2f} s (settled {lqc['settled']})"
     )
     print("S1:", msg)
     assert mpc["settled"], msg
-    assert mpc["settling_s"] < lqc["settling_s"], msg
+    assert (not lqc["settled"]) or mpc["settling_s"] < lqc["settling_s"], msg
 
 
-@not_reproduced("peak LTR in the wind direction MPC 0.722 vs LQC 0.473 (the rebound past zero is "
-                "MPC 0.176 vs LQC 0.662)")
-def test_s1_mpc_overshoots_less_than_lqc(get):
+@pytest.mark.parametrize(
+    "config",
+    (
+        pytest.param("defaults", marks=not_reproduced("defaults: peak LTR in the wind direction MPC 0.46 vs LQC 0.32")),
+        pytest.param("paper", marks=not_reproduced("paper: MPC 0.56 vs LQC 0.45")),
+    ),
+)
+def test_s1_mpc_overshoots_less_than_lqc(get, config):
     """Overshoot: the LTR excursion in the direction the wind pushes it (metrics.excursions). That is
     the paper's reading: in its sign convention the uncontrolled LTR goes to +1.25, so its "overshoot"
     is the excursion with the disturbance and its "under-shoot" (which DRC is said to revise in LQC)
     the rebound against it; both are printed."""
-    _, lqc = get("S1", "LQC")
-    _, mpc = get("S1", "MPC")
+    lqc_row, mpc_row = CONFIGS[config]
+    _, lqc = get("S1", lqc_row)
+    _, mpc = get("S1", mpc_row)
     msg = (
-        f"overshoot MPC {mpc['overshoot_ltr']:.3f} vs LQC {lqc['overshoot_ltr']:.3f}; "
+        f"{config}: overshoot MPC {mpc['overshoot_ltr']:.3f} vs LQC {lqc['overshoot_ltr']:.3f}; "
         f"undershoot MPC {mpc['undershoot_ltr']:.3f} vs LQC {lqc['undershoot_ltr']:.3f}"
     )
     print("S1:", msg)
@@ -118,13 +145,24 @@ def test_s1_mpc_overshoots_less_than_lqc(get):
 # ---------------------------------------------------------------- claim 2 (S2, Fig. 8)
 
 
-def test_s2_mpc_mean_ltr_at_least_30_percent_below_lqc(get):
-    _, lqc = get("S2", "LQC")
-    _, mpc = get("S2", "MPC")
+@pytest.mark.parametrize(
+    "config",
+    (
+        pytest.param("defaults", marks=not_reproduced(
+            "defaults: mean|LTR| MPC 0.112 vs LQC 0.090 (both a sixth of OFF's 0.73: with a bank estimate "
+            "within a degree the LQC does as well)")),
+        pytest.param("paper", marks=not_reproduced(
+            "paper: MPC 0.98 vs LQC 0.64, both lift (bank estimate 13-18 deg off)")),
+    ),
+)
+def test_s2_mpc_mean_ltr_at_least_30_percent_below_lqc(get, config):
+    lqc_row, mpc_row = CONFIGS[config]
+    _, lqc = get("S2", lqc_row)
+    _, mpc = get("S2", mpc_row)
     _, off = get("S2", "OFF")
     ratio = mpc["mean_abs_ltr"] / lqc["mean_abs_ltr"]
     msg = (
-        f"mean|LTR| MPC {mpc['mean_abs_ltr']:.4f}, LQC {lqc['mean_abs_ltr']:.4f} (ratio {ratio:.3f}, "
+        f"{config}: mean|LTR| MPC {mpc['mean_abs_ltr']:.4f}, LQC {lqc['mean_abs_ltr']:.4f} (ratio {ratio:.3f}, "
         f"needs <= 0.70), OFF {off['mean_abs_ltr']:.4f}"
     )
     print("S2:", msg)
@@ -142,15 +180,15 @@ def _dob_msg(scenario, ctrl, m):
     )
 
 
+_PAPER_S2_FW = not_reproduced("paper observer, S2: wind-force error 28 % (LQC_paper) and 47 % (MPC_paper)")
+
+
 @pytest.mark.parametrize(
-    "scenario",
-    (
-        "S1",
-        pytest.param("S2", marks=not_reproduced(
-            "mean wind-force error 25-26 % in S2 (the bank misread couples into F_w; obs_model 1: 13-22 %)")),
-    ),
+    "scenario,ctrl",
+    [("S1", c) for c in ("LQC", "MPC", "LQC_paper", "MPC_paper")]
+    + [("S2", "LQC"), ("S2", "MPC")]
+    + [pytest.param("S2", c, marks=_PAPER_S2_FW) for c in ("LQC_paper", "MPC_paper")],
 )
-@pytest.mark.parametrize("ctrl", CONTROLLED)
 def test_dob_wind_force_estimate_converges(get, scenario, ctrl):
     _, m = get(scenario, ctrl)
     msg = _dob_msg(scenario, ctrl, m)
@@ -158,11 +196,21 @@ def test_dob_wind_force_estimate_converges(get, scenario, ctrl):
     assert m["wind_force_est_rel_err"] <= 0.10, msg
 
 
-@not_reproduced("mean bank error S1 2.3 deg (true bank 0: the 0.1 deg / 0.1 deg/s sensor means and "
-                "the linear model in a 0.7 g downwind turn), S2 11.7-12.1 deg (the 2 Hz bank's road roll "
-                "acceleration read as bank by the constant-disturbance DOB; obs_model 1: 3.8-5.8 deg)")
-@pytest.mark.parametrize("scenario", ("S1", "S2"))
-@pytest.mark.parametrize("ctrl", CONTROLLED)
+_S2_BANK = not_reproduced(
+    "defaults, S2: mean bank error 0.68 (LQC) / 0.72 deg (MPC) against the front axle's bank: the "
+    "body sees the bank averaged over both axles, the rear a wheelbase later (0.23 s at 55 km/h), and "
+    "the 2 Hz bank changes within that")
+_PAPER_BANK = not_reproduced(
+    "paper observer: S1 2.5 / 3.3 deg with no bank at all (the 0.1 deg/s gyro mean and the linear "
+    "model in a 0.7 g turn), S2 13 / 18 deg (the bank's roll acceleration read as bank)")
+
+
+@pytest.mark.parametrize(
+    "scenario,ctrl",
+    [("S1", "LQC"), ("S1", "MPC")]
+    + [pytest.param("S2", c, marks=_S2_BANK) for c in ("LQC", "MPC")]
+    + [pytest.param(s, c, marks=_PAPER_BANK) for s in ("S1", "S2") for c in ("LQC_paper", "MPC_paper")],
+)
 def test_dob_bank_estimate_converges(get, scenario, ctrl):
     _, m = get(scenario, ctrl)
     msg = _dob_msg(scenario, ctrl, m)
@@ -180,9 +228,14 @@ def test_s3_uncontrolled_truck_misses_the_lane(get):
     assert not m["lane_kept"], msg
 
 
-@not_reproduced("a wheel lifts: LQC 1.50 s (peak |LTR| 1.09), MPC 1.23 s (peak 1.20); OFF peaks at "
-                "0.78 without lifting, so the lane change itself (10 m in 5 s on a 10 deg bank) does it")
-@pytest.mark.parametrize("ctrl", CONTROLLED)
+_PAPER_S3_LIFT = not_reproduced(
+    "paper configuration: LQC_paper lifts for 2.2 s (peak 1.28), MPC_paper for 2.2 s (peak 1.21); OFF "
+    "peaks at 0.77 without lifting")
+
+
+@pytest.mark.parametrize(
+    "ctrl", ("LQC", "MPC", pytest.param("LQC_paper", marks=_PAPER_S3_LIFT), pytest.param("MPC_paper", marks=_PAPER_S3_LIFT))
+)
 def test_s3_ars_dbc_no_wheel_lift(get, ctrl):
     _, m = get("S3", ctrl)
     msg = _fig(
@@ -201,21 +254,33 @@ def test_s3_ars_dbc_no_wheel_lift(get, ctrl):
     assert m["peak_abs_ltr"] < 1.0, msg
 
 
-@not_reproduced("RMS lateral error MPC 3.34 m vs LQC 1.45 m with the Table 3 weights")
-def test_s3_mpc_tracks_y_better_than_lqc(get):
-    _, lqc = get("S3", "LQC")
-    _, mpc = get("S3", "MPC")
-    msg = f"rms(Y - Y_ref) MPC {mpc['rms_y_err']:.3f} m vs LQC {lqc['rms_y_err']:.3f} m"
+@pytest.mark.parametrize(
+    "config", ("defaults", pytest.param("paper", marks=not_reproduced("paper: RMS error MPC 2.49 m vs LQC 1.46 m")))
+)
+def test_s3_mpc_tracks_y_better_than_lqc(get, config):
+    lqc_row, mpc_row = CONFIGS[config]
+    _, lqc = get("S3", lqc_row)
+    _, mpc = get("S3", mpc_row)
+    msg = f"{config}: rms(Y - Y_ref) MPC {mpc['rms_y_err']:.3f} m vs LQC {lqc['rms_y_err']:.3f} m"
     print("S3:", msg)
     assert mpc["rms_y_err"] < lqc["rms_y_err"], msg
 
 
-@not_reproduced("peak |LTR| MPC 1.199 vs LQC 1.090")
-def test_s3_mpc_limits_ltr_better_than_lqc(get):
-    _, lqc = get("S3", "LQC")
-    _, mpc = get("S3", "MPC")
+@pytest.mark.parametrize(
+    "config",
+    (
+        pytest.param("defaults", marks=not_reproduced(
+            "defaults: peak |LTR| MPC 0.88 vs LQC 0.75 (the MPC uses its LTR limit of 0.7 with a slack to "
+            "keep the lane; neither lifts)")),
+        "paper",
+    ),
+)
+def test_s3_mpc_limits_ltr_better_than_lqc(get, config):
+    lqc_row, mpc_row = CONFIGS[config]
+    _, lqc = get("S3", lqc_row)
+    _, mpc = get("S3", mpc_row)
     msg = (
-        f"peak |LTR| MPC {mpc['peak_abs_ltr']:.3f} vs LQC {lqc['peak_abs_ltr']:.3f}; mean |LTR| MPC "
+        f"{config}: peak |LTR| MPC {mpc['peak_abs_ltr']:.3f} vs LQC {lqc['peak_abs_ltr']:.3f}; mean |LTR| MPC "
         f"{mpc['mean_abs_ltr']:.4f} vs LQC {lqc['mean_abs_ltr']:.4f}"
     )
     print("S3:", msg)
@@ -228,7 +293,7 @@ def _max_window_change(u, lag):
     return float(np.max(np.abs(u[lag:] - u[:-lag]))) if u.size > lag else 0.0
 
 
-@pytest.mark.parametrize("ctrl", CONTROLLED)
+@pytest.mark.parametrize("ctrl", CONTROLLED + ("LQC_paper", "MPC_paper"))
 def test_s3_actuator_commands_within_limits_and_rates(get, controller_fmu, plant_fmu, ctrl):
     """Brake torques never negative, within brake_torque_max; rear steer within rear_steer_max; and the
     change over any controller period Ts within rate * Ts, in every step (commands as applied to the

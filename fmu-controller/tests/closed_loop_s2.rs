@@ -3,35 +3,47 @@
 //! value at 2 Hz joined by a quintic, bank_seed 7, both from t = 2 s; Q-filters eqs. 50-51 as in
 //! tests/harness/scenarios.py; sensor noise of paper sec. 3.5 in SI).
 //!
-//! What it asserts is what the implementation gives (measured 2026-12-12; mean |LTR| and peak
-//! |LTR| from t = 2 s, mean |bank estimate error| from t = 5 s):
+//! Rows: the controller's defaults (the truck-IMU Kalman observer, `obs_model` 2, no scenario
+//! tuning) and the paper's observer (`obs_model` 0 on road-relative sensors, no gyro-bias state,
+//! Table 2's LQC and MPC numbers, the Q-filters of eqs. 50-51). Measured 2026-12-15 (mean |LTR| /
+//! peak |LTR| from t = 2 s, mean |bank estimate error| from t = 5 s, against the bank under the front
+//! axle):
 //!
-//! | controller | obs_model 0                 | obs_model 1 (abs_roll.rs)   |
-//! |------------|-----------------------------|-----------------------------|
-//! | OFF        | 0.695 / 1.88, bank 10.0 deg | 0.695 / 1.88, bank 3.9 deg  |
-//! | LQC        | 0.394 / 1.42, bank 11.8 deg | 0.320 / 1.28, bank 6.4 deg  |
-//! | MPC        | 0.344 / 1.57, bank 13.0 deg | 0.185 / 1.06, bank 4.1 deg  |
+//! | controller | defaults                    | paper's observer and tuning  |
+//! |------------|-----------------------------|------------------------------|
+//! | OFF        | 0.732 / 1.81, bank 1.1 deg  | 0.732 / 1.81, bank 8.3 deg   |
+//! | LQC        | 0.090 / 0.32, bank 0.7 deg  | 0.644 / 2.06, bank 12.9 deg  |
+//! | MPC        | 0.112 / 0.39, bank 0.7 deg  | 0.981 / 2.63, bank 18.3 deg  |
 //!
-//! Bounds: with either model MPC and LQC (obs_model 0) lower the mean |LTR| of OFF; obs_model 0's
-//! mean bank error stays below 15 deg (a regression bound over the measured 10-13 deg, not a
-//! claim of accuracy: the paper's model reads the road's roll acceleration as bank, see
-//! src/abs_roll.rs); obs_model 1 estimates the bank better than obs_model 0 for every controller,
-//! and its MPC has a lower mean and peak |LTR| than with obs_model 0. (The same ordering held for
-//! bank seeds 1-4 in src/bin/obs_model_compare.rs, except the LQC peak for seeds 3 and 4.)
+//! Bounds (the requirement, not the figures): with the defaults LQC and MPC keep every wheel on the
+//! road and their mean |LTR| below a third of OFF's, and the mean bank error within 1 deg; the
+//! paper's observer misreads the bank by more than five times the default's (why the default
+//! changed: it reads the road's roll acceleration as bank, src/abs_roll.rs).
 
 use fmu_controller::cosim::{
     metrics, paper_sensor_noise, run, s2_disturbances, s2_qfilters, Setup, Value,
 };
 use fmu_plant::TruckPlant;
 
-fn s2(controller: i32, obs_model: i32) -> Setup {
+/// S2 with the controller's defaults (`paper` false) or the paper's observer and tuning.
+fn s2(controller: i32, paper: bool) -> Setup {
     let mut plant = paper_sensor_noise();
     plant.extend(s2_disturbances(7));
-    let mut ctrl = vec![
-        ("controller", Value::Int(controller)),
-        ("obs_model", Value::Int(obs_model)),
-    ];
-    ctrl.extend(s2_qfilters(controller));
+    let mut ctrl = vec![("controller", Value::Int(controller))];
+    if paper {
+        ctrl.extend([
+            ("obs_model", Value::Int(0)),
+            ("obs_roll_rate_bias", Value::Bool(false)),
+            ("lqc_R", Value::Real(2.0)),
+            ("Hc", Value::Int(9)),
+            ("ltr_limit", Value::Real(1.0)),
+            ("driver_forecast_tau", Value::Real(0.0)),
+        ]);
+        if controller == 2 {
+            ctrl.push(("mpc_disturbance", Value::Int(0)));
+        }
+        ctrl.extend(s2_qfilters(controller));
+    }
     Setup {
         plant,
         ctrl,
@@ -41,15 +53,20 @@ fn s2(controller: i32, obs_model: i32) -> Setup {
     }
 }
 
-/// (mean |LTR|, peak |LTR|, mean |bank error| [deg] after t = 5 s)
-fn report(name: &str, setup: &Setup) -> (f64, f64, f64) {
+/// (mean |LTR|, peak |LTR|, mean |bank error| [deg] after t = 5 s, a wheel lifted)
+fn report(name: &str, setup: &Setup) -> (f64, f64, f64, bool) {
     let tr = run::<TruckPlant>(setup).unwrap();
     let m = metrics(&tr, 2.0);
     let (th, thh) = (tr.plant("bank_angle"), tr.ctrl("bank_angle_est"));
     let idx: Vec<usize> = (0..tr.t.len()).filter(|&i| tr.t[i] >= 5.0).collect();
     let err = idx.iter().map(|&i| (thh[i] - th[i]).abs()).sum::<f64>() / idx.len() as f64;
+    let fz: Vec<&[f64]> = ["Fz_fl", "Fz_fr", "Fz_rl", "Fz_rr"]
+        .iter()
+        .map(|n| tr.plant(n))
+        .collect();
+    let lifted = (0..tr.t.len()).any(|i| fz.iter().any(|f| f[i] <= 0.0));
     eprintln!(
-        "S2 {name}: peak|LTR| {:.3}, mean|LTR| {:.4}, mean|bank err| {:.2} deg, F_w rel err {:.3}",
+        "S2 {name}: peak|LTR| {:.3}, mean|LTR| {:.4}, mean|bank err| {:.2} deg, F_w rel err {:.3}, lift {lifted}",
         m.peak_abs_ltr,
         m.mean_abs_ltr,
         err.to_degrees(),
@@ -57,42 +74,27 @@ fn report(name: &str, setup: &Setup) -> (f64, f64, f64) {
     );
     assert!(tr.plant("LTR").iter().all(|x| x.is_finite()));
     assert!(tr.ctrl("bank_angle_est").iter().all(|x| x.is_finite()));
-    (m.mean_abs_ltr, m.peak_abs_ltr, err.to_degrees())
+    (m.mean_abs_ltr, m.peak_abs_ltr, err.to_degrees(), lifted)
 }
 
 #[test]
-fn s2_controllers_lower_mean_ltr_and_bank_error_is_bounded() {
-    let off = report("OFF obs_model 0", &s2(0, 0));
-    let lqc = report("LQC obs_model 0", &s2(1, 0));
-    let mpc = report("MPC obs_model 0", &s2(2, 0));
-    assert!(mpc.0 < off.0, "MPC mean {} vs OFF {}", mpc.0, off.0);
-    assert!(lqc.0 < off.0, "LQC mean {} vs OFF {}", lqc.0, off.0);
-    for (n, r) in [("OFF", off), ("LQC", lqc), ("MPC", mpc)] {
-        assert!(r.2 < 15.0, "{n}: mean bank error {} deg", r.2);
-    }
-    // obs_model 1 (absolute-roll internal model, src/abs_roll.rs) at its parameter defaults
-    let off1 = report("OFF obs_model 1", &s2(0, 1));
-    let lqc1 = report("LQC obs_model 1", &s2(1, 1));
-    let mpc1 = report("MPC obs_model 1", &s2(2, 1));
-    for (n, r0, r1) in [("OFF", off, off1), ("LQC", lqc, lqc1), ("MPC", mpc, mpc1)] {
+fn s2_defaults_keep_the_wheels_down_and_read_the_bank() {
+    let off = report("OFF defaults", &s2(0, false));
+    assert!(off.3, "the uncontrolled truck lifts in S2");
+    let mut paper_bank = Vec::new();
+    for (c, n) in [(1, "LQC"), (2, "MPC")] {
+        let d = report(&format!("{n} defaults"), &s2(c, false));
+        let p = report(&format!("{n} paper"), &s2(c, true));
+        assert!(!d.3, "{n} defaults lift a wheel");
+        assert!(d.0 < off.0 / 3.0, "{n} mean {} vs OFF {}", d.0, off.0);
+        assert!(d.2 < 1.0, "{n}: mean bank error {} deg", d.2);
         assert!(
-            r1.2 < r0.2,
-            "{n}: bank error obs_model 1 {} deg vs obs_model 0 {} deg",
-            r1.2,
-            r0.2
+            p.2 > 5.0 * d.2,
+            "{n}: paper bank error {} vs default {}",
+            p.2,
+            d.2
         );
+        paper_bank.push(p.2);
     }
-    assert!(mpc1.0 < off1.0, "MPC mean {} vs OFF {}", mpc1.0, off1.0);
-    assert!(
-        mpc1.0 < mpc.0,
-        "MPC mean obs_model 1 {} vs 0 {}",
-        mpc1.0,
-        mpc.0
-    );
-    assert!(
-        mpc1.1 < mpc.1,
-        "MPC peak obs_model 1 {} vs 0 {}",
-        mpc1.1,
-        mpc.1
-    );
+    eprintln!("paper observer bank errors {paper_bank:?} deg");
 }

@@ -1,7 +1,9 @@
 //! ARS+DBC closed loop with the real plant in scenario S3 (design.md sec. 7): 36 km/h step
 //! wind and a 10 deg bank from t = 0, the driver's 10 deg front-steer pulse at t = 2 s as a
-//! measured disturbance, lateral reference 0 -> 10 m from t = 0.5 s (smoothed: a raised-cosine
-//! ramp over 3 s, since a 10 m step is not trackable by a truck). Outputs are finite, the
+//! measured disturbance, lateral reference 0 -> 10 m from t = 0.5 s (smoothed as in
+//! tests/harness/scenarios.py: a minimum-jerk transition over 5 s, since a 10 m step is not
+//! trackable by a truck; a raised cosine over 3 s, 5.5 m/s^2 at its peak, lifts a wheel of the
+//! default MPC for 0.36 s on this bank, see src/bin/robustness.rs `S3fast`). Outputs are finite, the
 //! brake torques are never negative, and both controllers track the lane far better than the
 //! uncontrolled truck (which drifts off under the bank and wind). The LTR figures are printed
 //! (not asserted: see the report).
@@ -10,13 +12,8 @@ use fmu_controller::cosim::{run, Setup, Trace, Value};
 use fmu_plant::TruckPlant;
 
 fn y_ref(t: f64) -> f64 {
-    if t < 0.5 {
-        0.0
-    } else if t > 3.5 {
-        10.0
-    } else {
-        5.0 * (1.0 - (std::f64::consts::PI * (t - 0.5) / 3.0).cos())
-    }
+    let s = ((t - 0.5) / 5.0).clamp(0.0, 1.0);
+    10.0 * s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
 }
 
 fn s3(controller: i32) -> Trace {
@@ -31,6 +28,7 @@ fn s3(controller: i32) -> Trace {
             ("driver_profile", Value::Int(1)),
             ("driver_t0", Value::Real(2.0)),
             ("driver_peak", Value::Real(10f64.to_radians())),
+            ("driver_duration", Value::Real(0.5)),
         ],
         ctrl: vec![
             ("controller", Value::Int(controller)),

@@ -23,7 +23,8 @@ Definitions (t_on: the scenario's disturbance onset; all windows are closed on t
   bank_est_err_deg: mean |theta_hat - theta| in deg over the same window.
   The denominator is floored at 1 N so a wind-free window gives a finite figure.
 - S3 extras: peak rear steer and brake torques (commands), max |Y - Y_ref| after the lane change
-  (t >= 5.5 s), final_y_err_m = max |Y - Y_ref| over the last 2 s, lane_kept = final_y_err_m <= 1.75 m
+  (t >= 5.5 s), final_y_err_m = max |Y - Y_ref| over the last 2 s, y_err_end_m = |Y - Y_ref| at the
+  end of the run, lane_kept = final_y_err_m <= 1.75 m
   (half a 3.5 m lane): where the truck ends up, not how fast it caught up.
 Every value is finite (floats, ints, bools and the two name strings).
 """
@@ -191,6 +192,7 @@ def compute(
                 "min_brake_Nm": float(min(np.min(tb_l), np.min(tb_r))),
                 "max_y_err_after_lc_m": after_err,
                 "final_y_err_m": final_err,
+                "y_err_end_m": float(abs(yerr[-1])),
                 "lane_kept": bool(final_err <= LANE_HALF_WIDTH_M),
                 "peak_abs_y_err_m": float(np.max(np.abs(yerr))),
             }

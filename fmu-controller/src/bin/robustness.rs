@@ -21,6 +21,19 @@ fn deg() -> f64 {
 }
 
 /// S3's lateral reference: minimum-jerk 0 -> 10 m over 0.5-5.5 s (tests/harness/scenarios.py).
+/// A faster lane change: a raised cosine 0 -> 10 m over 0.5-3.5 s (peak lateral acceleration
+/// 5.5 m/s^2 against the minimum-jerk 5 s one's 2.3 m/s^2): more than the truck can do on S3's
+/// bank without lifting, so the controller has to lag it.
+fn s3_yref_fast(t: f64) -> f64 {
+    if t < 0.5 {
+        0.0
+    } else if t > 3.5 {
+        10.0
+    } else {
+        5.0 * (1.0 - (std::f64::consts::PI * (t - 0.5) / 3.0).cos())
+    }
+}
+
 fn s3_yref(t: f64) -> f64 {
     let s = ((t - 0.5) / 5.0).clamp(0.0, 1.0);
     10.0 * s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
@@ -395,6 +408,21 @@ fn main() -> Result<(), String> {
                         &rows,
                         &over,
                     );
+                }
+            }
+            "S3fast" => {
+                let n = jobs.len();
+                push_jobs(
+                    &mut jobs,
+                    "S3fast",
+                    "S3",
+                    "lane change in 3 s".into(),
+                    &[],
+                    &rows,
+                    &over,
+                );
+                for j in jobs.iter_mut().skip(n) {
+                    j.setup.y_ref = s3_yref_fast;
                 }
             }
             "truck" => {

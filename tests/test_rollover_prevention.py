@@ -1,0 +1,129 @@
+"""Rollover prevention with the shipped defaults: what a vehicle engineer checks before trusting the
+controller, beyond the paper's three runs. The packaged FMUs coupled through fmpy, as a user would.
+
+- No wheel lift (plant `wheel_lift`) with the defaults LQC and MPC in S1 and S2, for every bank seed
+  (1-10) x sensor-noise seed (1-2) of S2, and MPC in S3 with the lane kept to 1 m at 15 s.
+- The observer: mean bank-estimate error within 1 deg in S1 and S2, wind force within 10 % in S2.
+- A truck the controller was not tuned for (plant sprung mass +20 %, CG height +10 %, cornering
+  stiffness -15 %; the controller unchanged): no lift in S1 and S2.
+- Critical crosswind: at every speed of the study (40-90 km/h) the LQC holds OFF's critical wind + 20
+  km/h and the MPC OFF's + 40 km/h without a lift (run directly at those winds, OFF's critical wind
+  taken from the pinned study of tests/baseline/crosswind_study.json and checked to lift OFF).
+- Never worse than no control: in every S3 driver pulse of 0.3-0.7 s where OFF keeps its wheels down,
+  so do LQC and MPC.
+
+The thresholds are the requirement's, not fitted to the figures; the figures are in each message.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import pytest
+
+from harness import cosim, metrics
+from harness.scenarios import CONTROLLER_BY_NAME, KMH, SCENARIOS
+from robustness_table import OTHER_TRUCK
+
+pytestmark = pytest.mark.slow
+
+DEFAULTS = ("LQC", "MPC")
+STUDY = Path(__file__).resolve().parent / "baseline" / "crosswind_study.json"
+
+
+def _run(plant_fmu, controller_fmu, scenario: str, row: str, **overrides):
+    scen = SCENARIOS[scenario]
+    if overrides:
+        scen = dataclasses.replace(scen, plant_params={**scen.plant_params, **overrides})
+    run = cosim.run_closed_loop(plant_fmu, controller_fmu, scen, CONTROLLER_BY_NAME[row], logging_on=False)
+    return metrics.compute(run, scen, row)
+
+
+def _msg(m):
+    return (
+        f"{m['scenario']} {m['controller']}: peak |LTR| {m['peak_abs_ltr']:.3f}, lift {m['lift_s']:.2f} s, "
+        f"bank error {m['bank_est_err_deg']:.2f} deg, F_w error {m['wind_force_est_rel_err']:.1%}"
+    )
+
+
+@pytest.mark.parametrize("row", DEFAULTS)
+@pytest.mark.parametrize("scenario", ("S1", "S2"))
+def test_defaults_keep_the_wheels_down_and_estimate_the_disturbances(plant_fmu, controller_fmu, scenario, row):
+    m = _run(plant_fmu, controller_fmu, scenario, row)
+    print(_msg(m))
+    assert m["lift_s"] == 0.0, _msg(m)
+    assert m["bank_est_err_deg"] <= 1.0, _msg(m)
+    if scenario == "S2":
+        assert m["wind_force_est_rel_err"] <= 0.10, _msg(m)
+
+
+@pytest.mark.parametrize("row", DEFAULTS)
+def test_s2_no_lift_for_any_bank_or_noise_seed(plant_fmu, controller_fmu, row):
+    worst, lifted = 0.0, []
+    for bank_seed in range(1, 11):
+        for noise_seed in (1, 2):
+            m = _run(plant_fmu, controller_fmu, "S2", row, bank_seed=bank_seed, seed=noise_seed)
+            worst = max(worst, m["peak_abs_ltr"])
+            assert m["bank_est_err_deg"] <= 1.0, f"bank seed {bank_seed}, noise seed {noise_seed}: {_msg(m)}"
+            if m["lift_s"] > 0:
+                lifted.append(f"bank {bank_seed} noise {noise_seed}: {_msg(m)}")
+    print(f"S2 {row}: 20 seeds, worst peak |LTR| {worst:.3f}, lifted in {len(lifted)}")
+    assert not lifted, "; ".join(lifted)
+
+
+def test_s3_mpc_keeps_the_wheels_down_and_the_lane(plant_fmu, controller_fmu):
+    m = _run(plant_fmu, controller_fmu, "S3", "MPC")
+    msg = f"{_msg(m)}, |Y - Y_ref| at 15 s {m['y_err_end_m']:.2f} m"
+    print(msg)
+    assert m["lift_s"] == 0.0, msg
+    assert m["y_err_end_m"] <= 1.0, msg
+
+
+@pytest.mark.parametrize("row", DEFAULTS)
+@pytest.mark.parametrize("scenario", ("S1", "S2"))
+def test_a_truck_the_controller_was_not_tuned_for(plant_fmu, controller_fmu, scenario, row):
+    m = _run(plant_fmu, controller_fmu, scenario, row, **OTHER_TRUCK)
+    print(f"other truck {OTHER_TRUCK}: {_msg(m)}")
+    assert m["lift_s"] == 0.0, _msg(m)
+
+
+def test_s3_never_worse_than_no_control(plant_fmu, controller_fmu):
+    worse = []
+    for d in (0.3, 0.4, 0.5, 0.6, 0.7):
+        off = _run(plant_fmu, controller_fmu, "S3", "OFF", driver_duration=d)
+        for row in DEFAULTS:
+            m = _run(plant_fmu, controller_fmu, "S3", row, driver_duration=d)
+            print(f"pulse {d} s: OFF lift {off['lift_s']:.2f} s, {_msg(m)}")
+            if off["lift_s"] == 0.0 and m["lift_s"] > 0.0:
+                worse.append(f"pulse {d} s: {_msg(m)}")
+    assert not worse, "; ".join(worse)
+
+
+def _pinned_off_critical() -> dict[float, float]:
+    study = json.loads(STUDY.read_text())
+    return {
+        float(p["vx_kmh"]): float(p["v_crit_kmh"])
+        for p in study["points"]
+        if p["controller"] == "OFF" and p["criterion"] == "lift" and p.get("v_crit_kmh") is not None
+    }
+
+
+def test_critical_crosswind_margins_over_no_control(plant_fmu, controller_fmu):
+    """At each speed: OFF lifts at its pinned critical wind; LQC does not lift at 20 km/h more, the MPC
+    not at 40 km/h more (a lift is monotone in the wind speed, the study's assumption)."""
+    off_crit = _pinned_off_critical()
+    assert sorted(off_crit) == [40.0, 50.0, 60.0, 70.0, 80.0, 90.0], off_crit
+    problems = []
+    for vx, vc in sorted(off_crit.items()):
+        s1 = {"vx0": vx * KMH}
+        off = _run(plant_fmu, controller_fmu, "S1", "OFF", wind_v0=vc * KMH, **s1)
+        if off["lift_s"] == 0.0:
+            problems.append(f"{vx:g} km/h: OFF does not lift at its pinned critical wind {vc:.1f} km/h")
+        for row, margin in (("LQC", 20.0), ("MPC", 40.0)):
+            m = _run(plant_fmu, controller_fmu, "S1", row, wind_v0=(vc + margin) * KMH, **s1)
+            print(f"{vx:g} km/h, wind {vc + margin:.1f} km/h: {_msg(m)}")
+            if m["lift_s"] > 0.0:
+                problems.append(f"{vx:g} km/h: {row} lifts at OFF + {margin:g} = {vc + margin:.1f} km/h")
+    assert not problems, "; ".join(problems)
