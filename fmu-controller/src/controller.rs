@@ -17,6 +17,7 @@ use crate::c2d::c2d;
 use crate::drc::{drc_gains, Drc};
 use crate::linear_model::{input, LinearModel, NU, NX};
 use crate::lqc::{Lqc, LqcDesign, Servo, ServoDesign};
+use crate::monitor::{Monitor, MonitorInput};
 use crate::mpc::{Mpc, MpcInput, MpcSettings, PredictionModel, SolveStatus};
 use crate::observer::{Dob, ObsOptions, ObserverDesign};
 use crate::qfilter::QFilter;
@@ -50,6 +51,9 @@ pub struct Outputs {
     pub solver_status: i32,
     pub solver_iterations: i32,
     pub solve_time: f64,
+    /// Safety monitor: the controller may act, and the latched fault bits ([`crate::monitor`]).
+    pub active: bool,
+    pub sensor_fault: i32,
 }
 
 /// Everything derived from the model at one speed (rebuilt by gain scheduling).
@@ -84,7 +88,13 @@ pub struct Controller {
     /// Last total command per controlled input (for the rate limit).
     cmd: DVector<f64>,
     out: Outputs,
+    /// The safety monitor (None with `monitor` off) and the gain it gives the command.
+    monitor: Option<Monitor>,
+    gain: f64,
 }
+
+/// A message for the importer's log: (warning, text).
+pub type Event = (bool, String);
 
 fn nu_ctrl(a: Actuation) -> usize {
     match a {
@@ -419,8 +429,87 @@ impl Controller {
             u_act_prev: DVector::zeros(NU),
             steer_act: [0.0; 2],
             cmd: DVector::zeros(nuc),
-            out: Outputs::default(),
-        })
+            out: Outputs {
+                active: true,
+                ..Outputs::default()
+            },
+            monitor: None,
+            gain: 1.0,
+        }
+        .with_monitor())
+    }
+
+    fn with_monitor(mut self) -> Controller {
+        if self.settings.monitor {
+            self.monitor = Some(Monitor::new(self.settings.monitor_settings));
+        }
+        self
+    }
+
+    /// The safety monitor, once per communication step h with the measurements at its start
+    /// (before [`Controller::step`], which may be called for sub-steps of it): activation by
+    /// speed, sensor-fault detection and fall-back ([`crate::monitor`]). Sets the gain the
+    /// command is multiplied with; when the monitor asks for it (the truck became fast again, or
+    /// a fall-back ended, and the command is zero) the observer, the Q-filters, the integrators
+    /// and the held command restart from zero. Returns the monitor's transitions for the log.
+    pub fn supervise(&mut self, h: f64, m: &Measurements) -> Vec<Event> {
+        let Some(mon) = self.monitor.as_mut() else {
+            return Vec::new();
+        };
+        let mut u_y = self.u_act_prev.clone();
+        u_y[input::DELTA_F] = self.steer_act[0];
+        u_y[input::DELTA_R] = self.steer_act[1];
+        let y = DVector::from_column_slice(&[m.roll_rate, m.roll_angle, m.yaw_rate, m.lat_acc]);
+        let nu = self.dob.innovation(&y, &u_y);
+        let innovations = (nu.len() == 4 && nu.iter().all(|v| v.is_finite()))
+            .then(|| [nu[0], nu[1], nu[2], nu[3]]);
+        let out = mon.step(
+            h,
+            &MonitorInput {
+                roll_rate: m.roll_rate,
+                roll_angle: m.roll_angle,
+                yaw_rate: m.yaw_rate,
+                lat_acc: m.lat_acc,
+                vx: m.vx,
+                steer_cmd: [self.out.delta_f, self.out.delta_r],
+                driver_steer: m.delta_f_driver,
+                innovations,
+                expected_yaw_rate: None,
+            },
+        );
+        let events = out
+            .events
+            .iter()
+            .map(|e| (e.is_warning(), e.to_string()))
+            .collect();
+        if out.restart_observer {
+            self.restart();
+        }
+        self.gain = if out.gain.is_finite() {
+            out.gain.clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        self.out.active = out.active;
+        self.out.sensor_fault = out.sensor_fault;
+        events
+    }
+
+    /// Restart the estimates and the controller's memories from zero (the designs are kept).
+    fn restart(&mut self) {
+        self.dob = Dob::new(self.dob.design.clone(), self.settings.pb_tau);
+        let q = self.settings.qf;
+        self.drc = Drc::new(
+            self.designs.drc_gains,
+            [
+                QFilter::new(q[0].0, q[0].1),
+                QFilter::new(q[1].0, q[1].1),
+                QFilter::new(q[2].0, q[2].1),
+            ],
+        );
+        self.lqc = self.designs.lqc.clone().map(Lqc::new);
+        self.servo = self.designs.servo.clone().map(Servo::new);
+        self.u_ctrl.fill(0.0);
     }
 
     pub fn outputs(&self) -> &Outputs {
@@ -528,7 +617,9 @@ impl Controller {
             self.cmd.fill(0.0);
         } else {
             for k in 0..nuc {
-                let want = clamp(self.u_ctrl[k] + offset[k], umax[k]);
+                // the safety monitor's gain (1 while it sees nothing wrong) before the limits,
+                // so that the fade respects the rate limit
+                let want = clamp(self.gain * (self.u_ctrl[k] + offset[k]), umax[k]);
                 let step = rate[k] * h;
                 let prev = self.cmd[k];
                 let v = prev + (want - prev).clamp(-step, step);

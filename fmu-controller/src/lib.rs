@@ -96,8 +96,18 @@ impl RolloverController {
         self.set_r(R::BankAccelEst, o.w_hat[2]);
         self.set_r(R::LtrEst, o.ltr_est);
         self.set_r(R::SolveTime, o.solve_time);
-        self.ints[I::SolverStatus as usize] = o.solver_status;
-        self.ints[I::SolverIterations as usize] = o.solver_iterations;
+        for (id, v) in [
+            (I::SolverStatus, o.solver_status),
+            (I::SolverIterations, o.solver_iterations),
+            (I::SensorFault, o.sensor_fault),
+        ] {
+            if let Some(x) = self.ints.get_mut(id as usize) {
+                *x = v;
+            }
+        }
+        if let Some(x) = self.bools.get_mut(variables::Bo::Active as usize) {
+            *x = o.active;
+        }
     }
 }
 
@@ -201,6 +211,14 @@ impl Model for RolloverController {
         // measurements held: the observer is discretized for steps of at most Ts (for h ~ 1 s its
         // poles e^(-18 h) ~ 1e-8 make the placement ill-conditioned), and the controller still
         // runs at every sample instant it crosses. For h <= Ts this is the single step it was.
+        for (warning, e) in ctrl.supervise(h, &m) {
+            let level = if warning {
+                LogLevel::Warning
+            } else {
+                LogLevel::Info
+            };
+            log.log(level, &e);
+        }
         let n = (h / ctrl.settings.ts).ceil().max(1.0);
         let sub = h / n;
         for k in 0..n as u64 {

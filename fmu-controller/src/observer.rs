@@ -445,6 +445,12 @@ impl Dob {
         Ok(())
     }
 
+    /// The innovation y - C_a z_hat - D_a u_y of a measurement `y` taken while `u_y` was in
+    /// effect (what [`Dob::step`] corrects with), per sensor [p, phi, r, a_y].
+    pub fn innovation(&self, y: &DVector<f64>, u_y: &DVector<f64>) -> DVector<f64> {
+        y - &self.design.c * &self.z - &self.design.d * u_y
+    }
+
     /// Estimated vehicle state [beta, r, phi, p] (roll relative to the road).
     /// With the absolute-roll model (`obs_model` = 1) the roll states are returned relative to
     /// the road, phi = phi_abs + theta, p = p_abs + theta' (the coordinates of the linear model

@@ -1,6 +1,7 @@
 //! The controller's configuration, read from the FMU parameters once at initialization.
 
 use crate::kalman::KalmanNoise;
+use crate::monitor::MonitorSettings;
 use crate::observer::FW_SCALE;
 use crate::variables::{Bo, I, R};
 use crate::vehicle::Vehicle;
@@ -84,6 +85,9 @@ pub struct Settings {
     /// (wind in kN, the observer's unit).
     pub obs_kalman: bool,
     pub kalman: KalmanNoise,
+    /// The safety monitor (parameter `monitor`) and its settings ([`crate::monitor`]).
+    pub monitor: bool,
+    pub monitor_settings: MonitorSettings,
     pub vx_tolerance: f64,
     pub vx_min: f64,
     pub vehicle: Vehicle,
@@ -196,6 +200,14 @@ impl Settings {
                     g(R::KfSigmaLatAcc),
                 ],
             },
+            monitor: bools[Bo::Monitor as usize],
+            monitor_settings: MonitorSettings {
+                v_on: g(R::ActivationSpeedOn),
+                v_off: g(R::ActivationSpeedOff),
+                fade_time: g(R::ActivationFadeTime),
+                recovery_time: g(R::FaultRecoveryTime),
+                ..MonitorSettings::default()
+            },
             vx_tolerance: g(R::VxTolerance),
             vx_min: g(R::VxMin),
             vehicle: Vehicle::from_reals(reals),
@@ -203,6 +215,9 @@ impl Settings {
         if reals.iter().any(|v| !v.is_finite()) {
             return Err("a Real parameter is not finite".into());
         }
+        s.monitor_settings
+            .validate()
+            .map_err(|e| format!("safety monitor: {e}"))?;
         if s.slack_quadratic + s.slack_linear <= 0.0 {
             return Err("slack_weight_quadratic and slack_weight_linear must not both be 0".into());
         }

@@ -132,10 +132,15 @@ pub enum R {
     KfSigmaYawRate,
     KfSigmaLatAcc,
     KfQGyroBias,
+    // safety monitor (src/monitor): activation by speed, fall-back
+    ActivationSpeedOn,
+    ActivationSpeedOff,
+    ActivationFadeTime,
+    FaultRecoveryTime,
 }
 
 /// Number of Real variables.
-pub const N_REAL: usize = R::KfQGyroBias as usize + 1;
+pub const N_REAL: usize = R::FaultRecoveryTime as usize + 1;
 
 /// Integer variables, value reference `INT_BASE + index`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -150,9 +155,10 @@ pub enum I {
     SolverIterations,
     ObsModel,
     ObsGain,
+    SensorFault,
 }
 /// Number of Integer variables.
-pub const N_INT: usize = I::ObsGain as usize + 1;
+pub const N_INT: usize = I::SensorFault as usize + 1;
 
 /// Default of the parameter `obs_gain`: 1, the Kalman gain of [`crate::kalman`] (used with
 /// `obs_model` 1 and 2; the paper's model 0 always uses its pole placement).
@@ -183,9 +189,11 @@ pub const DEFAULT_DRIVER_FORECAST_TAU: f64 = 0.25;
 pub enum Bo {
     Drc,
     ObsRollRateBias,
+    Monitor,
+    Active,
 }
 /// Number of Boolean variables.
-pub const N_BOOL: usize = Bo::ObsRollRateBias as usize + 1;
+pub const N_BOOL: usize = Bo::Active as usize + 1;
 
 impl R {
     pub const fn vr(self) -> u32 {
@@ -375,6 +383,10 @@ fn real_specs() -> Vec<RealSpec> {
         param(KfSigmaYawRate, "kf_sigma_yaw_rate", Some("rad/s"), 0.1 * DEG, 1e-9, 10.0, "Kalman observer: standard deviation of the yaw-rate sensor per communication step"),
         param(KfSigmaLatAcc, "kf_sigma_lat_acc", Some("m/s2"), 0.1, 1e-9, 100.0, "Kalman observer: standard deviation of the lateral-acceleration sensor per communication step"),
         param(KfQGyroBias, "kf_q_gyro_bias", Some("rad2/s3"), 1e-6, 0.0, 1.0, "Kalman observer: intensity of the random walk of the roll-rate gyro's bias (obs_roll_rate_bias): 1e-6 lets a 0.1 deg/s bias be learnt within seconds"),
+        param(ActivationSpeedOn, "activation_speed_on", Some("m/s"), 8.0, 0.0, 100.0, "The controller acts above this speed (hysteresis with activation_speed_off); below, its command fades to zero and the observer restarts when the truck is fast again"),
+        param(ActivationSpeedOff, "activation_speed_off", Some("m/s"), 6.0, 0.0, 100.0, "The controller stops acting below this speed (< activation_speed_on)"),
+        param(ActivationFadeTime, "activation_fade_time", Some("s"), 0.5, 1e-3, 100.0, "Time for the command to fade in or out at activation and after a fall-back"),
+        param(FaultRecoveryTime, "fault_recovery_time", Some("s"), 2.0, 0.0, 1e4, "After a sensor fault the command stays at zero until every sensor has been plausible this long"),
     ]
 }
 
@@ -395,12 +407,13 @@ pub fn int_starts() -> Vec<i32> {
         0,
         DEFAULT_OBS_MODEL,
         DEFAULT_OBS_GAIN,
+        0,
     ]
 }
 
 /// Start values of all Booleans.
 pub fn bool_starts() -> Vec<bool> {
-    vec![true, DEFAULT_OBS_ROLL_RATE_BIAS]
+    vec![true, DEFAULT_OBS_ROLL_RATE_BIAS, true, false]
 }
 
 fn units() -> Vec<Unit> {
@@ -581,6 +594,25 @@ pub fn model_description() -> ModelDescription {
         initial: Some(Initial::Exact),
         var_type: VarType::Boolean { start: Some(DEFAULT_OBS_ROLL_RATE_BIAS) },
     });
+    variables.push(Variable {
+        name: "monitor",
+        value_reference: Bo::Monitor.vr(),
+        description: "Safety monitor on (src/monitor): the controller acts only above activation_speed_on, and a detected sensor fault (range, rate, exact zero, stuck, noise, cross-checks, observer innovations) or a truck that does not respond to steering fades the command to zero (the uncontrolled behaviour) until the sensors are plausible again",
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        initial: Some(Initial::Exact),
+        var_type: VarType::Boolean { start: Some(true) },
+    });
+    variables.push(Variable {
+        name: "active",
+        value_reference: Bo::Active.vr(),
+        description: "The controller may act: the speed is above the activation threshold and no fault is latched (its command may still be fading in)",
+        causality: Causality::Output,
+        variability: Variability::Discrete,
+        initial: Some(Initial::Calculated),
+        var_type: VarType::Boolean { start: None },
+    });
+    variables.push(int_out(I::SensorFault, "sensor_fault", "Faults latched by the safety monitor, a bitmask: 1 roll rate, 2 roll angle, 4 yaw rate, 8 lateral acceleration, 16 speed, 32 no response to steering (not a sensor); a cross-check that compares two sensors sets both bits; 0 = none"));
     ModelDescription {
         model_name: "RolloverController",
         model_identifier: "RolloverController",

@@ -12,8 +12,16 @@ fn s1(controller: i32, h: f64) -> Setup {
             ("wind_profile", Value::Int(1)),
             ("wind_t0", Value::Real(2.0)),
             ("wind_v0", Value::Real(220.0 / 3.6)),
-            ("noise_power_roll_rate", Value::Real(3.5e-5)),
-            ("noise_power_roll_angle", Value::Real(3.5e-5)),
+            // the paper's noise (sec. 3.5) read in degrees; read in rad (3.5e-5 rad^2 s, 3.4 deg
+            // per sample) the safety monitor rightly takes the roll sensors for broken
+            (
+                "noise_power_roll_rate",
+                Value::Real(3.5e-5 * (1f64.to_radians()).powi(2)),
+            ),
+            (
+                "noise_power_roll_angle",
+                Value::Real(3.5e-5 * (1f64.to_radians()).powi(2)),
+            ),
         ],
         ctrl: vec![("controller", Value::Int(controller))],
         h,
@@ -98,13 +106,17 @@ fn step_that_does_not_divide_ts_works() {
 /// ill-conditioned for a 1 s discretization step). Oracle: from the same saved controller state
 /// (2.5 s into S1, the wind blowing, so the observer and the MPC are busy) and the same held
 /// inputs, one `do_step(t, h)` gives exactly the outputs of n = ceil(h / Ts) steps of h / n; and
-/// a closed loop with long steps keeps running with finite outputs.
+/// a closed loop with long steps keeps running with finite outputs. (With the safety monitor off:
+/// it runs once per communication step, and n steps of h / n with the inputs held are n samples of
+/// sensors that do not move, which it rightly reads as stuck.)
 #[test]
 fn steps_longer_than_ts_work() {
     let md = RolloverController::model_description();
     let ts_vr = md.by_name("Ts").unwrap().value_reference;
     for controller in [1, 2] {
-        let mut c = Coupled::<TruckPlant>::new(&s1(controller, 0.01)).unwrap();
+        let mut setup = s1(controller, 0.01);
+        setup.ctrl.push(("monitor", Value::Bool(false)));
+        let mut c = Coupled::<TruckPlant>::new(&setup).unwrap();
         for _ in 0..250 {
             c.step().unwrap();
         }
