@@ -84,6 +84,8 @@ class LoopResult:
     solver_status: np.ndarray
     rss: list = field(default_factory=list)  # (simulated t, kB)
     nonfinite: list = field(default_factory=list)  # (t, names)
+    #: (t, sensor_fault) at each step where the controller's safety monitor reported a fault
+    faults: list = field(default_factory=list)
     peak_abs_ltr: float = 0.0
     messages: int = 0
     ctx0: tuple = (0, 0)
@@ -141,6 +143,7 @@ def run_coupled(
         i_ltr = plant_out.index("LTR")
         vr_st = [ctrl.vars["solve_time"].vr]
         vr_ss = [ctrl.vars["solver_status"].vr]
+        vr_sf = [ctrl.vars["sensor_fault"].vr] if "sensor_fault" in ctrl.vars else None
         plant.fmu.enterInitializationMode()
         ctrl.fmu.enterInitializationMode()
         plant.set({name: 0.0 for name in plant_in}, allowed=("input",))
@@ -187,6 +190,10 @@ def run_coupled(
             sample[k] = k == 0 or (k + 1) % per == 0
             solve_time[k] = get_real(vr_st)[0]
             status[k] = get_int(vr_ss)[0]
+            if vr_sf is not None:
+                sf = get_int(vr_sf)[0]
+                if sf and len(res.faults) < 100:
+                    res.faults.append((t, sf))
             if (k + 1) % rss_per == 0:
                 res.rss.append(((k + 1) * dt, rss_kb()))
                 if progress and (k + 1) % (rss_per * 10) == 0:
@@ -217,6 +224,8 @@ def check(res: LoopResult, rss_bound_mb: float, strict_wall: bool = False) -> tu
     fails = []
     if res.nonfinite:
         fails.append(f"non-finite outputs: {res.nonfinite[:3]}")
+    if res.faults:
+        fails.append(f"false alarms of the safety monitor with healthy sensors (t, bits): {res.faults[:5]}")
     fin = np.isfinite(res.solve_time)
     st = res.solve_time[fin]
     over = fin & (res.solve_time >= res.ts)
@@ -250,6 +259,7 @@ def check(res: LoopResult, rss_bound_mb: float, strict_wall: bool = False) -> tu
         "solves_over_ts": n_over,
         "solves_over_ts_cpu_of_dostep_s": [float(x) for x in res.ctrl_cpu_s[over]],
         "fallback_steps": n_failed,
+        "monitor_fault_steps": len(res.faults),
         "ctrl_dostep_sample_s": dict(zip(keys, stats(samp))),
         "ctrl_dostep_cpu_sample_s": dict(zip(keys, stats(cpu_samp))),
         "ctrl_dostep_cpu_over_ts": cpu_over,

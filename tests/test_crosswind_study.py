@@ -77,7 +77,13 @@ def test_local_cluster_equals_serial(fmus, serial):
 
 
 def test_bisection_is_consistent(serial):
+    assert all(r.status == "ok" for r in serial if r.controller == "OFF")
     for r in serial:
+        if r.status == "no_lift_in_bracket":
+            # the controlled truck held the whole bracket: one run, at its top, without a lift
+            assert r.controller != "OFF" and r.v_crit_kmh is None, r
+            assert [(x.v_w_kmh, x.lifted) for x in r.runs] == [(TINY["hi_kmh"], False)], r
+            continue
         assert r.status == "ok", r
         assert r.hi_kmh - r.lo_kmh <= TINY["tol_kmh"]
         assert r.v_crit_kmh == r.hi_kmh

@@ -149,8 +149,13 @@ PLANT_DEFAULTS = {
 }
 CTRL_DEFAULTS = {
     **VEHICLE_DEFAULTS, "controller": 2, "actuation": 1, "drc": True, "mpc_disturbance": 1,
-    "Ts": 0.05, "Hp": 20, "Hc": 9, "mpc_weight_ltr": 4.5, "mpc_weight_roll": 2.5,
-    "mpc_weight_du": 0.1, "ltr_limit": 1.0, "lqc_R": 2, "lqc_Q1": 10, "lqc_Q2": 5,
+    # Table 2's numbers, except where the shipped defaults depart from them (docs/results.md, "How
+    # the defaults were chosen": Hc 9 -> 4, ltr_limit 1 -> 0.7, lqc_R 2 -> 100; the paper's values
+    # are the rows LQC_paper / MPC_paper, tests/harness/scenarios.py PAPER_PARAMS)
+    "Ts": 0.05, "Hp": 20, "Hc": 4, "mpc_weight_ltr": 4.5, "mpc_weight_roll": 2.5,
+    "mpc_weight_du": 0.1, "ltr_limit": 0.7, "lqc_R": 100, "lqc_Q1": 10, "lqc_Q2": 5,
+    "obs_model": 2, "obs_gain": 1, "obs_roll_rate_bias": True, "driver_forecast_tau": 0.25,
+    "monitor": True, "activation_speed_on": 8.0, "activation_speed_off": 6.0,
     "steer_max": math.radians(20), "qf_wind_gain": 1.1, "qf_wind_tau": 0.02,
     "qf_bank_gain": 0.0, "qf_pb_gain": 0.0,
     "obs_pole_re_1": -18, "obs_pole_re_2": -15, "obs_pole_re_3": -13,

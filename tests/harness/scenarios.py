@@ -75,7 +75,9 @@ class ControllerConfig:
 #: the paper's observer (obs_model 0: roll relative to the road, constant wind and bank, pole
 #: placement at Table 1's poles, no gyro-bias state) on the sensors it assumes (road-relative roll
 #: rate, kinematic lateral acceleration: harness.cosim.plant_to_ctrl_for), the driver's steer held
-#: over the horizon (eq. 44), Hc 9, |LTR| <= 1, LQC R 2, Table 3's lane and LTR weights.
+#: over the horizon (eq. 44), Hc 9, |LTR| <= 1, LQC R 2, Table 3's lane and LTR weights, and without
+#: our safety monitor (which the paper does not have; with it, the paper observer's large innovations
+#: in S2 switch the LQC off for part of the run).
 PAPER_PARAMS: dict[str, object] = {
     "obs_model": 0,
     "obs_roll_rate_bias": False,
@@ -85,6 +87,7 @@ PAPER_PARAMS: dict[str, object] = {
     "lqc_R": 2.0,
     "ars_weight_y": 0.00221,
     "ars_lqc_weight_ltr": 0.01505,
+    "monitor": False,
 }
 
 #: Rows: OFF = controller 0 (zero command; the observer still runs). LQC and MPC are the controller's

@@ -77,6 +77,7 @@ fn row_params(
             ("lqc_R", Value::Real(2.0)),
             ("ars_weight_y", Value::Real(0.00221)),
             ("ars_lqc_weight_ltr", Value::Real(0.01505)),
+            ("monitor", Value::Bool(false)),
             ("mpc_disturbance", Value::Int(0)),
         ]);
         let (w, b) = match (scenario, kind) {
