@@ -2,7 +2,8 @@
 //! (`fmu_plant::TruckPlant`, 0.01 s communication step), for MPC (offset-free and paper form)
 //! and LQC: median, p99 and max over all steps, split into the steps where the controller
 //! sampled (every Ts = 0.05 s: observer + Q-filters + LQC/MPC) and the others (observer +
-//! Q-filters only), with the MPC's own solve time for comparison.
+//! Q-filters only), with the MPC's own solve time for comparison; with and without the safety
+//! monitor (its cost per step is the difference of the observer-only steps).
 //! Run: cargo run --release -p fmu-controller --bin bench_controller
 
 use fmu_controller::cosim::{run, Setup, Value};
@@ -29,8 +30,15 @@ fn line(name: &str, v: &[f64]) {
 }
 
 fn main() -> Result<(), String> {
-    let cases: [(&str, Vec<(&'static str, Value)>); 3] = [
+    let cases: [(&str, Vec<(&'static str, Value)>); 5] = [
         ("MPC offset-free", vec![("controller", Value::Int(2))]),
+        (
+            "MPC offset-free, monitor off",
+            vec![
+                ("controller", Value::Int(2)),
+                ("monitor", Value::Bool(false)),
+            ],
+        ),
         (
             "MPC paper form",
             vec![
@@ -43,6 +51,14 @@ fn main() -> Result<(), String> {
             vec![
                 ("controller", Value::Int(1)),
                 ("qf_wind_gain", Value::Real(1.5)),
+            ],
+        ),
+        (
+            "LQC + DRC, monitor off",
+            vec![
+                ("controller", Value::Int(1)),
+                ("qf_wind_gain", Value::Real(1.5)),
+                ("monitor", Value::Bool(false)),
             ],
         ),
     ];
