@@ -261,6 +261,55 @@ pub fn paper_sensor_noise() -> Vec<(&'static str, Value)> {
     ]
 }
 
+/// S1's disturbance as plant profile parameters (design.md sec. 7, as tests/harness/scenarios.py):
+/// a 220 km/h step crosswind from t = 2 s.
+pub fn s1_disturbances() -> Vec<(&'static str, Value)> {
+    vec![
+        ("wind_profile", Value::Int(1)),
+        ("wind_t0", Value::Real(2.0)),
+        ("wind_v0", Value::Real(220.0 / 3.6)),
+    ]
+}
+
+/// S3's disturbances and driver (design.md sec. 7, as tests/harness/scenarios.py): a 36 km/h step
+/// wind and a 10 deg bank (the plant's quintic step over 1 s) from t = 0, the driver's 10 deg
+/// front-steer pulse of 0.5 s at t = 2 s. The controller runs ARS+DBC (`actuation` 2) and tracks
+/// [`s3_y_ref`].
+pub fn s3_disturbances() -> Vec<(&'static str, Value)> {
+    let deg = 1f64.to_radians();
+    vec![
+        ("wind_profile", Value::Int(1)),
+        ("wind_t0", Value::Real(0.0)),
+        ("wind_v0", Value::Real(36.0 / 3.6)),
+        ("bank_profile", Value::Int(1)),
+        ("bank_t0", Value::Real(0.0)),
+        ("bank_mean", Value::Real(10.0 * deg)),
+        ("driver_profile", Value::Int(1)),
+        ("driver_t0", Value::Real(2.0)),
+        ("driver_peak", Value::Real(10.0 * deg)),
+        ("driver_duration", Value::Real(0.5)),
+    ]
+}
+
+/// S3's lateral reference: a minimum-jerk (quintic) transition 0 -> 10 m over 0.5-5.5 s
+/// (tests/harness/scenarios.py; peak lateral acceleration 2.3 m/s^2).
+pub fn s3_y_ref(t: f64) -> f64 {
+    let s = ((t - 0.5) / 5.0).clamp(0.0, 1.0);
+    10.0 * s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+}
+
+/// A faster lane change: a raised cosine 0 -> 10 m over 0.5-3.5 s (peak lateral acceleration
+/// 5.5 m/s^2): more than the truck can follow on S3's bank without lifting a wheel.
+pub fn s3_y_ref_fast(t: f64) -> f64 {
+    if t < 0.5 {
+        0.0
+    } else if t > 3.5 {
+        10.0
+    } else {
+        5.0 * (1.0 - (std::f64::consts::PI * (t - 0.5) / 3.0).cos())
+    }
+}
+
 /// S2's disturbances as plant profile parameters (design.md sec. 7, as tests/harness/scenarios.py):
 /// sine wind 165 +- 55 km/h at 0.25 Hz and the random bank (mean 2 deg, variance 2 deg^2, 2 Hz),
 /// both from t = 2 s.

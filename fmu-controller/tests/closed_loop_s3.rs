@@ -8,28 +8,12 @@
 //! uncontrolled truck (which drifts off under the bank and wind). The LTR figures are printed
 //! (not asserted: see the report).
 
-use fmu_controller::cosim::{run, Setup, Trace, Value};
+use fmu_controller::cosim::{run, s3_disturbances, s3_y_ref as y_ref, Setup, Trace, Value};
 use fmu_plant::TruckPlant;
-
-fn y_ref(t: f64) -> f64 {
-    let s = ((t - 0.5) / 5.0).clamp(0.0, 1.0);
-    10.0 * s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
-}
 
 fn s3(controller: i32) -> Trace {
     let setup = Setup {
-        plant: vec![
-            ("wind_profile", Value::Int(1)),
-            ("wind_t0", Value::Real(0.0)),
-            ("wind_v0", Value::Real(10.0)),
-            ("bank_profile", Value::Int(1)),
-            ("bank_t0", Value::Real(0.0)),
-            ("bank_mean", Value::Real(10f64.to_radians())),
-            ("driver_profile", Value::Int(1)),
-            ("driver_t0", Value::Real(2.0)),
-            ("driver_peak", Value::Real(10f64.to_radians())),
-            ("driver_duration", Value::Real(0.5)),
-        ],
+        plant: s3_disturbances(),
         ctrl: vec![
             ("controller", Value::Int(controller)),
             ("actuation", Value::Int(2)),

@@ -10,35 +10,16 @@
 //! `MPC`); the paper rows (`LQC_paper`, `MPC_paper`) keep the paper's configuration. `--plant
 //! name=value` overrides a plant parameter in every run.
 
-use fmu_controller::cosim::{paper_sensor_noise, run, Setup, Trace, Value};
+use fmu_controller::cosim::{
+    paper_sensor_noise, run, s1_disturbances, s2_disturbances, s3_disturbances, s3_y_ref,
+    s3_y_ref_fast, Setup, Trace, Value,
+};
 use fmu_plant::TruckPlant;
 use std::sync::Mutex;
 
 const KMH: f64 = 1.0 / 3.6;
 
-fn deg() -> f64 {
-    1f64.to_radians()
-}
-
 /// S3's lateral reference: minimum-jerk 0 -> 10 m over 0.5-5.5 s (tests/harness/scenarios.py).
-/// A faster lane change: a raised cosine 0 -> 10 m over 0.5-3.5 s (peak lateral acceleration
-/// 5.5 m/s^2 against the minimum-jerk 5 s one's 2.3 m/s^2): more than the truck can do on S3's
-/// bank without lifting, so the controller has to lag it.
-fn s3_yref_fast(t: f64) -> f64 {
-    if t < 0.5 {
-        0.0
-    } else if t > 3.5 {
-        10.0
-    } else {
-        5.0 * (1.0 - (std::f64::consts::PI * (t - 0.5) / 3.0).cos())
-    }
-}
-
-fn s3_yref(t: f64) -> f64 {
-    let s = ((t - 0.5) / 5.0).clamp(0.0, 1.0);
-    10.0 * s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
-}
-
 #[derive(Clone)]
 struct Job {
     set: &'static str,
@@ -105,30 +86,15 @@ fn scenario_plant(scenario: &str) -> (Vec<(&'static str, Value)>, f64) {
     let mut p = paper_sensor_noise();
     let t_on = match scenario {
         "S1" => {
-            p.extend([
-                ("wind_profile", Value::Int(1)),
-                ("wind_t0", Value::Real(2.0)),
-                ("wind_v0", Value::Real(220.0 * KMH)),
-            ]);
+            p.extend(s1_disturbances());
             2.0
         }
         "S2" => {
-            p.extend(fmu_controller::cosim::s2_disturbances(7));
+            p.extend(s2_disturbances(7));
             2.0
         }
         _ => {
-            p.extend([
-                ("wind_profile", Value::Int(1)),
-                ("wind_t0", Value::Real(0.0)),
-                ("wind_v0", Value::Real(36.0 * KMH)),
-                ("bank_profile", Value::Int(1)),
-                ("bank_t0", Value::Real(0.0)),
-                ("bank_mean", Value::Real(10.0 * deg())),
-                ("driver_profile", Value::Int(1)),
-                ("driver_t0", Value::Real(2.0)),
-                ("driver_peak", Value::Real(10.0 * deg())),
-                ("driver_duration", Value::Real(0.5)),
-            ]);
+            p.extend(s3_disturbances());
             0.0
         }
     };
@@ -157,7 +123,7 @@ fn push_jobs(
                 ctrl: row_params(row, scenario, over),
                 h: 0.01,
                 t_end: 15.0,
-                y_ref: if scenario == "S3" { s3_yref } else { |_| 0.0 },
+                y_ref: if scenario == "S3" { s3_y_ref } else { |_| 0.0 },
             },
             t_on,
         });
@@ -423,7 +389,7 @@ fn main() -> Result<(), String> {
                     &over,
                 );
                 for j in jobs.iter_mut().skip(n) {
-                    j.setup.y_ref = s3_yref_fast;
+                    j.setup.y_ref = s3_y_ref_fast;
                 }
             }
             "truck" => {

@@ -5,20 +5,13 @@
 //! y - C z - D u_y, u_y the plant's actual steer and brakes) against their thresholds.
 
 use super::*;
-use crate::cosim::{paper_sensor_noise, plant_to_ctrl_for, s2_disturbances, Coupled, Setup, Value};
+use crate::cosim::{
+    paper_sensor_noise, plant_to_ctrl_for, s1_disturbances, s2_disturbances, s3_disturbances,
+    s3_y_ref, Coupled, Setup, Value,
+};
 use fmi2::Model;
 use fmu_plant::TruckPlant;
 use nalgebra::DVector;
-
-fn y_ref_s3(t: f64) -> f64 {
-    if t < 0.5 {
-        0.0
-    } else if t > 3.5 {
-        10.0
-    } else {
-        5.0 * (1.0 - (std::f64::consts::PI * (t - 0.5) / 3.0).cos())
-    }
-}
 
 fn zero(_: f64) -> f64 {
     0.0
@@ -29,26 +22,12 @@ fn setup(scenario: &str, controller: i32) -> Setup {
     let mut ctrl = vec![("controller", Value::Int(controller))];
     let mut y_ref: fn(f64) -> f64 = zero;
     match scenario {
-        "S1" => plant.extend([
-            ("wind_profile", Value::Int(1)),
-            ("wind_t0", Value::Real(2.0)),
-            ("wind_v0", Value::Real(220.0 / 3.6)),
-        ]),
+        "S1" => plant.extend(s1_disturbances()),
         "S2" => plant.extend(s2_disturbances(1)),
         _ => {
-            plant.extend([
-                ("wind_profile", Value::Int(1)),
-                ("wind_t0", Value::Real(0.0)),
-                ("wind_v0", Value::Real(10.0)),
-                ("bank_profile", Value::Int(1)),
-                ("bank_t0", Value::Real(0.0)),
-                ("bank_mean", Value::Real(10f64.to_radians())),
-                ("driver_profile", Value::Int(1)),
-                ("driver_t0", Value::Real(2.0)),
-                ("driver_peak", Value::Real(10f64.to_radians())),
-            ]);
+            plant.extend(s3_disturbances());
             ctrl.push(("actuation", Value::Int(2)));
-            y_ref = y_ref_s3;
+            y_ref = s3_y_ref;
         }
     }
     Setup {
