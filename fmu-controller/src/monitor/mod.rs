@@ -874,8 +874,15 @@ impl Monitor {
         }
 
         // ---- 2. rate ----
+        // Not from an exact 0.0: that is an input not yet connected (an importer that zeroes the
+        // inputs of the first step, as fmpy's SSP master does, or one that propagates zeros in
+        // initialization) or a sensor that read zero (detector 3's case), and its return to a
+        // live value is no new fault. A live, noisy sensor never reads an exact 0.0.
         if have1 {
             for ch in 0..5 {
+                if self.prev[ch] == 0.0 {
+                    continue;
+                }
                 let lim = s.rate_max[ch] * h + s.jump_allowance[ch];
                 let d = (x[ch] - self.prev[ch]).abs();
                 if d > lim {
