@@ -391,16 +391,14 @@ def case_instantiate_rejects_bad_arguments(fmu: Fmu):
     assert not c, "NULL instanceName accepted"
     assert noname.log
 
-    # A missing resourceLocation: either refused with a message, or it works (these FMUs
-    # need no resources); never a crash.
+    # A missing resourceLocation is accepted (these FMUs need no resources; FMI 3.0 passes NULL
+    # for an FMU without resources/, and so does fmusim 0.8 for FMI 2.0), and the instance works.
     nores = Instance(fmu, resource=None)
-    if nores.c:
-        nores.start()
-        nores.step(3)
-        nores.assert_outputs_finite()
-        nores.free()
-    else:
-        assert nores.log, "NULL resourceLocation refused without a message"
+    assert nores.c, f"NULL resourceLocation refused: {nores.log}"
+    nores.start()
+    nores.step(3)
+    nores.assert_outputs_finite()
+    nores.free()
 
     # NULL callback struct: refused (nothing to log to), no crash.
     c = noname.raw.fmi2Instantiate(b"x", fmi2CoSimulation, fmu.md.guid.encode(), None, None,

@@ -83,9 +83,17 @@ pub unsafe fn instantiate<M: Model>(
                 info.guid
             ));
         }
-        // SAFETY: as above.
-        let Some(resource_location) = (unsafe { c_string(resource_location) }) else {
-            return fail("fmuResourceLocation is NULL".into());
+        // SAFETY: as above. A NULL fmuResourceLocation is accepted (these models need no
+        // resources): FMI 2.0 is silent on NULL there, FMI 3.0 requires NULL for an FMU without a
+        // resources/ folder, and the FMI project's fmusim 0.8 passes NULL then.
+        let resource_location = match unsafe { c_string(resource_location) } {
+            Some(r) => r,
+            None => {
+                log.info(
+                    "fmi2Instantiate: fmuResourceLocation is NULL (accepted: no resources needed)",
+                );
+                String::new()
+            }
         };
         let instance_info = InstanceInfo {
             instance_name: name,

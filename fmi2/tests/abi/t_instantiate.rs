@@ -82,15 +82,9 @@ fn null_arguments_give_null_with_a_message() {
         *const std::ffi::c_char,
         *const std::ffi::c_char,
         *const std::ffi::c_char,
-    ); 3] = [
+    ); 2] = [
         ("instanceName", NULL_STR, guid.as_ptr(), c"".as_ptr()),
         ("fmuGUID", c"x".as_ptr(), NULL_STR, c"".as_ptr()),
-        (
-            "fmuResourceLocation",
-            c"x".as_ptr(),
-            guid.as_ptr(),
-            NULL_STR,
-        ),
     ];
     for (what, name, g, res) in cases {
         let rec = Recorder::default();
@@ -115,6 +109,35 @@ fn null_arguments_give_null_with_a_message() {
         std::ptr::null()
     )
     .is_null());
+}
+
+/// A NULL fmuResourceLocation is accepted (the models need no resources; FMI 3.0 passes NULL for an
+/// FMU without a resources/ folder, and fmusim 0.8 does so for FMI 2.0 too): a working instance, and
+/// an info message saying so.
+#[test]
+fn null_resource_location_gives_a_working_instance() {
+    let rec = Recorder::default();
+    let cb = callbacks(&rec, true);
+    let c = instantiate_raw(
+        c"nores".as_ptr(),
+        fmi2CoSimulation,
+        our_guid().as_ptr(),
+        NULL_STR,
+        &*cb,
+    );
+    assert!(!c.is_null(), "{:?}", rec.msgs.lock().unwrap());
+    unsafe {
+        assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(c), fmi2OK);
+        assert_eq!(fmi2DoStep(c, 0.0, 0.1, 0), fmi2OK);
+        fmi2FreeInstance(c);
+    }
+    assert!(rec
+        .msgs
+        .lock()
+        .unwrap()
+        .iter()
+        .any(|m| m.status == fmi2OK && m.text.contains("fmuResourceLocation is NULL")));
 }
 
 #[test]

@@ -39,10 +39,10 @@ impl Exec<'_> {
                 logging_on,
             } => {
                 let i = *i;
+                // a NULL fmuResourceLocation is accepted (the models need no resources)
                 let valid = name.is_some()
                     && *guid == Guid::Good
                     && *fmu_type == 1
-                    && *resource
                     && *cb != Callbacks::NullStruct;
                 if valid {
                     // an invalid instantiation must return NULL: it keeps the slot's instance
