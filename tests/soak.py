@@ -21,7 +21,7 @@ allocator's page-granular noise is tens of kB (measured: +8 kB over the hour). A
 are numpy arrays allocated and written before the loop, so the soak's own bookkeeping does not grow
 the RSS, and the FMUs are instantiated with logging off (a logged message would be kept in a list).
 
-The loop is the harness's coupling (NAMES.md "Coupling", Jacobi, commands one step late; the same
+The loop is the harness's coupling (the README's "Coupling", Jacobi, commands one step late; the same
 peak |LTR| as harness.cosim.run_closed_loop to the last digit), written out here to time each FMU's
 fmi2DoStep on its own; `run_coupled` is also used by tests/bench_table.py.
 

@@ -1,4 +1,4 @@
-"""The paper's claims (design.md sec. 9), each a test, on the packaged FMUs coupled with fmpy.
+"""The paper's claims (docs/results.md), each a test, on the packaged FMUs coupled with fmpy.
 
 Each claim is judged for two configurations: the controller's shipped defaults (rows "LQC" and
 "MPC": the truck-IMU Kalman observer, offset-free MPC) and the paper's (rows "LQC_paper" and
@@ -38,7 +38,7 @@ CONFIGS = {"defaults": ("LQC", "MPC"), "paper": ("LQC_paper", "MPC_paper")}
 
 
 def not_reproduced(figures: str):
-    """The paper's claim does not hold here; `figures` are what we measure (design.md sec. 9)."""
+    """The paper's claim does not hold here; `figures` are what we measure (docs/results.md)."""
     return pytest.mark.xfail(strict=True, reason=f"paper claim not reproduced: {figures}")
 
 

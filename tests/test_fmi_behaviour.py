@@ -1,4 +1,4 @@
-"""Run-time behaviour of both FMUs at the FMI C boundary (design.md sec. 3), through fmpy's
+"""Run-time behaviour of both FMUs at the FMI C boundary (the FMI requirements), through fmpy's
 FMU2Slave and the raw ctypes functions it loads (so error statuses come back as numbers instead
 of exceptions, and NULL pointers can be passed as `None`).
 

@@ -1,5 +1,5 @@
 """Static checks of the packaged FMUs: fmpy's validator, the archive layout, and the
-modelDescription.xml against the interface contract (NAMES.md / design.md sec. 3-5).
+modelDescription.xml against the interface contract (the FMI requirements).
 
 The XML is read with the standard library's ElementTree, independently of the Rust writer and
 of fmpy's reader; units are checked by their SI base-unit exponents from <UnitDefinitions>, not
@@ -21,7 +21,7 @@ from fmpy.validation import validate_fmu
 FMUS = ["TruckPlant", "RolloverController"]
 
 # ---------------------------------------------------------------------------------------------
-# The contract (NAMES.md). Types: R Real, I Integer (or Enumeration), B Boolean.
+# The contract (the README's interface). Types: R Real, I Integer (or Enumeration), B Boolean.
 
 PLANT_INPUTS = {
     "delta_f": "R", "delta_r": "R", "brake_torque_rl": "R", "brake_torque_rr": "R",
@@ -135,7 +135,7 @@ DIMENSIONLESS = re.compile(
     r"^LTR|^mu$|^C_y$|^Cx_norm$|^f_roll$|^ltr_limit$|weight|^lqc_|_gain$|slack|^obs_pole"
     r"|^noise_power")
 
-# Defaults from design.md sec. 5 (the truck), sec. 7 (Tables 1-3) and NAMES.md.
+# Defaults: the default truck, the paper's Tables 1-3 and the README's interface.
 VEHICLE_DEFAULTS = {
     "m_s": 12487, "m_uf": 706, "m_ur": 1000, "I_xx": 24201, "I_xz": 4200, "I_zz": 34917,
     "h": 1.15, "r": 0.83, "h_u": 0.53, "l_f": 1.95, "l_r": 1.54, "t_w": 1.86,
@@ -221,7 +221,7 @@ def test_fmpy_reads_model_description(fmu_paths, name):
     md = read_model_description(str(_path(fmu_paths, name)), validate=True)
     assert md.fmiVersion == "2.0"
     assert md.coSimulation is not None and md.coSimulation.modelIdentifier == name
-    assert md.modelExchange is None, "design.md sec. 1: Co-Simulation FMUs"
+    assert md.modelExchange is None, "the product's scope: Co-Simulation FMUs"
     assert md.guid and md.guid.strip() == md.guid
     assert len(md.modelVariables) > 10
 
@@ -248,7 +248,7 @@ def test_capability_flags(fmu_paths, name):
     for flag in ("canHandleVariableCommunicationStepSize", "canGetAndSetFMUstate",
                  "canSerializeFMUstate", "canNotUseMemoryManagementFunctions"):
         assert cs.get(flag) == "true", f"{flag}={cs.get(flag)!r}"
-    # Many instances per process (design.md sec. 3).
+    # Many instances per process (the FMI requirements).
     assert cs.get("canBeInstantiatedOnlyOncePerProcess", "false") == "false"
 
 
@@ -383,7 +383,7 @@ def test_documented_defaults(fmu_paths, name, defaults):
 
 
 def test_controller_internal_model_defaults_equal_the_plant(fmu_paths):
-    """The controller's internal-model parameters default to the plant's (NAMES.md)."""
+    """The controller's internal-model parameters default to the plant's (the README's interface)."""
     p = _variables(_xml(fmu_paths["TruckPlant"]))
     c = _variables(_xml(fmu_paths["RolloverController"]))
     diffs = []

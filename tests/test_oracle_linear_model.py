@@ -145,4 +145,4 @@ def test_dc_gains_against_the_steady_state(model):
     A, B, Bw, C, D, Dw = model
     gu = C @ np.linalg.solve(-A, B) + D
     gw = C @ np.linalg.solve(-A, Bw) + Dw
-    assert gu[0] > 0 and gw[0] < 0 and gw[1] < 0  # NAMES.md sign convention
+    assert gu[0] > 0 and gw[0] < 0 and gw[1] < 0  # the README's sign convention

@@ -25,7 +25,7 @@ H = 0.01
 STOP = 3.0  # through the S1 wind step at 2 s
 S1_PLANT = {"wind_profile": 1, "wind_t0": 2.0, "wind_v0": 220 / 3.6,
             "noise_power_roll_rate": 0.0, "noise_power_roll_angle": 0.0}
-# NAMES.md "Coupling" (plant output -> controller input, controller output -> plant input).
+# the README's "Coupling" (plant output -> controller input, controller output -> plant input).
 PLANT_TO_CTRL = [("roll_rate_meas", "roll_rate_meas"), ("roll_angle_meas", "roll_angle_meas"),
                  ("yaw_rate_meas", "yaw_rate_meas"),
                  ("lateral_acceleration_meas", "lateral_acceleration_meas"),

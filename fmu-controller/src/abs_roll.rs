@@ -2,7 +2,7 @@
 //!
 //! Why: the plant (fmu-plant/src/dynamics.rs) and its sensors report the roll angle and rate
 //! RELATIVE TO THE ROAD, phi and p, and the road rolls with the bank: the body's absolute roll is
-//! phi_abs = phi - theta (a bank theta > 0 rolls the road by -theta about x, NAMES.md convention),
+//! phi_abs = phi - theta (a bank theta > 0 rolls the road by -theta about x, the README's sign convention),
 //! its absolute roll rate p_abs = p - theta', and the plant's roll equation is (small angles)
 //!
 //! ```text

@@ -345,7 +345,7 @@ impl Designs {
 }
 
 /// Steering actuator model: the road-wheel angle moves from `a` toward the target `b` at most
-/// at `rate` (the plant's actuator, design.md sec. 5; the controller assumes its own
+/// at `rate` (the plant's actuator, the default truck; the controller assumes its own
 /// `steer_rate_max`, front and rear). Returns (mean over the step, value at its end): a ramp that
 /// reaches b after tau = |b - a| / rate <= h has the mean b - (b - a) tau / (2 h), otherwise the
 /// mean is a +- rate h / 2.

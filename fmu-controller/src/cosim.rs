@@ -1,6 +1,6 @@
 //! A small co-simulation driver for Rust tests and tools: couples any plant model `P`
 //! (`fmi2::Model`, e.g. `fmu_plant::TruckPlant`) with the [`RolloverController`] through their
-//! variable tables, by name, exactly as the fmpy harness and NAMES.md "Coupling" do: Jacobi at
+//! variable tables, by name, exactly as the fmpy harness and the README's "Coupling" do: Jacobi at
 //! a fixed communication step, each model's inputs set from the other's outputs at t_k, then
 //! both step to t_k + h. No FFI: the models are driven through the `fmi2::Model` trait.
 //!
@@ -46,7 +46,7 @@ fn set<M: Model>(m: &mut M, md: &ModelDescription, name: &str, v: Value) -> Resu
     }
 }
 
-/// The plant -> controller and controller -> plant couplings of NAMES.md.
+/// The plant -> controller and controller -> plant couplings of the README.
 pub const PLANT_TO_CTRL: [(&str, &str); 8] = [
     ("roll_rate_meas", "roll_rate_meas"),
     ("roll_angle_meas", "roll_angle_meas"),
@@ -261,7 +261,7 @@ pub fn paper_sensor_noise() -> Vec<(&'static str, Value)> {
     ]
 }
 
-/// S1's disturbance as plant profile parameters (design.md sec. 7, as tests/harness/scenarios.py):
+/// S1's disturbance as plant profile parameters (the scenarios of docs/results.md, as tests/harness/scenarios.py):
 /// a 220 km/h step crosswind from t = 2 s.
 pub fn s1_disturbances() -> Vec<(&'static str, Value)> {
     vec![
@@ -271,7 +271,7 @@ pub fn s1_disturbances() -> Vec<(&'static str, Value)> {
     ]
 }
 
-/// S3's disturbances and driver (design.md sec. 7, as tests/harness/scenarios.py): a 36 km/h step
+/// S3's disturbances and driver (the scenarios of docs/results.md, as tests/harness/scenarios.py): a 36 km/h step
 /// wind and a 10 deg bank (the plant's quintic step over 1 s) from t = 0, the driver's 10 deg
 /// front-steer pulse of 0.5 s at t = 2 s. The controller runs ARS+DBC (`actuation` 2) and tracks
 /// [`s3_y_ref`].
@@ -310,7 +310,7 @@ pub fn s3_y_ref_fast(t: f64) -> f64 {
     }
 }
 
-/// S2's disturbances as plant profile parameters (design.md sec. 7, as tests/harness/scenarios.py):
+/// S2's disturbances as plant profile parameters (the scenarios of docs/results.md, as tests/harness/scenarios.py):
 /// sine wind 165 +- 55 km/h at 0.25 Hz and the random bank (mean 2 deg, variance 2 deg^2, 2 Hz),
 /// both from t = 2 s.
 pub fn s2_disturbances(bank_seed: i32) -> Vec<(&'static str, Value)> {

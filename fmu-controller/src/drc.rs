@@ -1,4 +1,4 @@
-//! Disturbance-rejection compensation (paper eqs. 38 and 40; design.md sec. 8).
+//! Disturbance-rejection compensation (paper eqs. 38 and 40; the control design).
 //!
 //! The disturbances enter the plant away from the actuator (mismatched), so the estimate is
 //! mapped to the steady-state input that cancels its effect on LTR:

@@ -10,7 +10,7 @@
 //! not which sensor each estimate leans on; a multi-output placement picks one gain among many,
 //! and the one it picked reads a 2 Hz bank as +-20 deg (S2). The Kalman gain chooses the gain
 //! from the noise intensities instead, so the estimate leans on each sensor as much as its noise
-//! allows (design.md sec. 8 asks for the pole placement of the paper's observer, which stays the
+//! allows (the control design asks for the pole placement of the paper's observer, which stays the
 //! default of `obs_model` 0 and 1).
 //!
 //! Model (the augmented pair of [`crate::abs_roll`], discretized at the communication step h

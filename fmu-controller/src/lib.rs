@@ -3,7 +3,7 @@
 //! FMU `RolloverController` by `fmi2::export_fmu!`.
 //!
 //! Module map:
-//! - [`variables`]: the variable table (NAMES.md), [`settings`]: the parameters read at init,
+//! - [`variables`]: the variable table (the README's interface), [`settings`]: the parameters read at init,
 //!   [`vehicle`]: the internal model's vehicle parameters;
 //! - [`linear_model`]: lateral-yaw-roll single-track model with the eq. 19 LTR output
 //!   (paper eqs. 20-24, re-derived), [`c2d`]: zero-order-hold discretization;

@@ -1,7 +1,7 @@
 //! Linear lateral-yaw-roll single-track model of the truck at a given speed v_x
 //! (the paper's controller model, eqs. 20-24, re-derived because the extracted text is garbled).
 //!
-//! Convention (NAMES.md): x forward, y left, z up; phi right-hand about x, so phi > 0 moves the
+//! Convention (the README's interface): x forward, y left, z up; phi right-hand about x, so phi > 0 moves the
 //! sprung CG to -y. F_w > 0 pushes +y; theta > 0 gives gravity a +g theta component along +y.
 //!
 //! States x = [beta, r, phi, p] (side-slip angle beta = v_y / v_x, yaw rate, roll angle, roll
@@ -27,8 +27,7 @@
 //!
 //! Written as E x' = F x + G u + W w, so A = E^-1 F, B = E^-1 G, B_w = E^-1 W.
 //!
-//! LTR (eq. 15 through the axle moment balance, eq. 19 in the suspension form of design.md
-//! sec. 8):
+//! LTR (eq. 15 through the axle moment balance, eq. 19 in the suspension form of the control design):
 //!
 //! ```text
 //! LTR = 2/(m g t_w) [k_phi phi + b_phi p + r m_s (a_y - h p') + h_u m_u a_y - r F_w
@@ -260,7 +259,7 @@ mod tests {
     fn signs_follow_the_convention() {
         let lm = model();
         let (gu, gw) = lm.ltr_dc_gains().unwrap();
-        // a +y wind gives LTR < 0 (NAMES.md); so does a +theta bank
+        // a +y wind gives LTR < 0 (the README's interface); so does a +theta bank
         assert!(gw[(0, 0)] < 0.0 && gw[(0, 1)] < 0.0);
         // steering left (delta_f > 0) turns left: centrifugal load to the right wheels, LTR > 0
         assert!(gu[(0, 0)] > 0.0);

@@ -1,8 +1,8 @@
 //! LQ control with integral action on the LTR error (paper eqs. 31-37, discretized at Ts).
 //!
 //! The paper's continuous form (eq. 32: J = int eps' Q1 eps + w~' Q2 w~ + u~' R u~, with the
-//! integral state w' = eps = r - y, r = 0) is posed here directly in discrete time, as design.md
-//! sec. 8 asks: with x_k the model state at the sample, u_k the held input (ZOH over Ts) and
+//! integral state w' = eps = r - y, r = 0) is posed here directly in discrete time, as the control design
+//! asks: with x_k the model state at the sample, u_k the held input (ZOH over Ts) and
 //! LTR_k = C x_k + D u_k,
 //!
 //!   x_{k+1} = A_d x_k + B_d u_k,   z_{k+1} = z_k + Ts LTR_k            (integral of the error)

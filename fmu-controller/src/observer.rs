@@ -1,4 +1,4 @@
-//! Disturbance observer (DOB), paper eqs. 25-30, with the design choices of design.md sec. 8.
+//! Disturbance observer (DOB), paper eqs. 25-30, with the design choices of the control design.
 //!
 //! Augmented model (eq. 26) with a constant disturbance model (eq. 25 with A_w = 0):
 //! z = [beta, r, phi, p, F_w / S_F, theta], S_F = 1000 N (F_w in kN: with F_w in N the

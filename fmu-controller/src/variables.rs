@@ -1,4 +1,4 @@
-//! The RolloverController variable table (NAMES.md), declared once.
+//! The RolloverController variable table (the README's interface), declared once.
 //!
 //! Storage layout: every Real lives in `reals[vr]` (value references 0..N_REAL), every Integer in
 //! `ints[vr - INT_BASE]`, every Boolean in `bools[vr - BOOL_BASE]`. The enums [`R`], [`I`], [`Bo`]

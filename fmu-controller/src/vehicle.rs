@@ -1,5 +1,5 @@
 //! The internal model's vehicle parameters (same names, meanings and defaults as TruckPlant's:
-//! the single-unit truck of Gaspar, Szaszi and Bokor 2005, design.md sec. 5).
+//! the single-unit truck of Gaspar, Szaszi and Bokor 2005, the default truck).
 
 use crate::variables::R;
 use serde::{Deserialize, Serialize};
@@ -74,7 +74,7 @@ impl Vehicle {
         }
     }
 
-    /// The default truck (design.md sec. 5).
+    /// The default truck.
     pub fn default_truck() -> Vehicle {
         Vehicle::from_reals(&crate::variables::real_starts())
     }

@@ -1,5 +1,5 @@
 //! Closed loop with the real nonlinear plant (`fmu_plant::TruckPlant`) in scenario S1
-//! (design.md sec. 7: 220 km/h step crosswind from t = 2 s, 55 km/h, 15 s, 0.01 s
+//! (the scenarios of docs/results.md: 220 km/h step crosswind from t = 2 s, 55 km/h, 15 s, 0.01 s
 //! communication step), driven through the `fmi2::Model` trait with value references looked
 //! up by name. The paper's claim 1: the uncontrolled truck lifts its wheels, LQC and MPC keep
 //! |LTR| < 1.

@@ -1,4 +1,4 @@
-//! Closed loop with the real nonlinear plant in scenario S2 (design.md sec. 7: sine crosswind
+//! Closed loop with the real nonlinear plant in scenario S2 (the scenarios of docs/results.md: sine crosswind
 //! 165 +- 55 km/h at 0.25 Hz and a random road bank, Gaussian mean 2 deg, std sqrt(2) deg, a new
 //! value at 2 Hz joined by a quintic, bank_seed 7, both from t = 2 s; Q-filters eqs. 50-51 as in
 //! tests/harness/scenarios.py; sensor noise of paper sec. 3.5 in SI).

@@ -1,4 +1,4 @@
-//! ARS+DBC closed loop with the real plant in scenario S3 (design.md sec. 7): 36 km/h step
+//! ARS+DBC closed loop with the real plant in scenario S3 (the scenarios of docs/results.md): 36 km/h step
 //! wind and a 10 deg bank from t = 0, the driver's 10 deg front-steer pulse at t = 2 s as a
 //! measured disturbance, lateral reference 0 -> 10 m from t = 0.5 s (smoothed as in
 //! tests/harness/scenarios.py: a minimum-jerk transition over 5 s, since a 10 m step is not

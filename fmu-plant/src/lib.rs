@@ -1,13 +1,13 @@
 //! TruckPlant: a nonlinear 8-DoF single-unit truck (longitudinal, lateral, yaw, roll and
 //! four wheel spins) with Pacejka tyres, crosswind, road bank, brakes, wheel lift-off and
-//! noisy sensors, as an FMI 2.0 co-simulation model (design.md sec. 4-7).
+//! noisy sensors, as an FMI 2.0 co-simulation model (the README's interface contract).
 //!
 //! Plain Rust: the FMI C ABI lives in the `fmi2` crate; this crate implements
 //! [`fmi2::Model`] for [`TruckPlant`]. Physics modules:
 //! [`params`], [`tyre`], [`loads`], [`wind`], [`profiles`], [`road`], [`sensors`], [`dynamics`],
 //! [`integrator`]; the FMI variable table is [`variables`].
 //!
-//! Sign convention (NAMES.md, reference prototype): x forward, y left, z up; phi right-hand
+//! Sign convention (the README's): x forward, y left, z up; phi right-hand
 //! about x, so phi > 0 moves the sprung CG to -y. F_w > 0 pushes +y; theta > 0 gives
 //! gravity a +g sin(theta) component along road +y. LTR = (Fz_right - Fz_left)/sum Fz.
 

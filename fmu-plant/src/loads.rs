@@ -16,7 +16,7 @@
 //!   Fz_r - Fz_l = (2/t_w) [k_j phi + b_j p + r F_y,j - (r - h_u) m_uj (a_y - g sin theta)].
 //!
 //! Summed over both axles and with the lateral balance of the whole truck this is exactly
-//! the linear LTR formula of NAMES.md / design.md sec. 8 (wind and bank enter through
+//! the linear LTR formula of the control design (wind and bank enter through
 //! F_y and a_y): sum (Fz_r - Fz_l) = (2/t_w)[k phi + b p + r m_s (a_y - h p') + h_u m_u a_y
 //! - r F_w - (m_s r + m_u h_u) g theta] for small angles.
 //!

@@ -2,7 +2,7 @@
 //! disturbance profiles and sensors. All SI (rad, m, s, N, kg).
 //!
 //! Vehicle numbers: the single-unit truck of Gaspar, Szaszi and Bokor (2005), as tabulated
-//! by Vu, Sename, Dugard and Gaspar (IFAC AAC 2016, Table 2) — design.md sec. 5. Values
+//! by Vu, Sename, Dugard and Gaspar (IFAC AAC 2016, Table 2) — the default truck. Values
 //! that neither source gives are marked **assumption** with the reasoning.
 
 use serde::{Deserialize, Serialize};
@@ -117,7 +117,7 @@ pub struct Params {
     /// Magnitude limit of the speed-hold drive torque [N m] (total, rear axle).
     pub drive_torque_max: f64,
 
-    // ---- steering actuators (design.md sec. 5) ----
+    // ---- steering actuators (the default truck) ----
     /// Steer angle limit, front and rear [rad] (30 deg).
     pub steer_max: f64,
     /// Steer rate limit, front and rear [rad/s] (30 deg/s).
@@ -130,7 +130,7 @@ pub struct Params {
     /// RK4 internal step [s] (1 ms; at most 2 ms, see `tyre::slip_speed_floor`).
     pub internal_step: f64,
 
-    // ---- wind profile (design.md sec. 7) ----
+    // ---- wind profile (the scenarios of docs/results.md) ----
     /// 0 none, 1 step, 2 sine.
     pub wind_profile: i32,
     /// Step time / sine start time [s].
@@ -172,7 +172,7 @@ pub struct Params {
     /// paper reports no lift-off without control in S3).
     pub driver_duration: f64,
 
-    // ---- sensors (design.md sec. 6) ----
+    // ---- sensors (the sensor model) ----
     /// Roll-rate noise power (PSD) [(rad/s)^2 s]: the paper's 3.5e-5 (deg/s)^2 s in SI.
     pub noise_power_roll_rate: f64,
     /// Roll-angle noise power [rad^2 s]: the paper's 3.5e-5 deg^2 s in SI.
@@ -208,7 +208,7 @@ pub struct Params {
 pub const NOISE_POWER_SI: f64 = 3.5e-5 * DEG * DEG;
 
 impl Params {
-    /// The default parameter set (design.md sec. 5-7; profiles off).
+    /// The default parameter set (the default truck; profiles off).
     pub const DEFAULT: Params = Params {
         m_s: 12487.0,
         m_uf: 706.0,

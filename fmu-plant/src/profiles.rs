@@ -1,4 +1,4 @@
-//! Built-in disturbance and driver profiles (design.md sec. 7). Each is a pure function of
+//! Built-in disturbance and driver profiles (the scenarios of docs/results.md). Each is a pure function of
 //! time and the parameters, so it has no state to save; they ADD to the plant's inputs.
 //!
 //! - wind: 1 = step to `wind_v0` at `wind_t0` (S1: 220 km/h at 2 s); 2 = from `wind_t0`,

@@ -1,4 +1,4 @@
-//! Sensor noise (design.md sec. 6; paper sec. 3.5) and the seeded Gaussian source shared
+//! Sensor noise (the sensor model; paper sec. 3.5) and the seeded Gaussian source shared
 //! with the random bank profile.
 //!
 //! Simulink's Band-Limited White Noise block: a zero-order-held Gaussian sequence with

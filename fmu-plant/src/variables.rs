@@ -2,7 +2,7 @@
 //! layer's checks all come from it) and the value-reference -> field mapping.
 //!
 //! Value references: Reals 1..=N in table order, Integers 1001.., Booleans 2001...
-//! Names follow /work/brief/NAMES.md (design.md sec. 4).
+//! Names follow the README's interface contract.
 
 use crate::params::{Params, DEG};
 use crate::TruckPlant;

@@ -1,4 +1,4 @@
-//! The plant through the `fmi2::Model` trait: the variable table against the NAMES.md
+//! The plant through the `fmi2::Model` trait: the variable table against the README's interface
 //! contract, get/set by value reference, seeds and noise, FMU-state replay, communication
 //! step sizes and failure handling.
 

@@ -136,7 +136,7 @@ fn steady_cornering_ltr_matches_moment_balance() {
         phi_qs / DEG,
         100.0 * rel(pl.y.roll_angle, phi_qs)
     );
-    // the independent linear model's steady state (design.md sec. 8 LTR formula), against
+    // the independent linear model's steady state (the control design LTR formula), against
     // the plant with rigid tyres like the model
     let mut lin = Linear::new(p, p.vx0);
     for _ in 0..1200 {

@@ -85,7 +85,7 @@ impl CoSimulationCapabilities {
     }
 }
 
-/// What every FMU of this project declares (design.md sec. 3): variable communication
+/// What every FMU of this project declares (the FMI requirements): variable communication
 /// steps, get/set and serialize FMU state, no memory-management callbacks needed; no
 /// input interpolation and no output derivatives.
 pub const CAPABILITIES: CoSimulationCapabilities = CoSimulationCapabilities {

@@ -1,4 +1,4 @@
-//! The packaged interfaces against the public contract (design.md sec. 4): every named
+//! The packaged interfaces against the public contract (the README's interface contract): every named
 //! input/output exists with its causality and type, and every connection of the standard
 //! coupling joins an output to an input of the same type and unit.
 

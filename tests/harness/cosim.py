@@ -1,6 +1,6 @@
 """Couple the packaged TruckPlant and RolloverController FMUs with fmpy, as a user would.
 
-The coupling is the one of the variable-name contract (NAMES.md, "Coupling"):
+The coupling is the one of the variable-name contract (the README's interface, "Coupling"):
 
     plant.roll_rate_meas            -> ctrl.roll_rate_meas
     plant.roll_angle_meas           -> ctrl.roll_angle_meas
@@ -46,7 +46,7 @@ from fmpy.fmi2 import FMU2Slave
 
 from .callbacks import make_callbacks
 
-#: plant output -> controller input (NAMES.md "Coupling").
+#: plant output -> controller input (the README's "Coupling").
 PLANT_TO_CTRL: dict[str, str] = {
     "roll_rate_meas": "roll_rate_meas",
     "roll_angle_meas": "roll_angle_meas",
@@ -77,7 +77,7 @@ def plant_to_ctrl_for(controller_params: Mapping[str, object] | None) -> dict[st
     return {legacy.get(i, o): i for o, i in PLANT_TO_CTRL.items()}
 
 
-#: controller output -> plant input (NAMES.md "Coupling").
+#: controller output -> plant input (the README's "Coupling").
 CTRL_TO_PLANT: dict[str, str] = {
     "delta_f_cmd": "delta_f",
     "delta_r_cmd": "delta_r",

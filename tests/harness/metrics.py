@@ -1,4 +1,4 @@
-"""Per-run figures of design.md sec. 9, computed from a logged run (cosim.run_closed_loop).
+"""Per-run figures reported in docs/results.md, computed from a logged run (cosim.run_closed_loop).
 
 Definitions (t_on: the scenario's disturbance onset; all windows are closed on the sample grid):
 - peak_abs_ltr: max |LTR| over the whole run.
@@ -13,7 +13,7 @@ Definitions (t_on: the scenario's disturbance onset; all windows are closed on t
   steer of that axle (delta_f_actual / delta_r_actual, finite differences at the log step).
 - overshoot_ltr: the largest LTR excursion after t_on in the direction in which the disturbance pushes
   it (scenario.ltr_push_sign: -1 in S1 and S2, where a +y wind and bank give LTR < 0 by the sign
-  convention of NAMES.md; S3 mixes pushes, so there it is the direction of the largest |LTR|);
+  convention of the README; S3 mixes pushes, so there it is the direction of the largest |LTR|);
   undershoot_ltr: the largest excursion of the opposite sign (0 if none). The direction is fixed by
   the physics, not by the first sample: a controller that steers against the wind at once (DRC) makes
   the LTR jump the other way first through the steer's direct feedthrough.
@@ -41,7 +41,7 @@ SETTLE_HOLD_S = 1.0
 LANE_HALF_WIDTH_M = 1.75  # half of a 3.5 m lane
 LANE_FINAL_WINDOW_S = 2.0  # "in the lane": |Y - Y_ref| <= half a lane over the last 2 s of the run
 
-#: the keys design.md sec. 9 requires in metrics.json
+#: the keys metrics.json must hold
 REQUIRED_KEYS = (
     "scenario",
     "controller",

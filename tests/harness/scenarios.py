@@ -1,4 +1,4 @@
-"""The paper's three scenarios (design.md sec. 7) and the controller configurations (rows of the results).
+"""The paper's three scenarios (the scenarios of docs/results.md) and the controller configurations (rows of the results).
 
 All numbers are SI at the FMU boundary (m/s, rad); the paper's km/h and degrees are converted here.
 
@@ -21,7 +21,7 @@ S3, ARS + DBC (paper Fig. 9): actuation 2 (rear steer + rear differential brakin
     its peak lateral acceleration is 5.77 * 10 / 25 = 2.3 m/s^2. Q-filters: the paper gives none for
     S3; the controller defaults are used. Limits: Table 3 (the controller's ARS_DBC defaults).
 
-Sensor noise (paper sec. 3.5, design.md sec. 6): mean 0.1 and power spectral density 3.5e-5 on the
+Sensor noise (paper sec. 3.5, the sensor model): mean 0.1 and power spectral density 3.5e-5 on the
 measured roll rate and roll angle, read in degrees (deg/s and deg), sample time 0.01 s; converted here
 to SI (rad), see `SENSOR_NOISE`. Same seed every run.
 """

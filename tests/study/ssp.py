@@ -40,7 +40,7 @@ with an inline ssv:ParameterSet whose names are the hierarchical names `plant.<v
 variables, element name and a dot prepended). The bound variables are not declared as connectors:
 SSP requires connectors only for what connections use, and fmpy would record a "parameter"
 connector as a constant 0.0 column in its results, which misleads. DefaultExperiment gives 0..15 s; the communication step
-(0.01 s, NAMES.md "Coupling") is in an Annotation of DefaultExperiment (SSP 1.0 has no standard
+(0.01 s, the README's "Coupling") is in an Annotation of DefaultExperiment (SSP 1.0 has no standard
 place for a master step), which `read_experiment` reads back.
 """
 
@@ -167,7 +167,7 @@ def build_ssd(
     name: str = "ClosedLoop",
 ) -> bytes:
     """SystemStructure.ssd (SSP 1.0) of the closed loop: both components, every coupling connection
-    of NAMES.md (harness.cosim.PLANT_TO_CTRL / CTRL_TO_PLANT), the parameters as one system-level
+    of the README (harness.cosim.PLANT_TO_CTRL / CTRL_TO_PLANT), the parameters as one system-level
     binding. Defaults: S1 with MPC (`s1_parameters`)."""
     if plant_params is None or controller_params is None:
         p0, c0 = s1_parameters()
@@ -182,7 +182,7 @@ def build_ssd(
     system = ET.SubElement(
         root,
         _q("ssd", "System"),
-        {"name": name, "description": "TruckPlant + RolloverController closed loop (NAMES.md coupling)"},
+        {"name": name, "description": "TruckPlant + RolloverController closed loop (the README's coupling)"},
     )
     # --- parameter binding (system level, hierarchical names) ---------------------------------
     bindings = ET.SubElement(system, _q("ssd", "ParameterBindings"))

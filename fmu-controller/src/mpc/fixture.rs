@@ -1,7 +1,7 @@
 //! Small linear truck models for the MPC's tests, the `mpc_dump` cross-check and the `bench_mpc` timing.
 //!
 //! These are fixtures of the right size and dynamics, not the controller's internal model (that lives in
-//! the controller's own linear model). Convention of `brief/NAMES.md`: x forward, y left, z up, `phi`
+//! the controller's own linear model). Convention of the README: x forward, y left, z up, `phi`
 //! right-hand about x (so `phi > 0` moves the sprung CG to -y), `F_w > 0` pushes +y, `theta > 0` gives gravity
 //! a `+g theta` component along +y.
 //!
@@ -20,7 +20,7 @@
 //!    -(h_w - r_a) F_w, the bank component -m_s g h theta)
 //! ```
 //!
-//! LTR (brief/NAMES.md, moment balance of the axles in suspension form):
+//! LTR (the README, moment balance of the axles in suspension form):
 //! `LTR = 2/(m g t_w) [k phi + b p + r_a m_s (a_y - h p') + h_u m_u a_y - r_a F_w - (m_s r_a + m_u h_u) g theta]`,
 //! which has a direct feedthrough from the steer through `a_y` and `p'`.
 //! Differential braking (ARS+DBC model): a brake torque `T` on a rear wheel of radius `R_w` gives a
@@ -31,7 +31,7 @@ use nalgebra::{DMatrix, DVector, RowDVector};
 
 use super::{MpcSettings, PredictionModel};
 
-/// Truck data (design.md sec. 5; aero values from the design notes' linear prototype: `C_y S = 25 m^2`,
+/// Truck data (the default truck; aero values from the design notes' linear prototype: `C_y S = 25 m^2`,
 /// pressure centre 2.2 m above ground, 0.5 m ahead of the CG).
 #[derive(Clone, Debug)]
 pub struct TruckParams {

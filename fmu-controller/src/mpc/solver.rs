@@ -33,7 +33,7 @@ pub struct SolverTuning {
 }
 
 impl Default for SolverTuning {
-    /// The tuned settings (design.md sec. 8 "Clarabel speed", re-measured with `bench_mpc`).
+    /// The tuned settings (the control design "Clarabel speed", re-measured with `bench_mpc`).
     fn default() -> Self {
         SolverTuning {
             tol: 1e-8,

@@ -1,5 +1,5 @@
 //! An independent linear lateral-yaw-roll model of the truck (small-angle form of the
-//! equations of design.md sec. 8), written for the tests from the formulas, not from the
+//! equations of the control design), written for the tests from the formulas, not from the
 //! plant's code: states z = [v_y, r, phi, p, delta], inputs delta_cmd, F_w, theta.
 //!
 //!   m (v_y' + v r) - m_s h p'                   = F_yf + F_yr + F_w + m g theta

@@ -14,7 +14,7 @@
 //! trip, through this importer's API; each refusal must come back as an error, and the
 //! instance must reset and run again. It is meant to run under valgrind's memcheck.
 //!
-//! `coupled` wires the two FMUs as NAMES.md "Coupling" says, in this order per communication
+//! `coupled` wires the two FMUs as the README's "Coupling" says, in this order per communication
 //! step `t -> t + h` (the Python side does exactly the same):
 //!   1. plant outputs (at t) -> controller inputs; `Y_ref` = 0
 //!   2. controller `doStep(t, h)`
@@ -223,7 +223,7 @@ impl Fmu {
     }
 }
 
-/// Plant output -> controller input, per NAMES.md "Coupling".
+/// Plant output -> controller input, per the README's "Coupling".
 const PLANT_TO_CTRL: [(&str, &str); 8] = [
     ("roll_rate_meas", "roll_rate_meas"),
     ("roll_angle_meas", "roll_angle_meas"),
