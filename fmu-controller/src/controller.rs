@@ -393,6 +393,11 @@ pub fn ars_servo(lm: &LinearModel, s: &Settings) -> Result<ServoDesign, String> 
     .map_err(|e| format!("ARS+DBC LQC: {e}"))
 }
 
+/// The DRC with fresh Q-filters of (gain, tau) per disturbance [F_w, theta, P_b].
+fn new_drc(gains: [f64; 3], qf: [(f64, f64); 3]) -> Drc {
+    Drc::new(gains, qf.map(|(g, tau)| QFilter::new(g, tau)))
+}
+
 fn clamp(x: f64, lim: f64) -> f64 {
     x.clamp(-lim, lim)
 }
@@ -402,15 +407,7 @@ impl Controller {
     pub fn new(settings: Settings, t0: f64, vx: f64) -> Result<Controller, String> {
         let v = vx.max(settings.vx_min);
         let (designs, obs) = Designs::build(&settings, v)?;
-        let q = settings.qf;
-        let drc = Drc::new(
-            designs.drc_gains,
-            [
-                QFilter::new(q[0].0, q[0].1),
-                QFilter::new(q[1].0, q[1].1),
-                QFilter::new(q[2].0, q[2].1),
-            ],
-        );
+        let drc = new_drc(designs.drc_gains, settings.qf);
         let lqc = designs.lqc.clone().map(Lqc::new);
         let servo = designs.servo.clone().map(Servo::new);
         let nuc = nu_ctrl(settings.actuation);
@@ -498,15 +495,7 @@ impl Controller {
     /// Restart the estimates and the controller's memories from zero (the designs are kept).
     fn restart(&mut self) {
         self.dob = Dob::new(self.dob.design.clone(), self.settings.pb_tau);
-        let q = self.settings.qf;
-        self.drc = Drc::new(
-            self.designs.drc_gains,
-            [
-                QFilter::new(q[0].0, q[0].1),
-                QFilter::new(q[1].0, q[1].1),
-                QFilter::new(q[2].0, q[2].1),
-            ],
-        );
+        self.drc = new_drc(self.designs.drc_gains, self.settings.qf);
         self.lqc = self.designs.lqc.clone().map(Lqc::new);
         self.servo = self.designs.servo.clone().map(Servo::new);
         self.u_ctrl.fill(0.0);

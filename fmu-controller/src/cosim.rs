@@ -128,6 +128,18 @@ impl Trace {
             .map(|(_, v)| v.as_slice())
             .unwrap_or(&[])
     }
+    /// Communication points at which a wheel is off the ground (a recorded vertical load
+    /// `Fz_*` at or below zero: the plant's `wheel_lift`).
+    pub fn lift_points(&self) -> usize {
+        let fz: Vec<&[f64]> = ["Fz_fl", "Fz_fr", "Fz_rl", "Fz_rr"]
+            .iter()
+            .map(|n| self.plant(n))
+            .collect();
+        (0..self.t.len())
+            .filter(|&i| fz.iter().any(|f| f.get(i).is_some_and(|v| *v <= 0.0)))
+            .count()
+    }
+
     pub fn ctrl(&self, name: &str) -> &[f64] {
         self.ctrl
             .iter()

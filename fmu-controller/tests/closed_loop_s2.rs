@@ -60,11 +60,7 @@ fn report(name: &str, setup: &Setup) -> (f64, f64, f64, bool) {
     let (th, thh) = (tr.plant("bank_angle"), tr.ctrl("bank_angle_est"));
     let idx: Vec<usize> = (0..tr.t.len()).filter(|&i| tr.t[i] >= 5.0).collect();
     let err = idx.iter().map(|&i| (thh[i] - th[i]).abs()).sum::<f64>() / idx.len() as f64;
-    let fz: Vec<&[f64]> = ["Fz_fl", "Fz_fr", "Fz_rl", "Fz_rr"]
-        .iter()
-        .map(|n| tr.plant(n))
-        .collect();
-    let lifted = (0..tr.t.len()).any(|i| fz.iter().any(|f| f[i] <= 0.0));
+    let lifted = tr.lift_points() > 0;
     eprintln!(
         "S2 {name}: peak|LTR| {:.3}, mean|LTR| {:.4}, mean|bank err| {:.2} deg, F_w rel err {:.3}, lift {lifted}",
         m.peak_abs_ltr,

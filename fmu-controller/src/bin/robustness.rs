@@ -142,10 +142,6 @@ struct Figures {
 
 fn figures(tr: &Trace, t_on: f64, y_ref: fn(f64) -> f64) -> Figures {
     let ltr = tr.plant("LTR");
-    let fz: Vec<&[f64]> = ["Fz_fl", "Fz_fr", "Fz_rl", "Fz_rr"]
-        .iter()
-        .map(|n| tr.plant(n))
-        .collect();
     let h = if tr.t.len() > 1 {
         tr.t[1] - tr.t[0]
     } else {
@@ -154,10 +150,7 @@ fn figures(tr: &Trace, t_on: f64, y_ref: fn(f64) -> f64) -> Figures {
     let on: Vec<usize> = (0..tr.t.len()).filter(|&i| tr.t[i] >= t_on).collect();
     let peak = on.iter().map(|&i| ltr[i].abs()).fold(0.0, f64::max);
     let mean = on.iter().map(|&i| ltr[i].abs()).sum::<f64>() / on.len().max(1) as f64;
-    let lift = (0..tr.t.len())
-        .filter(|&i| fz.iter().any(|f| f[i] <= 0.0))
-        .count() as f64
-        * h;
+    let lift = tr.lift_points() as f64 * h;
     let late: Vec<usize> = on
         .iter()
         .cloned()
@@ -194,12 +187,7 @@ fn figures(tr: &Trace, t_on: f64, y_ref: fn(f64) -> f64) -> Figures {
 
 /// Does a 15 s S1 run with a step wind of `v_w` from 2 s lift a wheel?
 fn lifts(setup: &Setup) -> Result<bool, String> {
-    let tr = run::<TruckPlant>(setup)?;
-    let fz: Vec<&[f64]> = ["Fz_fl", "Fz_fr", "Fz_rl", "Fz_rr"]
-        .iter()
-        .map(|n| tr.plant(n))
-        .collect();
-    Ok((0..tr.t.len()).any(|i| fz.iter().any(|f| f[i] <= 0.0)))
+    Ok(run::<TruckPlant>(setup)?.lift_points() > 0)
 }
 
 /// The critical crosswind study of tests/study/crosswind.py (S1's step wind at 2 s, sensor
