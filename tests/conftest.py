@@ -7,6 +7,7 @@ always tests what the sources say.
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 from pathlib import Path
@@ -106,3 +107,21 @@ def reproduction(tmp_path_factory, plant_fmu, controller_fmu, child_env) -> Path
         pytest.fail(f"reproduce.py failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}",
                     pytrace=False)
     return out
+
+
+@pytest.fixture(scope="session")
+def controller_dump():
+    """`cargo run --release -p fmu-controller --bin NAME` (lqc_dump, dob_dump) parsed as JSON, run
+    once per session and shared by the test modules that check the dumps against scipy/numpy."""
+    cache: dict[str, dict] = {}
+
+    def get(bin_name: str) -> dict:
+        if bin_name not in cache:
+            out = subprocess.run(
+                ["cargo", "run", "--quiet", "--release", "-p", "fmu-controller", "--bin", bin_name],
+                cwd=REPO_ROOT, check=True, capture_output=True, text=True, timeout=1200,
+            )
+            cache[bin_name] = json.loads(out.stdout)
+        return cache[bin_name]
+
+    return get

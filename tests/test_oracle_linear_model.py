@@ -12,9 +12,6 @@ This replaces 16-digit figures of a prototype that was never in the repository.
 
 from __future__ import annotations
 
-import json
-import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,28 +21,20 @@ from scipy.linalg import expm, solve_discrete_are  # noqa: E402
 
 from harness.cosim import fmu_defaults  # noqa: E402
 
-REPO = Path(__file__).resolve().parent.parent
 G = 9.81
 VX = 55.0 / 3.6
 TS, Q1, Q2, R = 0.05, 10.0, 5.0, 2.0  # what lqc_dump designs with
 
 
-def _dump(bin_name: str) -> dict:
-    out = subprocess.run(
-        ["cargo", "run", "--quiet", "--release", "-p", "fmu-controller", "--bin", bin_name],
-        cwd=REPO, check=True, capture_output=True, text=True, timeout=1200,
-    )
-    return json.loads(out.stdout)
+
+@pytest.fixture(scope="module")
+def lqc(controller_dump):
+    return controller_dump("lqc_dump")
 
 
 @pytest.fixture(scope="module")
-def lqc():
-    return _dump("lqc_dump")
-
-
-@pytest.fixture(scope="module")
-def dob():
-    return _dump("dob_dump")
+def dob(controller_dump):
+    return controller_dump("dob_dump")
 
 
 @pytest.fixture(scope="module")

@@ -14,9 +14,6 @@ The dumps come from `cargo run --release -p fmu-controller --bin dob_dump` / `--
 
 from __future__ import annotations
 
-import json
-import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,25 +22,17 @@ scipy = pytest.importorskip("scipy")
 from scipy.linalg import solve_discrete_are  # noqa: E402
 from scipy.signal import place_poles  # noqa: E402
 
-REPO = Path(__file__).resolve().parent.parent
 
-
-def _dump(bin_name: str) -> dict:
-    out = subprocess.run(
-        ["cargo", "run", "--quiet", "--release", "-p", "fmu-controller", "--bin", bin_name],
-        cwd=REPO, check=True, capture_output=True, text=True, timeout=1200,
-    )
-    return json.loads(out.stdout)
 
 
 @pytest.fixture(scope="module")
-def dob():
-    return _dump("dob_dump")
+def dob(controller_dump):
+    return controller_dump("dob_dump")
 
 
 @pytest.fixture(scope="module")
-def lqc():
-    return _dump("lqc_dump")
+def lqc(controller_dump):
+    return controller_dump("lqc_dump")
 
 
 def _match(got, want):
