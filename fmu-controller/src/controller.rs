@@ -450,16 +450,17 @@ impl Controller {
     /// a fall-back ended, and the command is zero) the observer, the Q-filters, the integrators
     /// and the held command restart from zero. Returns the monitor's transitions for the log.
     pub fn supervise(&mut self, h: f64, m: &Measurements) -> Vec<Event> {
-        let Some(mon) = self.monitor.as_mut() else {
+        if self.monitor.is_none() {
             return Vec::new();
-        };
-        let mut u_y = self.u_act_prev.clone();
-        u_y[input::DELTA_F] = self.steer_act[0];
-        u_y[input::DELTA_R] = self.steer_act[1];
+        }
+        let u_y = self.input_at_measurement();
         let y = DVector::from_column_slice(&[m.roll_rate, m.roll_angle, m.yaw_rate, m.lat_acc]);
         let nu = self.dob.innovation(&y, &u_y);
         let innovations = (nu.len() == 4 && nu.iter().all(|v| v.is_finite()))
             .then(|| [nu[0], nu[1], nu[2], nu[3]]);
+        let Some(mon) = self.monitor.as_mut() else {
+            return Vec::new();
+        };
         let out = mon.step(
             h,
             &MonitorInput {
@@ -490,6 +491,16 @@ impl Controller {
         self.out.active = out.active;
         self.out.sensor_fault = out.sensor_fault;
         events
+    }
+
+    /// The four actuator values in effect when the current measurements were taken (the previous
+    /// step's brakes, the steering actuator model's road-wheel angles now): the `u_y` of the
+    /// observer's measurement equation (a_y has a direct feedthrough from the steer).
+    fn input_at_measurement(&self) -> DVector<f64> {
+        let mut u_y = self.u_act_prev.clone();
+        u_y[input::DELTA_F] = self.steer_act[0];
+        u_y[input::DELTA_R] = self.steer_act[1];
+        u_y
     }
 
     /// Restart the estimates and the controller's memories from zero (the designs are kept).
@@ -564,9 +575,7 @@ impl Controller {
         // actuator values over [t, t + h]: our last command plus the driver's front steer,
         // through the steering actuator model (the input the observer sees is the steer the
         // wheels actually have: the driver's pulse of S3 is faster than the actuator)
-        let mut u_y = self.u_act_prev.clone();
-        u_y[input::DELTA_F] = self.steer_act[0];
-        u_y[input::DELTA_R] = self.steer_act[1];
+        let u_y = self.input_at_measurement();
         let rate = s.steer_rate_max;
         let (avg_f, end_f) = actuator(
             self.steer_act[0],
