@@ -155,7 +155,7 @@ CTRL_DEFAULTS = {
     "Ts": 0.05, "Hp": 20, "Hc": 4, "mpc_weight_ltr": 4.5, "mpc_weight_roll": 2.5,
     "mpc_weight_du": 0.1, "ltr_limit": 0.7, "lqc_R": 100, "lqc_Q1": 10, "lqc_Q2": 5,
     "obs_model": 2, "obs_gain": 1, "obs_roll_rate_bias": True, "driver_forecast_tau": 0.25,
-    "monitor": True, "activation_speed_on": 8.0, "activation_speed_off": 6.0,
+    "monitor": True, "activation_speed_on": 8.0, "activation_speed_off": 6.0, "lateral_error_max": 1.5,
     "steer_max": math.radians(20), "qf_wind_gain": 1.1, "qf_wind_tau": 0.02,
     "qf_bank_gain": 0.0, "qf_pb_gain": 0.0,
     "obs_pole_re_1": -18, "obs_pole_re_2": -15, "obs_pole_re_3": -13,

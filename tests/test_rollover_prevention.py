@@ -9,8 +9,8 @@ controller, beyond the paper's three runs. The packaged FMUs coupled through fmp
 - Critical crosswind: at every speed of the study (40-90 km/h) the LQC holds OFF's critical wind + 20
   km/h and the MPC OFF's + 40 km/h without a lift (run directly at those winds, OFF's critical wind
   taken from the pinned study of tests/baseline/crosswind_study.json and checked to lift OFF).
-- Never worse than no control: in every S3 driver pulse of 0.3-0.7 s where OFF keeps its wheels down,
-  so do LQC and MPC.
+- Never worse than no control: in every S3 driver pulse of 0.3-0.7 s, and in S3 with its lane change
+  in 3 s instead of 5 s, where OFF keeps its wheels down, so do LQC and MPC.
 
 The thresholds are the requirement's, not fitted to the figures; the figures are in each message.
 """
@@ -25,7 +25,7 @@ import pytest
 
 from harness import cosim, metrics
 from harness.scenarios import CONTROLLER_BY_NAME, KMH, SCENARIOS
-from robustness_table import OTHER_TRUCK
+from robustness_table import OTHER_TRUCK, fast_lane_change
 
 pytestmark = pytest.mark.slow
 
@@ -33,8 +33,10 @@ DEFAULTS = ("LQC", "MPC")
 STUDY = Path(__file__).resolve().parent / "baseline" / "crosswind_study.json"
 
 
-def _run(plant_fmu, controller_fmu, scenario: str, row: str, **overrides):
+def _run(plant_fmu, controller_fmu, scenario: str, row: str, y_ref=None, **overrides):
     scen = SCENARIOS[scenario]
+    if y_ref is not None:
+        scen = dataclasses.replace(scen, y_ref=y_ref, lane_change_end=3.5)
     if overrides:
         scen = dataclasses.replace(scen, plant_params={**scen.plant_params, **overrides})
     run = cosim.run_closed_loop(plant_fmu, controller_fmu, scen, CONTROLLER_BY_NAME[row], logging_on=False)
@@ -98,6 +100,14 @@ def test_s3_never_worse_than_no_control(plant_fmu, controller_fmu):
             print(f"pulse {d} s: OFF lift {off['lift_s']:.2f} s, {_msg(m)}")
             if off["lift_s"] == 0.0 and m["lift_s"] > 0.0:
                 worse.append(f"pulse {d} s: {_msg(m)}")
+    # the lane change in 3 s, more than the truck can follow on S3's bank: OFF (which does not track
+    # the lane) keeps its wheels down; the controllers must lag the reference rather than lift
+    off = _run(plant_fmu, controller_fmu, "S3", "OFF", y_ref=fast_lane_change)
+    for row in DEFAULTS:
+        m = _run(plant_fmu, controller_fmu, "S3", row, y_ref=fast_lane_change)
+        print(f"lane change in 3 s: OFF lift {off['lift_s']:.2f} s, {_msg(m)}")
+        if off["lift_s"] == 0.0 and m["lift_s"] > 0.0:
+            worse.append(f"lane change in 3 s: {_msg(m)}")
     assert not worse, "; ".join(worse)
 
 

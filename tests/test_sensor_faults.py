@@ -44,11 +44,12 @@ def _run(plant_fmu, controller_fmu, scen, row, hook=None, controller_params=None
 
 
 #: Cases known not to hold, kept visible (strict: the test fails if one starts to hold, so the list
-#: cannot go stale): a roll-angle sensor drifting by 0.1 deg/s reads as a growing bank, which no
-#: redundancy here tells apart from a real one (src/monitor: undetectable); 10 s after its start it is
-#: a 1.2 deg bank error, and the default MPC's lane change in S3 then lifts a wheel for 0.3 s (peak
-#: |LTR| 0.93; OFF 0.77).
-KNOWN_OPEN = {("S3", "roll_angle_meas drift", "MPC")}
+#: cannot go stale). Empty since the MPC's lateral error is saturated (`lateral_error_max`): a
+#: roll-angle sensor drifting by 0.1 deg/s reads as a growing bank, which no redundancy here tells
+#: apart from a real one (src/monitor: undetectable); 10 s after its start it is a 1.2 deg bank error,
+#: and before the saturation the default MPC's lane change in S3 then lifted a wheel for 0.3 s (peak
+#: |LTR| 0.93; OFF 0.77). With it the peak is the healthy run's, 0.88, at the driver's pulse.
+KNOWN_OPEN: set[tuple[str, str, str]] = set()
 
 
 @pytest.mark.parametrize("scen_name", ("wind150", "S3"))

@@ -398,6 +398,16 @@ fn new_drc(gains: [f64; 3], qf: [(f64, f64); 3]) -> Drc {
     Drc::new(gains, qf.map(|(g, tau)| QFilter::new(g, tau)))
 }
 
+/// The lateral error Y - Y_ref the ARS+DBC MPC acts on, saturated at +-`lateral_error_max`: a
+/// reference governor. Without it a reference far ahead (a lane change faster than the truck can
+/// follow) makes the MPC drive the truck to its LTR limit with no margin left for the driver's
+/// steer, which the LTR constraint cannot foresee (S3 with the lane change in 3 s: peak |LTR|
+/// 1.24 and a wheel lifted for 0.36 s; with 1.5 m, 0.87 and none). The LQC servo keeps the full
+/// error: saturated, its integral action leaves 5-6 m of lane error at 15 s in S3.
+fn lateral_error(s: &Settings, m: &Measurements) -> f64 {
+    (m.y_pos - m.y_ref).clamp(-s.lateral_error_max, s.lateral_error_max)
+}
+
 fn clamp(x: f64, lim: f64) -> f64 {
     x.clamp(-lim, lim)
 }
@@ -718,7 +728,9 @@ impl Controller {
                 };
                 let y_ref = match s.actuation {
                     Actuation::Afs => DVector::zeros(2),
-                    Actuation::ArsDbc => DVector::from_column_slice(&[m.y_ref, 0.0]),
+                    Actuation::ArsDbc => {
+                        DVector::from_column_slice(&[m.y_pos - lateral_error(s, m), 0.0])
+                    }
                 };
                 // the MPC's brake input is in kN m (MPC_BRAKE_UNIT)
                 let unit = match s.actuation {

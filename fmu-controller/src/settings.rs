@@ -81,6 +81,8 @@ pub struct Settings {
     /// Time constant of the MPC's forecast of the driver's front steer over the horizon [s]
     /// (0: held constant, eq. 44).
     pub driver_forecast_tau: f64,
+    /// ARS+DBC: saturation of the lateral error Y - Y_ref the controllers act on [m].
+    pub lateral_error_max: f64,
     /// Kalman gain for the absolute-roll observer (`obs_gain` 1) and its noise intensities
     /// (wind in kN, the observer's unit).
     pub obs_kalman: bool,
@@ -185,6 +187,7 @@ impl Settings {
             obs_pole_bank_rate: g(R::ObsPoleBankRate),
             obs_pole_bank_accel: g(R::ObsPoleBankAccel),
             driver_forecast_tau: g(R::DriverForecastTau),
+            lateral_error_max: g(R::LateralErrorMax),
             obs_kalman: gi(I::ObsGain) == 1,
             kalman: KalmanNoise {
                 q_beta: g(R::KfQBeta),

@@ -137,10 +137,12 @@ pub enum R {
     ActivationSpeedOff,
     ActivationFadeTime,
     FaultRecoveryTime,
+    // ARS+DBC lane tracking: the lateral error the MPC acts on is saturated
+    LateralErrorMax,
 }
 
 /// Number of Real variables.
-pub const N_REAL: usize = R::FaultRecoveryTime as usize + 1;
+pub const N_REAL: usize = R::LateralErrorMax as usize + 1;
 
 /// Integer variables, value reference `INT_BASE + index`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -179,6 +181,12 @@ pub const DEFAULT_OBS_ROLL_RATE_BIAS: bool = true;
 /// longest that keeps every S3 driver pulse of 0.3-0.7 s from lifting a wheel, measured with
 /// src/bin/robustness.rs; the input is held from Hc to Hp, so a short Hc also smooths the moves).
 pub const DEFAULT_HC: i32 = 4;
+
+/// Default of `lateral_error_max` [m], chosen by measurement with src/bin/robustness.rs: from
+/// 1 to 2 m no S3 variant lifts a wheel where the uncontrolled truck does not and S3's lane
+/// error at 15 s stays 0.6-0.8 m; 3 m lets the 3 s lane change lift a wheel (peak |LTR| 1.24),
+/// 0.5 m leaves 2.7 m of lane error. 1.5 m is the middle of that range.
+pub const DEFAULT_LATERAL_ERROR_MAX: f64 = 1.5;
 
 /// Default of `driver_forecast_tau` [s] (0 = eq. 44's hold).
 pub const DEFAULT_DRIVER_FORECAST_TAU: f64 = 0.25;
@@ -387,6 +395,7 @@ fn real_specs() -> Vec<RealSpec> {
         param(ActivationSpeedOff, "activation_speed_off", Some("m/s"), 6.0, 0.0, 100.0, "The controller stops acting below this speed (< activation_speed_on)"),
         param(ActivationFadeTime, "activation_fade_time", Some("s"), 0.5, 1e-3, 100.0, "Time for the command to fade in or out at activation and after a fall-back"),
         param(FaultRecoveryTime, "fault_recovery_time", Some("s"), 2.0, 0.0, 1e4, "After a sensor fault the command stays at zero until every sensor has been plausible this long"),
+        param(LateralErrorMax, "lateral_error_max", Some("m"), DEFAULT_LATERAL_ERROR_MAX, 1e-3, 1e6, "ARS+DBC MPC: the lateral error Y - Y_ref it acts on is saturated at +-this (a reference governor: a reference far ahead asks for no harsher manoeuvre than one this far, which leaves LTR margin for the driver's steer); 1e6 turns it off (the paper)"),
     ]
 }
 

@@ -2,13 +2,16 @@
 //! wind and a 10 deg bank from t = 0, the driver's 10 deg front-steer pulse at t = 2 s as a
 //! measured disturbance, lateral reference 0 -> 10 m from t = 0.5 s (smoothed as in
 //! tests/harness/scenarios.py: a minimum-jerk transition over 5 s, since a 10 m step is not
-//! trackable by a truck; a raised cosine over 3 s, 5.5 m/s^2 at its peak, lifts a wheel of the
-//! default MPC for 0.36 s on this bank, see src/bin/robustness.rs `S3fast`). Outputs are finite, the
+//! trackable by a truck; a raised cosine over 3 s, 5.5 m/s^2 at its peak, lifted a wheel of the
+//! default MPC for 0.36 s on this bank before its lateral error was saturated at
+//! `lateral_error_max`, see src/bin/robustness.rs `S3fast`). Outputs are finite, the
 //! brake torques are never negative, and both controllers track the lane far better than the
 //! uncontrolled truck (which drifts off under the bank and wind). The LTR figures are printed
 //! (not asserted: see the report).
 
-use fmu_controller::cosim::{run, s3_disturbances, s3_y_ref as y_ref, Setup, Trace, Value};
+use fmu_controller::cosim::{
+    run, s3_disturbances, s3_y_ref as y_ref, s3_y_ref_fast, Setup, Trace, Value,
+};
 use fmu_plant::TruckPlant;
 
 fn s3(controller: i32) -> Trace {
@@ -85,4 +88,31 @@ fn s3_ars_dbc_tracks_the_lane() {
         rms[0]
     );
     assert!(rms[1] < 0.3 * rms[0] && rms[2] < 0.3 * rms[0], "{rms:?}");
+}
+
+/// The lane change in 3 s (more than the truck can follow on S3's bank): the default MPC lags the
+/// reference instead of lifting a wheel, and the uncontrolled truck keeps its wheels down too, so
+/// this is the "never worse than no control" check of the reference governor.
+#[test]
+fn s3_fast_lane_change_keeps_the_wheels_down() {
+    for (name, c) in [("OFF", 0), ("MPC", 2)] {
+        let setup = Setup {
+            plant: s3_disturbances(),
+            ctrl: vec![("controller", Value::Int(c)), ("actuation", Value::Int(2))],
+            h: 0.01,
+            t_end: 15.0,
+            y_ref: s3_y_ref_fast,
+        };
+        let tr = run::<TruckPlant>(&setup).unwrap();
+        let peak = tr.plant("LTR").iter().fold(0.0f64, |a, b| a.max(b.abs()));
+        let y_end = tr.plant("Y").last().copied().unwrap_or(f64::NAN);
+        eprintln!("S3 fast {name}: peak |LTR| {peak:.3}, Y(15 s) {y_end:.2} m");
+        assert_eq!(tr.lift_points(), 0, "{name} lifts: peak |LTR| {peak:.3}");
+        if c == 2 {
+            assert!(
+                (y_end - 10.0).abs() < 1.0,
+                "MPC lane error at 15 s: {y_end:.2} m"
+            );
+        }
+    }
 }

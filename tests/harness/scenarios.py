@@ -88,6 +88,7 @@ PAPER_PARAMS: dict[str, object] = {
     "ars_weight_y": 0.00221,
     "ars_lqc_weight_ltr": 0.01505,
     "monitor": False,
+    "lateral_error_max": 1e6,
 }
 
 #: Rows: OFF = controller 0 (zero command; the observer still runs). LQC and MPC are the controller's

@@ -8,7 +8,7 @@
 //! [--set name=value ...]`, SET one of `S1`, `S1speeds`, `S2`, `S2seeds`, `S3`, `S3pulses`,
 //! `truck` (default: all). `--set` overrides a controller parameter of the default rows (`LQC`,
 //! `MPC`); the paper rows (`LQC_paper`, `MPC_paper`) keep the paper's configuration. `--plant
-//! name=value` overrides a plant parameter in every run.
+//! name=value` overrides a plant parameter in every run; `--trace DIR` writes each run as CSV.
 
 use fmu_controller::cosim::{
     paper_sensor_noise, run, s1_disturbances, s2_disturbances, s3_disturbances, s3_y_ref,
@@ -59,6 +59,7 @@ fn row_params(
             ("ars_weight_y", Value::Real(0.00221)),
             ("ars_lqc_weight_ltr", Value::Real(0.01505)),
             ("monitor", Value::Bool(false)),
+            ("lateral_error_max", Value::Real(1e6)),
             ("mpc_disturbance", Value::Int(0)),
         ]);
         let (w, b) = match (scenario, kind) {
@@ -283,6 +284,7 @@ fn main() -> Result<(), String> {
         .collect();
     let mut over: Vec<(&'static str, Value)> = Vec::new();
     let mut plant_over: Vec<(&'static str, Value)> = Vec::new();
+    let mut trace_dir: Option<std::path::PathBuf> = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -299,6 +301,9 @@ fn main() -> Result<(), String> {
                 let (k, v) = kv.split_once('=').ok_or("--plant needs name=value")?;
                 let v = parse_value(v).ok_or(format!("bad value in {kv}"))?;
                 plant_over.push((Box::leak(k.to_string().into_boxed_str()), v));
+            }
+            "--trace" => {
+                trace_dir = Some(args.next().ok_or("--trace needs a directory")?.into());
             }
             "--set" => {
                 let kv = args.next().ok_or("--set needs name=value")?;
@@ -421,6 +426,12 @@ fn main() -> Result<(), String> {
                 let Some((k, job)) = next else { break };
                 let line = match run::<TruckPlant>(&job.setup) {
                     Ok(tr) => {
+                        if let Some(d) = &trace_dir {
+                            let name = format!("{}_{}_{}.csv", job.set, k, job.row);
+                            if let Err(e) = write_trace(&d.join(name), &tr, job.setup.y_ref) {
+                                eprintln!("trace: {e}");
+                            }
+                        }
                         let f = figures(&tr, job.t_on, job.setup.y_ref);
                         format!(
                             "{:<8} {:<4} {:<22} {:<10} peak {:6.3} lift {:5.2} mean {:6.4} \
@@ -455,4 +466,22 @@ fn main() -> Result<(), String> {
         println!("{l}");
     }
     Ok(())
+}
+
+/// One run's trace as CSV (time, the recorded plant and controller outputs, Y_ref), for `--trace`.
+fn write_trace(path: &std::path::Path, tr: &Trace, y_ref: fn(f64) -> f64) -> Result<(), String> {
+    use std::fmt::Write as _;
+    let mut out = String::from("time");
+    for (n, _) in tr.plant.iter().chain(tr.ctrl.iter()) {
+        let _ = write!(out, ",{n}");
+    }
+    out.push_str(",Y_ref\n");
+    for (i, t) in tr.t.iter().enumerate() {
+        let _ = write!(out, "{t}");
+        for (_, v) in tr.plant.iter().chain(tr.ctrl.iter()) {
+            let _ = write!(out, ",{}", v.get(i).copied().unwrap_or(f64::NAN));
+        }
+        let _ = writeln!(out, ",{}", y_ref(*t));
+    }
+    std::fs::write(path, out).map_err(|e| format!("{}: {e}", path.display()))
 }
