@@ -5,7 +5,7 @@
 //! with a wheel lifted, mean |LTR|, observer errors, S3's lane error at the end.
 //!
 //! Run: `cargo run --release -p fmu-controller --bin robustness -- [SET ...] [--rows OFF,LQC,MPC]
-//! [--set name=value ...]`, SET one of `S1`, `S1speeds`, `S2`, `S2seeds`, `S3`, `S3pulses`,
+//! [--set name=value ...]`, SET one of `S1`, `S1speeds`, `S2`, `S2seeds`, `S3`, `S3pulses`, `S3fast`, `S3speeds`,
 //! `truck` (default: all). `--set` overrides a controller parameter of the default rows (`LQC`,
 //! `MPC`); the paper rows (`LQC_paper`, `MPC_paper`) keep the paper's configuration. `--plant
 //! name=value` overrides a plant parameter in every run; `--trace DIR` writes each run as CSV.
@@ -368,6 +368,34 @@ fn main() -> Result<(), String> {
                         &rows,
                         &over,
                     );
+                }
+            }
+            "S3speeds" => {
+                // S3 and the 3 s lane change at 40-75 km/h, driver pulses of 0.3-0.7 s
+                for v in [40.0, 50.0, 65.0, 75.0] {
+                    for d in [0.3, 0.5, 0.7] {
+                        for fast in [false, true] {
+                            let n = jobs.len();
+                            let lane = if fast { "3 s" } else { "5 s" };
+                            push_jobs(
+                                &mut jobs,
+                                "S3speeds",
+                                "S3",
+                                format!("{v} km/h pulse {d} s lc {lane}"),
+                                &[
+                                    ("vx0", Value::Real(v * KMH)),
+                                    ("driver_duration", Value::Real(d)),
+                                ],
+                                &rows,
+                                &over,
+                            );
+                            if fast {
+                                for j in jobs.iter_mut().skip(n) {
+                                    j.setup.y_ref = s3_y_ref_fast;
+                                }
+                            }
+                        }
+                    }
                 }
             }
             "S3fast" => {
