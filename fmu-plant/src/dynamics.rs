@@ -68,12 +68,12 @@
 //! transfer, faster in the linear tyre range where the axle's lateral force does not depend
 //! on the left/right split), so it takes 2-12 passes (at most 20).
 
-use crate::loads::{axle_lateral_moment, tyre_roll_stiffness_eff};
-use crate::loads::{vertical_loads, LoadInputs, Loads};
+use crate::loads::{axle_lateral_moment_s, tyre_roll_stiffness_eff};
+use crate::loads::{vertical_loads_with, LoadInputs, Loads, Trig};
 use crate::params::{Params, G};
 use crate::profiles;
 use crate::road::{self, Banks, RoadHistory};
-use crate::tyre::{slip_angle, slip_ratio, slip_speed_floor, Tyre};
+use crate::tyre::{slip_angle, slip_ratio, slip_speed_floor, Shapes, Tyre};
 use crate::wind;
 use crate::Inputs;
 use nalgebra::{Matrix4, Vector4};
@@ -291,14 +291,18 @@ pub fn evaluate(
     let mut alpha = [0.0; 4];
     let mut slip = [0.0; 4];
     let mut sc = [(0.0, 0.0); 4];
+    let mut shapes = [Shapes::default(); 4];
+    // (sin, cos) of the front and rear road-wheel steer, once per axle
+    let sc_axle = [df.sin_cos(), dr.sin_cos()];
     for i in 0..4 {
         let delta = if i < 2 { df } else { dr };
         let vxi = vx - ys[i] * r;
         let vyi = vy + xs[i] * r;
-        let (sd, cd) = delta.sin_cos();
+        let (sd, cd) = sc_axle[i / 2];
         sc[i] = (sd, cd);
         alpha[i] = slip_angle(delta, vxi, vyi);
         slip[i] = slip_ratio(p.r_w, x[ix::W0 + i], vxi * cd + vyi * sd, v_floor);
+        shapes[i] = tyres[i].shapes(alpha[i], slip[i]);
     }
 
     // Mass matrix (module doc), constant over the fixed-point loop.
@@ -325,18 +329,19 @@ pub fn evaluate(
         .cholesky()
         .ok_or_else(|| "mass matrix not positive definite".to_string())?;
 
-    // Fixed point: loads -> tyre forces -> accelerations -> loads.
-    let mut loads = vertical_loads(
-        p,
-        &LoadInputs {
-            phi,
-            p: pr,
-            theta: theta_axle,
-            susp: susp_rel,
-            tyre_roll,
-            ..Default::default()
-        },
-    );
+    // Fixed point: loads -> tyre forces -> accelerations -> loads. What does not change
+    // over the passes is computed once: the trigonometry of the loads and of the moments.
+    let q0 = LoadInputs {
+        phi,
+        p: pr,
+        theta: theta_axle,
+        susp: susp_rel,
+        tyre_roll,
+        ..Default::default()
+    };
+    let trig = Trig::of(&q0);
+    let (sin_theta, sin_phi_abs) = (theta.sin(), (phi - theta).sin());
+    let mut loads = vertical_loads_with(p, &q0, &trig);
     let mut acc = Vector4::zeros();
     let mut fxw = [0.0; 4];
     let mut fy_last = [0.0; 2];
@@ -347,7 +352,7 @@ pub fn evaluate(
         let (mut fx_sum, mut fy_sum, mut mz) = (0.0, 0.0, 0.0);
         let mut fy_axle = [0.0; 2];
         for i in 0..4 {
-            let (fx_w, fy_w) = tyres[i].forces(fz[i], alpha[i], slip[i]);
+            let (fx_w, fy_w) = tyres[i].forces_from(fz[i], &shapes[i]);
             fxw[i] = fx_w;
             let (sd, cd) = sc[i];
             let fxb = fx_w * cd - fy_w * sd;
@@ -364,7 +369,7 @@ pub fn evaluate(
             let m_s: f64 = (0..2)
                 .map(|j| {
                     k_t_eff[j] * phi_a[j]
-                        - axle_lateral_moment(p, fy_axle[j], m_uj[j], a_y_prev, theta_axle[j])
+                        - axle_lateral_moment_s(p, fy_axle[j], m_uj[j], a_y_prev, trig.sin_theta[j])
                 })
                 .sum();
             [m_s, 0.0, 0.0]
@@ -373,19 +378,15 @@ pub fn evaluate(
         };
         let rhs = Vector4::new(
             fx_sum + m * r * vy - 2.0 * msh * r * pr * cphi,
-            fy_sum + f_w + m * G * theta.sin() - m * r * vx - msh * sphi * (r * r + pr * pr),
+            fy_sum + f_w + m * G * sin_theta - m * r * vx - msh * sphi * (r * r + pr * pr),
             mz + p.l_w * f_w + msh * sphi * (r * vy - 2.0 * r * p.h * pr * cphi),
-            msh * G * (phi - theta).sin()
-                - susp[0]
-                - susp[1]
-                - susp[2]
-                - (p.h_w - p.r) * cphi * f_w
+            msh * G * sin_phi_abs - susp[0] - susp[1] - susp[2] - (p.h_w - p.r) * cphi * f_w
                 + msh * cphi * r * vx
                 + msh * p.h * r * r * sphi * cphi
                 + (p.i_xx + msh * p.h) * ddth,
         );
         acc = chol.solve(&rhs);
-        let new = vertical_loads(
+        let new = vertical_loads_with(
             p,
             &LoadInputs {
                 phi,
@@ -399,6 +400,7 @@ pub fn evaluate(
                 susp: susp_rel,
                 tyre_roll,
             },
+            &trig,
         );
         let change = new
             .fz
@@ -452,7 +454,7 @@ pub fn evaluate(
         let a_y = acc[1] + r * vx;
         let (k, b) = ([p.k_f, p.k_r], [p.b_f, p.b_r]);
         for j in 0..2 {
-            let a_j = axle_lateral_moment(p, fy_last[j], m_uj[j], a_y, theta_axle[j]);
+            let a_j = axle_lateral_moment_s(p, fy_last[j], m_uj[j], a_y, trig.sin_theta[j]);
             let (phi_j, p_j) = susp_rel[j];
             dx[ix::PHI_AF + j] =
                 (k[j] * (phi_j - phi_a[j]) + b[j] * p_j + a_j - k_t_eff[j] * phi_a[j]) / b[j];

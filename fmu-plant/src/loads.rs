@@ -99,7 +99,12 @@ pub fn tyre_roll_stiffness_eff(p: &Params) -> [f64; 2] {
 /// A_j = r F_y,j - (r - h_u) m_uj (a_y - g sin theta_j): the lateral forces' moment that
 /// axle j carries to the ground besides the suspension's (module doc) [N m].
 pub fn axle_lateral_moment(p: &Params, fy: f64, m_u: f64, a_y: f64, theta: f64) -> f64 {
-    p.r * fy - (p.r - p.h_u) * m_u * (a_y - G * theta.sin())
+    axle_lateral_moment_s(p, fy, m_u, a_y, theta.sin())
+}
+
+/// [`axle_lateral_moment`] with sin(theta) given.
+pub fn axle_lateral_moment_s(p: &Params, fy: f64, m_u: f64, a_y: f64, sin_theta: f64) -> f64 {
+    p.r * fy - (p.r - p.h_u) * m_u * (a_y - G * sin_theta)
 }
 
 /// Vertical loads, wheel order fl, fr, rl, rr.
@@ -122,17 +127,45 @@ impl Loads {
     }
 }
 
+/// The trigonometry of a load balance that stays fixed while the dynamics' load fixed point
+/// iterates (roll angle and axle banks do not change within an evaluation): computed once per
+/// evaluation instead of once per pass, with the same values.
+#[derive(Debug, Clone, Copy)]
+pub struct Trig {
+    /// (sin, cos) of the body roll phi.
+    pub phi: (f64, f64),
+    /// sin and cos of each axle's bank theta_j.
+    pub sin_theta: [f64; 2],
+    pub cos_theta: [f64; 2],
+}
+
+impl Trig {
+    /// The trigonometric values for q's roll angle and banks.
+    pub fn of(q: &LoadInputs) -> Trig {
+        Trig {
+            phi: q.phi.sin_cos(),
+            sin_theta: q.theta.map(f64::sin),
+            cos_theta: q.theta.map(f64::cos),
+        }
+    }
+}
+
 /// The axle moment balances (module doc).
 pub fn vertical_loads(p: &Params, q: &LoadInputs) -> Loads {
+    vertical_loads_with(p, q, &Trig::of(q))
+}
+
+/// [`vertical_loads`] with the roll and bank trigonometry precomputed ([`Trig::of`]).
+pub fn vertical_loads_with(p: &Params, q: &LoadInputs, trig: &Trig) -> Loads {
     let m = p.m();
     let l = p.wheelbase();
-    let (sphi, cphi) = q.phi.sin_cos();
+    let (sphi, cphi) = trig.phi;
     let a_sz = -p.h * (cphi * q.p * q.p + sphi * q.p_dot);
-    let w = |theta: f64| m * G * theta.cos() + p.m_s * a_sz;
+    let w = |cos_theta: f64| m * G * cos_theta + p.m_s * a_sz;
     let h_cg = (p.m_s * (p.r + p.h * cphi) + p.m_u() * p.h_u) / m;
     let f_axle = [
-        w(q.theta[0]) * p.l_r / l - h_cg * q.fx_total / l,
-        w(q.theta[1]) * p.l_f / l + h_cg * q.fx_total / l,
+        w(trig.cos_theta[0]) * p.l_r / l - h_cg * q.fx_total / l,
+        w(trig.cos_theta[1]) * p.l_f / l + h_cg * q.fx_total / l,
     ];
     let d = match q.tyre_roll {
         Some(phi_a) => [
@@ -140,13 +173,27 @@ pub fn vertical_loads(p: &Params, q: &LoadInputs) -> Loads {
             2.0 / p.t_w * p.k_tr * phi_a[1],
         ],
         None => {
-            let delta = |k: f64, b: f64, fy: f64, mu: f64, (phi, pr): (f64, f64), th: f64| {
-                let gs = G * th.sin();
+            let delta = |k: f64, b: f64, fy: f64, mu: f64, (phi, pr): (f64, f64), sin_th: f64| {
+                let gs = G * sin_th;
                 2.0 / p.t_w * (k * phi + b * pr + p.r * fy - (p.r - p.h_u) * mu * (q.a_y - gs))
             };
             [
-                delta(p.k_f, p.b_f, q.fy_front, p.m_uf, q.susp[0], q.theta[0]),
-                delta(p.k_r, p.b_r, q.fy_rear, p.m_ur, q.susp[1], q.theta[1]),
+                delta(
+                    p.k_f,
+                    p.b_f,
+                    q.fy_front,
+                    p.m_uf,
+                    q.susp[0],
+                    trig.sin_theta[0],
+                ),
+                delta(
+                    p.k_r,
+                    p.b_r,
+                    q.fy_rear,
+                    p.m_ur,
+                    q.susp[1],
+                    trig.sin_theta[1],
+                ),
             ]
         }
     };

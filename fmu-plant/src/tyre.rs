@@ -67,15 +67,28 @@ pub struct Tyre {
 }
 
 impl Tyre {
+    /// The load-independent part of the Magic Formula for a wheel's slips: the shapes
+    /// sin(C atan(B x - E (B x - atan(B x)))) of the lateral (x = alpha) and longitudinal
+    /// (x = s) force, each force being D = mu F_z times its shape. B does not depend on the load
+    /// (module doc), so the shapes hold for every load: the vertical-load fixed point of the
+    /// dynamics evaluates them once per evaluation, not once per pass (the transcendental
+    /// functions were three quarters of the plant's time).
+    pub fn shapes(&self, alpha: f64, slip: f64) -> Shapes {
+        let b_lat = self.c_alpha0 / (SHAPE_LAT * self.mu * self.fz0);
+        let b_lon = self.cx_norm / (SHAPE_LON * self.mu);
+        Shapes {
+            lateral: magic_formula(b_lat, SHAPE_LAT, 1.0, CURV, alpha),
+            longitudinal: magic_formula(b_lon, SHAPE_LON, 1.0, CURV, slip),
+        }
+    }
+
     /// Pure lateral force F_y0(alpha) at load fz (>= 0) [N], in the wheel frame.
     /// Initial slope C_alpha(F_z) = c_alpha0 F_z / F_z0, peak mu F_z.
     pub fn lateral(&self, fz: f64, alpha: f64) -> f64 {
         if fz <= 0.0 {
             return 0.0;
         }
-        let d = self.mu * fz;
-        let b = self.c_alpha0 / (SHAPE_LAT * self.mu * self.fz0);
-        magic_formula(b, SHAPE_LAT, d, CURV, alpha)
+        self.mu * fz * self.shapes(alpha, 0.0).lateral
     }
 
     /// Pure longitudinal force F_x0(s) at load fz (>= 0) [N], in the wheel frame.
@@ -84,9 +97,7 @@ impl Tyre {
         if fz <= 0.0 {
             return 0.0;
         }
-        let d = self.mu * fz;
-        let b = self.cx_norm / (SHAPE_LON * self.mu);
-        magic_formula(b, SHAPE_LON, d, CURV, slip)
+        self.mu * fz * self.shapes(0.0, slip).longitudinal
     }
 
     /// Combined forces (F_x, F_y) in the wheel frame through the friction ellipse
@@ -96,15 +107,29 @@ impl Tyre {
     /// so F_x^2 + F_y^2 <= F_y0^2 + F_x^2 (1 - F_y0^2/(mu F_z)^2) <= (mu F_z)^2 always.
     /// A lifted wheel (fz <= 0) makes no force.
     pub fn forces(&self, fz: f64, alpha: f64, slip: f64) -> (f64, f64) {
+        self.forces_from(fz, &self.shapes(alpha, slip))
+    }
+
+    /// [`Tyre::forces`] at load fz from the slips' [`Shapes`].
+    pub fn forces_from(&self, fz: f64, sh: &Shapes) -> (f64, f64) {
         if fz <= 0.0 {
             return (0.0, 0.0);
         }
-        let fx = self.longitudinal(fz, slip);
-        let fy0 = self.lateral(fz, alpha);
-        let ratio = fx / (self.mu * fz);
+        let d = self.mu * fz;
+        let fx = d * sh.longitudinal;
+        let fy0 = d * sh.lateral;
+        let ratio = fx / d;
         let fy = fy0 * (1.0 - ratio * ratio).max(0.0).sqrt();
         (fx, fy)
     }
+}
+
+/// The Magic Formula's load-independent shapes for one wheel's slip angle and slip ratio
+/// ([`Tyre::shapes`]): force = mu F_z x shape.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Shapes {
+    pub lateral: f64,
+    pub longitudinal: f64,
 }
 
 #[cfg(test)]
@@ -151,6 +176,29 @@ mod tests {
         assert!((peak / fz - 1.0).abs() < 1e-4);
         assert_eq!(t.forces(0.0, 0.1, 0.1), (0.0, 0.0));
         assert_eq!(t.forces(-10.0, 0.1, 0.1), (0.0, 0.0));
+    }
+
+    /// The forces from the load-independent shapes are the Magic Formula at each load, bit for
+    /// bit: F = mu F_z sin(C atan(B x)) (E = 0), with the ellipse on the lateral force.
+    #[test]
+    fn forces_from_shapes_are_the_formula_at_any_load() {
+        let t = tyre();
+        let (b_lat, b_lon) = (
+            t.c_alpha0 / (SHAPE_LAT * t.mu * t.fz0),
+            t.cx_norm / (SHAPE_LON * t.mu),
+        );
+        for a in [-0.3, -0.02, 0.0, 1e-4, 0.05, 0.4] {
+            for sl in [-0.5, -0.01, 0.0, 0.003, 0.2] {
+                let sh = t.shapes(a, sl);
+                for fz in [1.0, 12_000.0, 30_700.0, 61_000.0] {
+                    let d = t.mu * fz;
+                    let fx = d * (SHAPE_LON * (b_lon * sl).atan()).sin();
+                    let fy0 = d * (SHAPE_LAT * (b_lat * a).atan()).sin();
+                    let fy = fy0 * (1.0 - (fx / d).powi(2)).max(0.0).sqrt();
+                    assert_eq!(t.forces_from(fz, &sh), (fx, fy), "fz {fz} alpha {a} s {sl}");
+                }
+            }
+        }
     }
 
     #[test]
