@@ -10,7 +10,9 @@ controller, beyond the paper's three runs. The packaged FMUs coupled through fmp
   km/h and the MPC OFF's + 40 km/h without a lift (run directly at those winds, OFF's critical wind
   taken from the pinned study of tests/baseline/crosswind_study.json and checked to lift OFF).
 - Never worse than no control: in every S3 driver pulse of 0.3-0.7 s, and in S3 with its lane change
-  in 3 s instead of 5 s, where OFF keeps its wheels down, so do LQC and MPC.
+  in 3 s instead of 5 s, where OFF keeps its wheels down, so do LQC and MPC. With the lane change to
+  the other side (-10 m, with the bank's load transfer), with the driver's pulse either way: the
+  cases where a controller lifts and OFF does not are listed in KNOWN_OPEN (strict).
 
 The thresholds are the requirement's, not fitted to the figures; the figures are in each message.
 """
@@ -109,6 +111,32 @@ def test_s3_never_worse_than_no_control(plant_fmu, controller_fmu):
         if off["lift_s"] == 0.0 and m["lift_s"] > 0.0:
             worse.append(f"lane change in 3 s: {_msg(m)}")
     assert not worse, "; ".join(worse)
+
+
+#: (lane change, pulse sign, row) where the controlled truck lifts and OFF does not, kept visible
+#: (strict: the test fails when one starts to hold). The ARS+DBC LQC, a linear servo without an LTR
+#: limit, steering back to a lane 9 m away after the driver's pulse has turned the truck the other
+#: way, holds |LTR| above 1 for 1.6-2.1 s; saturating its lateral error as the MPC's (1.5-5 m), or
+#: fading its lane-tracking part near the LTR limit, was tried and does not remove the lift (and
+#: costs lane error in S3). The MPC, with its LTR constraint and saturated lateral error, does not lift.
+KNOWN_OPEN = {("-10 m in 5 s", 1, "LQC"), ("-10 m in 3 s", 1, "LQC")}
+
+
+def test_s3_lane_change_to_the_other_side(plant_fmu, controller_fmu):
+    base = SCENARIOS["S3"]
+    lines, problems = [], []
+    for label, y_ref in (("-10 m in 5 s", lambda t: -base.y_ref(t)), ("-10 m in 3 s", lambda t: -fast_lane_change(t))):
+        for sign in (1, -1):
+            peak = {"driver_peak": sign * abs(base.plant_params.get("driver_peak", 0.0))}
+            off = _run(plant_fmu, controller_fmu, "S3", "OFF", y_ref=y_ref, **peak)
+            for row in DEFAULTS:
+                m = _run(plant_fmu, controller_fmu, "S3", row, y_ref=y_ref, **peak)
+                lines.append(f"{label}, pulse {sign:+d}: OFF lift {off['lift_s']:.2f} s, {_msg(m)}")
+                worse = off["lift_s"] == 0.0 and m["lift_s"] > 0.0
+                if worse != ((label, sign, row) in KNOWN_OPEN):
+                    problems.append(lines[-1] + (" (in KNOWN_OPEN but holds now: remove it)" if not worse else ""))
+    print("\n" + "\n".join(lines))
+    assert not problems, "; ".join(problems)
 
 
 def _pinned_off_critical() -> dict[float, float]:

@@ -5,7 +5,7 @@
 //! with a wheel lifted, mean |LTR|, observer errors, S3's lane error at the end.
 //!
 //! Run: `cargo run --release -p fmu-controller --bin robustness -- [SET ...] [--rows OFF,LQC,MPC]
-//! [--set name=value ...]`, SET one of `S1`, `S1speeds`, `S2`, `S2seeds`, `S3`, `S3pulses`, `S3fast`, `S3speeds`,
+//! [--set name=value ...]`, SET one of `S1`, `S1speeds`, `S2`, `S2seeds`, `S3`, `S3pulses`, `S3fast`, `S3speeds`, `S3mirror`,
 //! `truck` (default: all). `--set` overrides a controller parameter of the default rows (`LQC`,
 //! `MPC`); the paper rows (`LQC_paper`, `MPC_paper`) keep the paper's configuration. `--plant
 //! name=value` overrides a plant parameter in every run; `--trace DIR` writes each run as CSV.
@@ -395,6 +395,29 @@ fn main() -> Result<(), String> {
                                 }
                             }
                         }
+                    }
+                }
+            }
+            "S3mirror" => {
+                // the lane change and the driver's pulse to the other side (-y): with the bank's
+                // load transfer instead of against it
+                for (lane, fast) in [("5 s", false), ("3 s", true)] {
+                    let n = jobs.len();
+                    push_jobs(
+                        &mut jobs,
+                        "S3mirror",
+                        "S3",
+                        format!("-10 m in {lane}, pulse -10 deg"),
+                        &[("driver_peak", Value::Real(-10f64.to_radians()))],
+                        &rows,
+                        &over,
+                    );
+                    for j in jobs.iter_mut().skip(n) {
+                        j.setup.y_ref = if fast {
+                            |t| -s3_y_ref_fast(t)
+                        } else {
+                            |t| -s3_y_ref(t)
+                        };
                     }
                 }
             }
