@@ -121,6 +121,10 @@ pub struct TruckPlant {
     pub y: Outputs,
     /// The bank input the front axle met, for the rear axle (road.rs).
     pub road: RoadHistory,
+    /// Scratch for the next step's history (a step is transactional: `road` changes only when
+    /// the step succeeds); kept so that stepping does not allocate. Not part of the state.
+    #[serde(skip)]
+    road_next: RoadHistory,
 }
 
 impl TruckPlant {
@@ -133,6 +137,7 @@ impl TruckPlant {
             t: 0.0,
             y: Outputs::default(),
             road: RoadHistory::default(),
+            road_next: RoadHistory::default(),
         }
     }
 
@@ -145,7 +150,8 @@ impl TruckPlant {
         }
         self.t = start_time;
         self.x = dynamics::initial_state(&self.p);
-        self.road = RoadHistory::default();
+        self.road = RoadHistory::with_full_capacity();
+        self.road_next = RoadHistory::with_full_capacity();
         self.update_outputs()
     }
 
@@ -166,17 +172,19 @@ impl TruckPlant {
         }
         let mut x = self.x;
         // From here on the front axle meets this step's bank input (road.rs).
-        let mut road = self.road.clone();
-        road.push(x[dynamics::ix::S], u.road_bank, self.p.wheelbase());
-        integrator::advance(&self.p, &u, &road, self.t, h, &mut x)?;
+        self.road_next.copy_from(&self.road);
+        self.road_next
+            .push(x[dynamics::ix::S], u.road_bank, self.p.wheelbase());
+        integrator::advance(&self.p, &u, &self.road_next, self.t, h, &mut x)?;
         let t_new = self.t + h;
-        let old_road = std::mem::replace(&mut self.road, road);
+        // road <- the new history; road_next keeps the old one until the outputs are computed
+        std::mem::swap(&mut self.road, &mut self.road_next);
         let old = (self.x, self.t, self.y);
         self.x = x;
         self.t = t_new;
         if let Err(e) = self.update_outputs() {
             (self.x, self.t, self.y) = old;
-            self.road = old_road;
+            std::mem::swap(&mut self.road, &mut self.road_next);
             return Err(e);
         }
         Ok(())

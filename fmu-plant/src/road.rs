@@ -61,6 +61,24 @@ pub struct RoadHistory {
 }
 
 impl RoadHistory {
+    /// An empty history with room for [`MAX_SAMPLES`] + 1 samples, so that recording never
+    /// allocates while stepping (the cap bounds the length).
+    pub fn with_full_capacity() -> RoadHistory {
+        RoadHistory {
+            samples: Vec::with_capacity(MAX_SAMPLES + 1),
+        }
+    }
+
+    /// Make this history a copy of `other`, reusing this one's allocation (a plain `clone`
+    /// allocates; the plant copies the history every step to keep the step transactional).
+    pub fn copy_from(&mut self, other: &RoadHistory) {
+        if self.samples.capacity() < MAX_SAMPLES + 1 {
+            self.samples
+                .reserve_exact(MAX_SAMPLES + 1 - self.samples.len());
+        }
+        self.samples.clone_from(&other.samples);
+    }
+
     /// Number of samples held.
     pub fn len(&self) -> usize {
         self.samples.len()
