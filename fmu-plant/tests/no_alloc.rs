@@ -92,10 +92,13 @@ fn allocations(reals: &[(&str, f64)], ints: &[(&str, i32)], bank_input: bool, t_
     ALLOCS.load(Ordering::Relaxed) - before
 }
 
+/// A scenario: name, Real and Integer parameters, whether the external bank input moves.
+type Case<'a> = (&'a str, Vec<(&'a str, f64)>, Vec<(&'a str, i32)>, bool);
+
 #[test]
 fn plant_steps_without_heap_allocation() {
     let deg = 1f64.to_radians();
-    let cases: [(&str, Vec<(&str, f64)>, Vec<(&str, i32)>, bool); 4] = [
+    let cases: [Case; 4] = [
         (
             "S1",
             vec![("wind_t0", 2.0)],
