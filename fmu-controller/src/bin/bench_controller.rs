@@ -6,8 +6,9 @@
 //! monitor (its cost per step is the difference of the observer-only steps).
 //! Run: cargo run --release -p fmu-controller --bin bench_controller
 
-use fmu_controller::cosim::{run, Setup, Value};
+use fmu_controller::cosim::{run, Coupled, Setup, Value};
 use fmu_plant::TruckPlant;
+use std::time::Instant;
 
 fn pct(v: &mut [f64], p: f64) -> f64 {
     if v.is_empty() {
@@ -107,5 +108,42 @@ fn main() -> Result<(), String> {
             line("MPC solve (Clarabel)", &solve);
         }
     }
+    backup_clone()
+}
+
+/// The FMI layer's per-step backup (fmi2/src/api/step.rs clones the instance before each
+/// fmi2DoStep, to restore it when the step fails): the cost of that clone for each model after
+/// 5 s of S1, where the designs and the MPC are built.
+fn backup_clone() -> Result<(), String> {
+    let setup = Setup {
+        plant: vec![
+            ("wind_profile", Value::Int(1)),
+            ("wind_t0", Value::Real(2.0)),
+            ("wind_v0", Value::Real(220.0 / 3.6)),
+        ],
+        ctrl: vec![("controller", Value::Int(2))],
+        h: 0.01,
+        t_end: 5.0,
+        y_ref: |_| 0.0,
+    };
+    let mut c = Coupled::<TruckPlant>::new(&setup)?;
+    for _ in 0..500 {
+        c.step()?;
+    }
+    let time = |f: &mut dyn FnMut()| {
+        let mut v: Vec<f64> = (0..2000)
+            .map(|_| {
+                let t0 = Instant::now();
+                f();
+                t0.elapsed().as_secs_f64()
+            })
+            .collect();
+        pct(&mut v, 0.5) * 1e6
+    };
+    let ctrl_us = time(&mut || drop(std::hint::black_box(c.ctrl.clone())));
+    let plant_us = time(&mut || drop(std::hint::black_box(c.plant.clone())));
+    println!(
+        "FMI layer's per-step backup (clone of the instance), median: controller (MPC) {ctrl_us:.1} us, plant {plant_us:.1} us"
+    );
     Ok(())
 }
