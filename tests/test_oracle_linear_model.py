@@ -6,8 +6,6 @@ solved with scipy's solve_discrete_are. Compared with what the Rust side dumps:
 `--bin lqc_dump` (the augmented discrete problem A, B, Q, R, S and the gain K; default truck at
 55 km/h, Ts 0.05 s, Table 2 weights Q1 10, Q2 5, R 2) and `--bin dob_dump` (the observer's
 continuous augmented model, whose first four columns are A and whose F_w / theta columns are B_w).
-
-This replaces 16-digit figures of a prototype that was never in the repository.
 """
 
 from __future__ import annotations

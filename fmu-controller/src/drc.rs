@@ -64,7 +64,8 @@ mod tests {
     fn cancels_a_constant_disturbance_on_the_linear_model() {
         let lm = LinearModel::new(&Vehicle::default_truck(), 55.0 / 3.6).unwrap();
         let k = drc_gains(&lm, input::DELTA_F).unwrap();
-        // the Python prototype's figures: 8.7587e-7 rad/N, 0.14668 rad/rad
+        // regression pins of the steady-state gains: 8.7587e-7 rad/N, 0.14668 rad/rad (what they
+        // do is checked by the simulation below)
         assert!((k[0] - 8.7587e-7).abs() < 1e-4 * 8.7587e-7, "{}", k[0]);
         assert!((k[1] - 0.14668).abs() < 1e-4 * 0.14668, "{}", k[1]);
         let mut drc = Drc::new(

@@ -310,7 +310,7 @@ mod reference_tests {
     }
 
     /// The model's DC gains of LTR from every input and disturbance equal the hand-solved steady
-    /// state, at several speeds (replaces figures of a prototype that is not in the repository).
+    /// state, at several speeds.
     #[test]
     fn dc_gains_equal_the_hand_solved_steady_state() {
         let veh = Vehicle::default_truck();

@@ -87,17 +87,17 @@ pub struct Params {
     /// to `s_w`. **Assumption**: 4.4 on the frontal area, the order of published high-sided
     /// lorry/box-van data at large yaw angles (Baker 1991, J. Fluids Struct. 5, 69-90,
     /// side-force coefficients of about 4-6 on frontal area beyond 40-60 deg), chosen so
-    /// C_y*S = 35 m^2 as our linear prototype needed for the paper's S1 lift-off.
+    /// C_y*S = 35 m^2, with which the uncontrolled truck lifts a wheel in S1 as in the paper.
     pub c_y: f64,
     /// Aerodynamic reference (frontal) area S_w [m^2]. **Assumption**: 8.0 (2.5 m x 3.2 m).
     pub s_w: f64,
     /// Air density rho [kg/m^3] (ISA sea level 1.225).
     pub rho_air: f64,
     /// Side-pressure centre ahead of the CG l_w [m]. **Assumption**: 0.5 m (box body centred
-    /// slightly ahead of the CG; our linear prototype's value).
+    /// slightly ahead of the CG).
     pub l_w: f64,
     /// Side-pressure centre height above ground h_w [m]. **Assumption**: 2.2 m, the centre
-    /// of a side area from about 0.8 m to 3.6 m (our linear prototype's value).
+    /// of a side area from about 0.8 m to 3.6 m.
     pub h_w: f64,
     /// Attack angle beyond which the side-force coefficient is flat [rad]. **Assumption**:
     /// 60 deg; box bodies show a side force rising with yaw angle and levelling off at large

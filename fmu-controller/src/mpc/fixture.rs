@@ -31,7 +31,7 @@ use nalgebra::{DMatrix, DVector, RowDVector};
 
 use super::{MpcSettings, PredictionModel};
 
-/// Truck data (the default truck; aero values from the design notes' linear prototype: `C_y S = 25 m^2`,
+/// Truck data (the default truck; the fixture's own aero values, not the plant's: `C_y S = 25 m^2`,
 /// pressure centre 2.2 m above ground, 0.5 m ahead of the CG).
 #[derive(Clone, Debug)]
 pub struct TruckParams {
@@ -255,7 +255,7 @@ pub fn ars_dbc_model(p: &TruckParams, ts: f64) -> PredictionModel {
 }
 
 /// Table 2 (AFS): Hp 20, Hc 9, Ts 0.05 s, |delta_f| <= 20 deg, S_q 4.5 / 2.5 (LTR / phi in rad),
-/// S_r 0.1 (rad), soft |LTR| <= 1; rate 10 deg/s (the design notes' prototype); slack 1e4 eps^2 + 1e3 eps.
+/// S_r 0.1 (rad), soft |LTR| <= 1; rate 10 deg/s (the fixture's choice); slack 1e4 eps^2 + 1e3 eps.
 pub fn afs_settings() -> MpcSettings {
     let d = 20f64.to_radians();
     MpcSettings {
