@@ -1,13 +1,11 @@
 """The fmpy coupling example in README.md runs as written against the packaged FMUs, and prints the
-figure the same loop gives through the harness (an oracle, not just a finite number).
+figure the harness's own coupling gives (an oracle, not just a finite number).
 
-The oracle: the README's loop (controller first, its new command applied to the plant over the
-same step: Gauss-Seidel, 500 steps of 0.01 s, S1's 220 km/h step wind at 2 s, MPC, every other
-parameter at its default; read from the example's code) driven through the harness's name-based `Instance` (tests/harness/cosim.py:
-its own value-reference lookup, typed setters and getters), and the peak |LTR| compared to the
-printed one to its three printed decimals (the runs are deterministic). The harness's own
-coupling (`run_closed_loop`, Jacobi: the command reaches the plant one step later) is not a
-comparison for it: that 10 ms delay alone moves this peak by about 0.1.
+The oracle: `harness.cosim.run_closed_loop` (the loop behind `make reproduce` and docs/results.md:
+Jacobi, both FMUs read at t and then stepped, a command acting one step later) with the parameters
+the README's example sets (read from its code), 5 s at 0.01 s, and the peak |LTR| compared to the
+printed one to its three printed decimals (the runs are deterministic). The harness goes its own way
+to the same values: name-based value-reference lookup, typed vectorized setters and getters.
 """
 
 from __future__ import annotations
@@ -19,7 +17,7 @@ import sys
 
 import ast
 
-from harness.cosim import Instance
+from harness.cosim import run_closed_loop
 
 H, N = 0.01, 500  # the README loop's step and number of steps (checked in its text below)
 
@@ -50,33 +48,18 @@ def readme_setup(code: str) -> dict:
     return out
 
 
-def _readme_loop_through_the_harness(plant_fmu, controller_fmu, setup: dict) -> float:
-    p2c, c2p = setup["plant_to_ctrl"], setup["ctrl_to_plant"]
-    plant = Instance(plant_fmu, "plant")
-    ctrl = Instance(controller_fmu, "ctrl")
-    try:
-        for inst, params in ((plant, setup["plant"]), (ctrl, setup["ctrl"])):
-            inst.fmu.setupExperiment(startTime=0.0)
-            inst.fmu.enterInitializationMode()
-            inst.set(params, allowed=("parameter",))
-            inst.fmu.exitInitializationMode()
-        get_p = plant.getter(list(p2c))
-        set_c = ctrl.setter(list(p2c.values()) + ["Y_ref"])
-        get_c = ctrl.getter(list(c2p))
-        set_p = plant.setter(list(c2p.values()))
-        ltr = plant.getter(["LTR"])
-        peak = 0.0
-        for k in range(N):
-            t = k * H
-            set_c(get_p() + [0.0])
-            ctrl.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=H)
-            set_p(get_c())
-            plant.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=H)
-            peak = max(peak, abs(ltr()[0]))
-        return peak
-    finally:
-        plant.free()
-        ctrl.free()
+def _readme_setup_through_the_harness(plant_fmu, controller_fmu, setup: dict) -> float:
+    from types import SimpleNamespace
+
+    from harness.cosim import CTRL_TO_PLANT, plant_to_ctrl_for
+
+    # the example couples what the harness couples (else the comparison would not be one)
+    assert setup["plant_to_ctrl"] == plant_to_ctrl_for(setup["ctrl"]), setup["plant_to_ctrl"]
+    assert setup["ctrl_to_plant"] == dict(CTRL_TO_PLANT), setup["ctrl_to_plant"]
+    scenario = SimpleNamespace(name="README", plant_params=dict(setup["plant"]), y_ref=lambda t: 0.0)
+    cfg = SimpleNamespace(name="README", params=dict(setup["ctrl"]))
+    run = run_closed_loop(plant_fmu, controller_fmu, scenario, cfg, t_end=H * N, dt=H, logging_on=False)
+    return float(max(abs(x) for x in run["LTR"][1:]))
 
 
 def test_readme_coupling_example_runs(repo_root, fmu_paths, tmp_path):
@@ -93,6 +76,6 @@ def test_readme_coupling_example_runs(repo_root, fmu_paths, tmp_path):
     assert math.isfinite(printed)
 
     setup = readme_setup(blocks[0])
-    oracle = _readme_loop_through_the_harness(fmu_paths["TruckPlant"], fmu_paths["RolloverController"], setup)
+    oracle = _readme_setup_through_the_harness(fmu_paths["TruckPlant"], fmu_paths["RolloverController"], setup)
     print(f"README example prints {printed:.3f}; the same loop through the harness {oracle:.6f}")
     assert f"{oracle:.3f}" == m.group(1), f"README example printed {m.group(1)}, the same loop gives {oracle:.6f}"
