@@ -135,13 +135,17 @@ def run_fmpy(plant_path: Path, ctrl_path: Path | None, tmp: Path) -> dict[str, l
     for k in range(n):
         t = k * H
         if ctrl:
-            for p, q in PLANT_TO_CTRL:
-                ctrl.fmu.setReal([ctrl.vr(q)], plant.fmu.getReal([plant.vr(p)]))
+            # Jacobi, as the harness: both FMUs' outputs at t are read before either steps
+            to_ctrl = [(q, plant.fmu.getReal([plant.vr(p)])) for p, q in PLANT_TO_CTRL]
+            to_plant = [(p, ctrl.fmu.getReal([ctrl.vr(q)])) for q, p in CTRL_TO_PLANT]
+            for q, x in to_ctrl:
+                ctrl.fmu.setReal([ctrl.vr(q)], x)
             ctrl.fmu.setReal([ctrl.vr("Y_ref")], [0.0])
-            ctrl.fmu.doStep(t, H)
-            for q, p in CTRL_TO_PLANT:
-                plant.fmu.setReal([plant.vr(p)], ctrl.fmu.getReal([ctrl.vr(q)]))
+            for p, x in to_plant:
+                plant.fmu.setReal([plant.vr(p)], x)
         plant.fmu.doStep(t, H)
+        if ctrl:
+            ctrl.fmu.doStep(t, H)
         record((k + 1) * H)
     plant.close()
     if ctrl:

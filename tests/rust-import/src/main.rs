@@ -14,13 +14,13 @@
 //! trip, through this importer's API; each refusal must come back as an error, and the
 //! instance must reset and run again. It is meant to run under valgrind's memcheck.
 //!
-//! `coupled` wires the two FMUs as the README's "Coupling" says, in this order per communication
-//! step `t -> t + h` (the Python side does exactly the same):
-//!   1. plant outputs (at t) -> controller inputs; `Y_ref` = 0
-//!   2. controller `doStep(t, h)`
-//!   3. controller outputs -> plant inputs
-//!   4. plant `doStep(t, h)`
-//!   5. record plant and controller outputs (at t + h)
+//! `coupled` wires the two FMUs as the README's "Coupling" says and the harness couples them
+//! (tests/harness/cosim.py, Jacobi), in this order per communication step `t -> t + h` (the
+//! Python side does exactly the same):
+//!   1. read the plant's and the controller's outputs (at t)
+//!   2. plant outputs -> controller inputs, `Y_ref` = 0; controller outputs -> plant inputs
+//!   3. plant `doStep(t, h)`, then controller `doStep(t, h)`
+//!   4. record plant and controller outputs (at t + h)
 //!
 //! Floats are written with Rust's shortest round-trip formatting, so the CSV carries the exact
 //! bits of every value.
@@ -471,20 +471,29 @@ fn run(a: &Args) -> Res<()> {
         // The communication point as the Python side computes it: k * h (no accumulation).
         let t = k as f64 * a.step;
         if let Some(c) = ctrl.as_mut() {
+            // Jacobi: both FMUs' outputs at t are read before either steps
+            let mut to_ctrl = Vec::with_capacity(wiring_in.len());
             for (p, q) in &wiring_in {
-                let x = plant.get_real(p)?;
+                to_ctrl.push((q, plant.get_real(p)?));
+            }
+            let mut to_plant = Vec::with_capacity(wiring_out.len());
+            for (q, p) in &wiring_out {
+                to_plant.push((p, c.get_real(q)?));
+            }
+            for (q, x) in to_ctrl {
                 c.set_real(q, x)?;
             }
             if let Some(y) = &y_ref {
                 c.set_real(y, 0.0)?;
             }
-            c.step(t, a.step)?;
-            for (q, p) in &wiring_out {
-                let x = c.get_real(q)?;
+            for (p, x) in to_plant {
                 plant.set_real(p, x)?;
             }
         }
         plant.step(t, a.step)?;
+        if let Some(c) = ctrl.as_mut() {
+            c.step(t, a.step)?;
+        }
         record((k + 1) as f64 * a.step, &mut plant, &mut ctrl, &mut csv)?;
     }
     std::fs::write(&a.out, csv).map_err(|e| format!("{}: {e}", a.out))?;
