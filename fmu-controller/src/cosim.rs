@@ -397,30 +397,60 @@ pub fn run<P: Model>(s: &Setup) -> Result<Trace, String> {
     Ok(tr)
 }
 
-/// Summary figures of an S1-type run (disturbance from `t_on`).
+/// The band and hold of the LTR settling time (tests/harness/metrics.py: LTR_BAND, SETTLE_HOLD_S).
+pub const LTR_BAND: f64 = 0.05;
+pub const SETTLE_HOLD_S: f64 = 1.0;
+/// Start of the observer's converged window after the onset [s] (the scenarios' `obs_settle`).
+pub const OBS_SETTLE_S: f64 = 2.0;
+
+/// Summary figures of a run with its disturbance from `t_on`, defined as tests/harness/metrics.py
+/// defines them for docs/results.md (one definition, two languages; the Trace holds the samples
+/// after each step, the harness also the one at t = 0, where LTR is 0).
 #[derive(Debug, Clone, Copy)]
 pub struct Metrics {
+    /// max |LTR| over the whole run.
     pub peak_abs_ltr: f64,
+    /// mean |LTR| over t >= t_on.
     pub mean_abs_ltr: f64,
-    /// Time from t_on until |LTR| stays below 0.05 (None if it never does).
-    pub settling_s: Option<f64>,
+    /// Time from t_on to the first sample after which |LTR| < LTR_BAND to the end, that final
+    /// stretch lasting at least SETTLE_HOLD_S; the post-onset length when it does not settle so.
+    pub settling_s: f64,
+    pub settled: bool,
     pub peak_abs_steer_deg: f64,
     pub final_ltr: f64,
-    /// Largest LTR of the sign opposite to the disturbance's (overshoot past zero).
+    /// Largest LTR excursion after t_on in the direction the disturbance pushes it.
     pub overshoot: f64,
+    /// mean |F_w_hat - F_w| / max(mean |F_w|, 1 N) over t >= t_on + OBS_SETTLE_S.
     pub wind_force_rel_err: f64,
 }
 
+/// [`metrics_with`] for S1 and S2, whose +y wind and bank push LTR < 0.
 pub fn metrics(tr: &Trace, t_on: f64) -> Metrics {
+    metrics_with(tr, t_on, Some(-1.0))
+}
+
+/// The figures of a run; `push_sign` the sign of the LTR the disturbance causes (None: the sign
+/// of the largest |LTR| after t_on, as the harness does for S3).
+pub fn metrics_with(tr: &Trace, t_on: f64, push_sign: Option<f64>) -> Metrics {
     let ltr = tr.plant("LTR");
-    let on: Vec<usize> = (0..tr.t.len()).filter(|&i| tr.t[i] >= t_on).collect();
-    let peak = on.iter().map(|&i| ltr[i].abs()).fold(0.0, f64::max);
+    let on: Vec<usize> = (0..tr.t.len())
+        .filter(|&i| tr.t[i] >= t_on - 1e-12)
+        .collect();
+    let peak = ltr.iter().map(|x| x.abs()).fold(0.0, f64::max);
     let mean = on.iter().map(|&i| ltr[i].abs()).sum::<f64>() / on.len().max(1) as f64;
-    let last_bad = on.iter().rev().find(|&&i| ltr[i].abs() >= 0.05);
-    let settling_s = match last_bad {
-        None => Some(0.0),
-        Some(&i) if i + 1 < tr.t.len() => Some(tr.t[i + 1] - t_on),
-        _ => None,
+    let span = on.last().map_or(0.0, |&i| tr.t[i] - t_on);
+    let last_out = on.iter().rev().find(|&&i| ltr[i].abs() >= LTR_BAND);
+    let (settling_s, settled) = match last_out {
+        None => (0.0, !on.is_empty() && span >= SETTLE_HOLD_S),
+        Some(&i) if i + 1 < tr.t.len() => {
+            let t_in = tr.t[i + 1];
+            if tr.t[tr.t.len() - 1] - t_in < SETTLE_HOLD_S - 1e-9 {
+                (span, false)
+            } else {
+                (t_in - t_on, true)
+            }
+        }
+        _ => (span, false),
     };
     let steer = tr.ctrl("delta_f_cmd");
     let peak_steer = steer
@@ -428,23 +458,36 @@ pub fn metrics(tr: &Trace, t_on: f64) -> Metrics {
         .map(|x| x.abs())
         .fold(0.0, f64::max)
         .to_degrees();
-    let overshoot = on.iter().map(|&i| ltr[i]).fold(0.0, f64::max);
+    let dir = match push_sign {
+        Some(s) => 1f64.copysign(s),
+        None => on
+            .iter()
+            .map(|&i| ltr[i])
+            .fold(0.0f64, |a, b| if b.abs() > a.abs() { b } else { a })
+            .signum(),
+    };
+    let overshoot = on.iter().map(|&i| dir * ltr[i]).fold(0.0, f64::max);
     let fw = tr.plant("wind_force");
     let fwh = tr.ctrl("wind_force_est");
-    let late: Vec<usize> = on
+    let mut win: Vec<usize> = on
         .iter()
         .cloned()
-        .filter(|&i| tr.t[i] >= t_on + 3.0)
+        .filter(|&i| tr.t[i] >= t_on + OBS_SETTLE_S - 1e-12)
         .collect();
-    let num: f64 = late.iter().map(|&i| (fwh[i] - fw[i]).abs()).sum();
-    let den: f64 = late.iter().map(|&i| fw[i].abs()).sum();
+    if win.is_empty() {
+        win = on.clone();
+    }
+    let n = win.len().max(1) as f64;
+    let num: f64 = win.iter().map(|&i| (fwh[i] - fw[i]).abs()).sum::<f64>() / n;
+    let den: f64 = (win.iter().map(|&i| fw[i].abs()).sum::<f64>() / n).max(1.0);
     Metrics {
         peak_abs_ltr: peak,
         mean_abs_ltr: mean,
         settling_s,
+        settled,
         peak_abs_steer_deg: peak_steer,
         final_ltr: *ltr.last().unwrap_or(&0.0),
         overshoot,
-        wind_force_rel_err: if den > 0.0 { num / den } else { 0.0 },
+        wind_force_rel_err: num / den,
     }
 }

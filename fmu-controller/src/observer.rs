@@ -98,6 +98,14 @@ pub fn observability_matrix(a: &DMatrix<f64>, c: &DMatrix<f64>) -> DMatrix<f64> 
     controllability_matrix(&a.transpose(), &c.transpose()).transpose()
 }
 
+/// Communication steps shorter than this [s] only propagate the Kalman observer's estimate
+/// (no measurement update; the next longer step uses the measurement). Below it the filter's
+/// DARE is at the limit of double precision: its closed loop A_d - L C has eigenvalues within
+/// 1e-10 of 1 and rounds to unstable from h = 1e-10 s on (fmi2DoStep then failed), while a
+/// 10 ns step moves the estimate by about 1e-8 of its rate of change, so skipping the update
+/// loses nothing.
+pub const KALMAN_MIN_STEP: f64 = 1e-8;
+
 /// The continuous observer design (eqs. 26-30).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ObserverDesign {
@@ -253,6 +261,16 @@ impl ObserverDesign {
     pub fn discretize(&self, h: f64) -> Result<DiscreteObserver, String> {
         let (ad, bd) = c2d(&self.a, &self.b, h);
         if let Some(noise) = &self.kalman {
+            if h < KALMAN_MIN_STEP {
+                // propagate only: the measurement is used at the next longer step
+                let l = DMatrix::zeros(self.a.nrows(), self.c.nrows());
+                return Ok(DiscreteObserver {
+                    h_bits: h.to_bits(),
+                    ad,
+                    bd,
+                    l,
+                });
+            }
             let w = self.process_noise(noise);
             let r = DMatrix::from_diagonal(&DVector::from_iterator(
                 noise.sigma.len(),

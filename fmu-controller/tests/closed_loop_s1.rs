@@ -40,7 +40,7 @@ fn report(name: &str, setup: &Setup) -> fmu_controller::cosim::Metrics {
         .to_degrees();
     let y = tr.plant("Y").last().copied().unwrap_or(0.0);
     eprintln!(
-        "S1 {name}: peak|LTR| {:.3}, mean|LTR| {:.4}, settling {:?} s, overshoot {:.3}, final LTR {:.4}, \
+        "S1 {name}: peak|LTR| {:.3}, mean|LTR| {:.4}, settling {:.2} s, overshoot {:.3}, final LTR {:.4}, \
          peak steer {:.2} deg, F_w est rel err {:.4}, heading(15 s) {heading:.1} deg, yaw rate {yaw:.2} deg/s, Y {y:.1} m",
         m.peak_abs_ltr, m.mean_abs_ltr, m.settling_s, m.overshoot, m.final_ltr, m.peak_abs_steer_deg,
         m.wind_force_rel_err

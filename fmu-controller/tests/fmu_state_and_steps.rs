@@ -157,3 +157,39 @@ fn steps_longer_than_ts_work() {
         assert!(m.peak_abs_ltr.is_finite());
     }
 }
+
+/// Tiny communication steps (1e-9 to 1e-15 s, legal in FMI 2.0) are taken: below
+/// `observer::KALMAN_MIN_STEP` the Kalman observer only propagates (its DARE there rounds to
+/// an unstable closed loop, so fmi2DoStep failed from 1e-10 s on, and nalgebra's eigenvalue
+/// iteration on that near-identity matrix took 12 s for 1e-12 s). Then normal steps go on, with
+/// finite outputs, 2.5 s into S1 with the wind blowing.
+#[test]
+fn tiny_steps_propagate_and_the_loop_goes_on() {
+    let setup = s1(2, 0.01);
+    let mut c = Coupled::<TruckPlant>::new(&setup).unwrap();
+    for _ in 0..250 {
+        c.step().unwrap();
+    }
+    let md = RolloverController::model_description();
+    let vr = |n: &str| {
+        md.variables
+            .iter()
+            .find(|v| v.name == n)
+            .map(|v| v.value_reference)
+            .unwrap()
+    };
+    let mut log = fmu_controller::cosim::VecLogger::default();
+    let mut t = c.t;
+    for h in [1e-9, 1e-10, 1e-11, 1e-12, 1e-15] {
+        c.ctrl.do_step(t, h, &mut log).unwrap();
+        t += h;
+    }
+    for _ in 0..100 {
+        c.ctrl.do_step(t, 0.01, &mut log).unwrap();
+        t += 0.01;
+    }
+    for n in ["delta_f_cmd", "wind_force_est", "LTR_est"] {
+        let v = c.ctrl.get_real(vr(n)).unwrap();
+        assert!(v.is_finite(), "{n} = {v}");
+    }
+}

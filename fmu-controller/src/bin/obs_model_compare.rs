@@ -5,7 +5,7 @@
 //! Run: cargo run --release -p fmu-controller --bin obs_model_compare [-- S2]
 
 use fmu_controller::cosim::{
-    metrics, paper_sensor_noise, run, s2_disturbances, s2_qfilters, Setup, Value,
+    metrics_with, paper_sensor_noise, run, s2_disturbances, s2_qfilters, Setup, Value, OBS_SETTLE_S,
 };
 use fmu_plant::TruckPlant;
 
@@ -112,9 +112,12 @@ fn main() -> Result<(), String> {
                     }
                 }
                 let tr = run::<TruckPlant>(&setup)?;
-                let m = metrics(&tr, t_on);
+                let push = if sc == "S3" { None } else { Some(-1.0) };
+                let m = metrics_with(&tr, t_on, push);
                 let (th, thh) = (tr.plant("bank_angle"), tr.ctrl("bank_angle_est"));
-                let idx: Vec<usize> = (0..tr.t.len()).filter(|&i| tr.t[i] >= t_on + 3.0).collect();
+                let idx: Vec<usize> = (0..tr.t.len())
+                    .filter(|&i| tr.t[i] >= t_on + OBS_SETTLE_S)
+                    .collect();
                 let bank_err = idx.iter().map(|&i| (thh[i] - th[i]).abs()).sum::<f64>()
                     / idx.len().max(1) as f64;
                 if let Ok(win) = std::env::var("TRACE") {
@@ -159,7 +162,7 @@ fn main() -> Result<(), String> {
                     String::new()
                 };
                 println!(
-                    "{sc} {cname} obs_model {om}: peak|LTR| {:.3}, mean|LTR| {:.4}, settling {:?} s, \
+                    "{sc} {cname} obs_model {om}: peak|LTR| {:.3}, mean|LTR| {:.4}, settling {:.2} s, \
                      mean|bank err| {:.2} deg, F_w rel err {:.3}, peak steer {:.2} deg{y_err}",
                     m.peak_abs_ltr,
                     m.mean_abs_ltr,
