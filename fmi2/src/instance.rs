@@ -12,6 +12,7 @@ use crate::info::ModelInfo;
 use crate::logging::LogConfig;
 use crate::machine::MachineState;
 use crate::model::{InstanceInfo, Model};
+use crate::preview::Preview;
 
 /// Marks a live instance (checked on every call, cleared on free).
 pub(crate) const INSTANCE_MAGIC: u64 = 0x4649_4e53_5432_4d46;
@@ -44,6 +45,8 @@ pub(crate) struct Inner<M> {
     pub sim: SimState,
     pub model: M,
     pub instance_info: InstanceInfo,
+    /// The model as initialized from the current values, for reads in Initialization Mode.
+    pub preview: Preview<M>,
 }
 
 /// What `fmi2Component` points to.

@@ -46,6 +46,7 @@ mod instance;
 mod logging;
 mod machine;
 pub mod model;
+mod preview;
 mod snapshot;
 
 pub use info::{Kind, ModelInfo};

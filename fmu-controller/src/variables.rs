@@ -8,8 +8,8 @@
 //! All values are SI (rad, rad/s, m, m/s, N, N.m, kg, s); angles carry the display unit deg.
 
 use model_description::{
-    Causality, DefaultExperiment, DisplayUnit, Initial, ModelDescription, Unit, VarType,
-    Variability, Variable,
+    Causality, DefaultExperiment, Dependencies, DisplayUnit, Initial, ModelDescription, Unit,
+    VarType, Variability, Variable,
 };
 
 /// First value reference of the Integer variables.
@@ -479,6 +479,16 @@ fn display_of(unit: Option<&'static str>) -> Option<&'static str> {
     }
 }
 
+/// What every output of the controller depends on (`ModelStructure`): no input within a step
+/// (the outputs change only in `fmi2DoStep`: the command and the estimates are computed from
+/// the measurements at the step's start and published at its end; an input set afterwards acts
+/// in the next step), and no known in Initialization Mode (the controller starts with a zero
+/// command, zero estimates, solver status 0 and `active` true, whatever its parameters and
+/// inputs).
+fn output_dependencies() -> Dependencies {
+    Dependencies::declared(vec![], vec![])
+}
+
 /// The complete variable table of RolloverController.
 pub fn model_description() -> ModelDescription {
     let mut variables = Vec::new();
@@ -507,6 +517,11 @@ pub fn model_description() -> ModelDescription {
                 unit: s.unit,
                 display_unit: display_of(s.unit),
             },
+            dependencies: if s.causality == Causality::Output {
+                output_dependencies()
+            } else {
+                Dependencies::default()
+            },
         });
     }
     let int_param = |id: I, name, start, min, max, d| Variable {
@@ -521,6 +536,7 @@ pub fn model_description() -> ModelDescription {
             min: Some(min),
             max: Some(max),
         },
+        dependencies: Dependencies::default(),
     };
     variables.push(int_param(
         I::Controller,
@@ -569,6 +585,7 @@ pub fn model_description() -> ModelDescription {
             min: None,
             max: None,
         },
+        dependencies: output_dependencies(),
     };
     variables.push(int_out(I::SolverStatus, "solver_status", "MPC status of the last sample: 0 ok/not run, 1 solved, 2 almost solved, -1 failed (fallback used)"));
     variables.push(int_out(
@@ -584,6 +601,7 @@ pub fn model_description() -> ModelDescription {
         variability: Variability::Fixed,
         initial: Some(Initial::Exact),
         var_type: VarType::Boolean { start: Some(true) },
+        dependencies: Dependencies::default(),
     });
     variables.push(Variable {
         name: "obs_roll_rate_bias",
@@ -593,6 +611,7 @@ pub fn model_description() -> ModelDescription {
         variability: Variability::Fixed,
         initial: Some(Initial::Exact),
         var_type: VarType::Boolean { start: Some(DEFAULT_OBS_ROLL_RATE_BIAS) },
+        dependencies: Dependencies::default(),
     });
     variables.push(Variable {
         name: "monitor",
@@ -602,6 +621,7 @@ pub fn model_description() -> ModelDescription {
         variability: Variability::Fixed,
         initial: Some(Initial::Exact),
         var_type: VarType::Boolean { start: Some(true) },
+        dependencies: Dependencies::default(),
     });
     variables.push(Variable {
         name: "active",
@@ -611,6 +631,7 @@ pub fn model_description() -> ModelDescription {
         variability: Variability::Discrete,
         initial: Some(Initial::Calculated),
         var_type: VarType::Boolean { start: None },
+        dependencies: output_dependencies(),
     });
     variables.push(int_out(I::SensorFault, "sensor_fault", "Faults latched by the safety monitor, a bitmask: 1 roll rate, 2 roll angle, 4 yaw rate, 8 lateral acceleration, 16 speed, 32 no response to steering (not a sensor); a cross-check that compares two sensors sets both bits; 0 = none"));
     ModelDescription {

@@ -5,7 +5,8 @@
 //! Plain Rust: the FMI C ABI lives in the `fmi2` crate; this crate implements
 //! [`fmi2::Model`] for [`TruckPlant`]. Physics modules:
 //! [`params`], [`tyre`], [`loads`], [`wind`], [`profiles`], [`road`], [`sensors`], [`dynamics`],
-//! [`integrator`]; the FMI variable table is [`variables`].
+//! [`integrator`]; the FMI variable table is [`variables`], what its outputs depend on
+//! [`structure`].
 //!
 //! Sign convention (the README's): x forward, y left, z up; phi right-hand
 //! about x, so phi > 0 moves the sprung CG to -y. F_w > 0 pushes +y; theta > 0 gives
@@ -18,6 +19,7 @@ pub mod params;
 pub mod profiles;
 pub mod road;
 pub mod sensors;
+pub mod structure;
 pub mod tyre;
 pub mod variables;
 pub mod wind;

@@ -5,10 +5,11 @@
 //! Names follow the README's interface contract.
 
 use crate::params::{Params, DEG};
+use crate::structure::Init;
 use crate::TruckPlant;
 use model_description::{
-    Causality, DefaultExperiment, DisplayUnit, Initial, ModelDescription, Unit, VarType,
-    Variability, Variable,
+    Causality, DefaultExperiment, Dependencies, DisplayUnit, Initial, ModelDescription, Unit,
+    VarType, Variability, Variable,
 };
 
 /// First value reference of the Integer variables.
@@ -34,6 +35,9 @@ pub struct RealVar {
     pub name: &'static str,
     pub description: &'static str,
     pub kind: Kind,
+    /// An output's dependencies in Initialization Mode ([`crate::structure`]); `None` for
+    /// parameters and inputs. (No output depends on an input within a step.)
+    pub init: Option<Init>,
     pub unit: Option<&'static str>,
     pub display_unit: Option<&'static str>,
     pub start: Option<f64>,
@@ -59,6 +63,8 @@ pub struct BoolVar {
     pub name: &'static str,
     pub description: &'static str,
     pub kind: Kind,
+    /// As [`RealVar::init`].
+    pub init: Option<Init>,
     pub start: Option<bool>,
     pub get: fn(&TruckPlant) -> bool,
     pub set: Option<fn(&mut TruckPlant, bool)>,
@@ -71,6 +77,7 @@ macro_rules! par {
         RealVar {
             name: $name,
             description: $desc,
+            init: None,
             kind: Kind::Parameter,
             unit: $unit,
             display_unit: $disp,
@@ -88,6 +95,7 @@ macro_rules! inp {
         RealVar {
             name: $name,
             description: $desc,
+            init: None,
             kind: Kind::Input,
             unit: $unit,
             display_unit: $disp,
@@ -101,11 +109,12 @@ macro_rules! inp {
 }
 
 macro_rules! out {
-    ($name:literal, $($f:tt).+, $unit:expr, $disp:expr, $desc:literal) => {
+    ($name:literal, $($f:tt).+, $init:ident, $unit:expr, $disp:expr, $desc:literal) => {
         RealVar {
             name: $name,
             description: $desc,
             kind: Kind::Output,
+            init: Some(Init::$init),
             unit: $unit,
             display_unit: $disp,
             start: None,
@@ -149,38 +158,38 @@ pub static REALS: &[RealVar] = &[
     inp!("road_bank", road_bank, Some(-0.5), Some(0.5), RAD, DEGD,
         "Road bank angle theta under the front axle, > 0 gives gravity a +y component; added to the built-in bank profile (held per step: its P_b = theta'' is taken as 0); the rear axle meets it a wheelbase later (road_axle_delay)"),
     // ---------------- outputs (true values) ----------------
-    out!("LTR", ltr, NONE, NONE,
+    out!("LTR", ltr, Loads, NONE, NONE,
         "Load transfer ratio (sum Fz_right - sum Fz_left)/(sum Fz), eq. 15, from unclamped loads (may pass +-1)"),
-    out!("roll_angle", roll_angle, RAD, DEGD, "Sprung-mass roll angle phi relative to the road under the body (bank interpolated between the axles at the CG; > 0: CG moves to -y)"),
-    out!("roll_rate", roll_rate, RADS, DEGS, "Roll rate d(phi)/dt"),
-    out!("yaw_rate", yaw_rate, RADS, DEGS, "Yaw rate r"),
-    out!("heading", heading, RAD, DEGD, "Heading psi (integral of the yaw rate, not wrapped)"),
-    out!("lateral_velocity", lateral_velocity, MS, NONE, "Body-frame lateral velocity v_y at the CG"),
-    out!("lateral_acceleration", lateral_acceleration, MS2, NONE,
+    out!("roll_angle", roll_angle, Constant, RAD, DEGD, "Sprung-mass roll angle phi relative to the road under the body (bank interpolated between the axles at the CG; > 0: CG moves to -y)"),
+    out!("roll_rate", roll_rate, Constant, RADS, DEGS, "Roll rate d(phi)/dt"),
+    out!("yaw_rate", yaw_rate, Constant, RADS, DEGS, "Yaw rate r"),
+    out!("heading", heading, Constant, RAD, DEGD, "Heading psi (integral of the yaw rate, not wrapped)"),
+    out!("lateral_velocity", lateral_velocity, Constant, MS, NONE, "Body-frame lateral velocity v_y at the CG"),
+    out!("lateral_acceleration", lateral_acceleration, Loads, MS2, NONE,
         "Lateral acceleration a_y = dv_y/dt + r v_x at the CG (kinematic, without gravity)"),
-    out!("X", x_pos, M, NONE, "Global position X (initial heading along X)"),
-    out!("Y", y_pos, M, NONE, "Global position Y (left of the initial heading)"),
-    out!("longitudinal_velocity", longitudinal_velocity, MS, NONE, "Body-frame longitudinal velocity v_x"),
-    out!("Fz_fl", fz.0, N, NONE, "Vertical load front-left (unclamped; < 0 means lifted)"),
-    out!("Fz_fr", fz.1, N, NONE, "Vertical load front-right (unclamped; < 0 means lifted)"),
-    out!("Fz_rl", fz.2, N, NONE, "Vertical load rear-left (unclamped; < 0 means lifted)"),
-    out!("Fz_rr", fz.3, N, NONE, "Vertical load rear-right (unclamped; < 0 means lifted)"),
-    out!("wind_force", wind_force, N, NONE, "True crosswind side force F_w (> 0 pushes +y)"),
-    out!("bank_angle", bank_angle, RAD, DEGD, "True road bank angle under the FRONT axle, theta_f (input plus profile); the rear axle's is bank_angle_rear, the body's (l_r theta_f + l_f theta_r)/L"),
-    out!("bank_accel", bank_accel, Some("rad/s2"), Some("deg/s2"), "Road bank angular acceleration under the front axle P_b = theta_f'' (eq. 6; of the built-in profile)"),
-    out!("delta_f_driver", delta_f_driver, RAD, DEGD, "Built-in driver front-steer profile (added to delta_f)"),
-    out!("delta_f_actual", delta_f_actual, RAD, DEGD, "Front road-wheel steer after the actuator limits"),
-    out!("delta_r_actual", delta_r_actual, RAD, DEGD, "Rear road-wheel steer after the actuator limits"),
-    out!("wind_speed_total", wind_speed_total, MS, NONE, "Total lateral wind speed (input plus profile)"),
-    out!("drive_torque", drive_torque, NM, NONE, "Speed-hold drive torque on the rear axle (total)"),
+    out!("X", x_pos, Constant, M, NONE, "Global position X (initial heading along X)"),
+    out!("Y", y_pos, Constant, M, NONE, "Global position Y (left of the initial heading)"),
+    out!("longitudinal_velocity", longitudinal_velocity, Speed, MS, NONE, "Body-frame longitudinal velocity v_x"),
+    out!("Fz_fl", fz.0, Loads, N, NONE, "Vertical load front-left (unclamped; < 0 means lifted)"),
+    out!("Fz_fr", fz.1, Loads, N, NONE, "Vertical load front-right (unclamped; < 0 means lifted)"),
+    out!("Fz_rl", fz.2, Loads, N, NONE, "Vertical load rear-left (unclamped; < 0 means lifted)"),
+    out!("Fz_rr", fz.3, Loads, N, NONE, "Vertical load rear-right (unclamped; < 0 means lifted)"),
+    out!("wind_force", wind_force, WindForce, N, NONE, "True crosswind side force F_w (> 0 pushes +y)"),
+    out!("bank_angle", bank_angle, BankFront, RAD, DEGD, "True road bank angle under the FRONT axle, theta_f (input plus profile); the rear axle's is bank_angle_rear, the body's (l_r theta_f + l_f theta_r)/L"),
+    out!("bank_accel", bank_accel, BankAccel, Some("rad/s2"), Some("deg/s2"), "Road bank angular acceleration under the front axle P_b = theta_f'' (eq. 6; of the built-in profile)"),
+    out!("delta_f_driver", delta_f_driver, Driver, RAD, DEGD, "Built-in driver front-steer profile (added to delta_f)"),
+    out!("delta_f_actual", delta_f_actual, Constant, RAD, DEGD, "Front road-wheel steer after the actuator limits"),
+    out!("delta_r_actual", delta_r_actual, Constant, RAD, DEGD, "Rear road-wheel steer after the actuator limits"),
+    out!("wind_speed_total", wind_speed_total, WindSpeed, MS, NONE, "Total lateral wind speed (input plus profile)"),
+    out!("drive_torque", drive_torque, Drive, NM, NONE, "Speed-hold drive torque on the rear axle (total)"),
     // ---------------- outputs (sensors) ----------------
-    out!("roll_rate_meas", roll_rate_meas, RADS, DEGS,
+    out!("roll_rate_meas", roll_rate_meas, BodyBankRollRateNoise, RADS, DEGS,
         "Body gyro roll rate: the sprung body's absolute (inertial) roll rate p - theta' (theta' the bank rate under the body), plus band-limited white noise; the road-relative p is roll_rate_rel_meas"),
-    out!("roll_angle_meas", roll_angle_meas, RAD, DEGD,
+    out!("roll_angle_meas", roll_angle_meas, BodyBankRollAngleNoise, RAD, DEGD,
         "Suspension height sensors: roll of the body relative to the axles (phi on rigid axles), plus band-limited white noise"),
-    out!("yaw_rate_meas", yaw_rate_meas, RADS, DEGS,
+    out!("yaw_rate_meas", yaw_rate_meas, YawRateNoise, RADS, DEGS,
         "Body gyro yaw rate: angular velocity along the rolled body's z axis, r cos(phi), plus noise (optional)"),
-    out!("lateral_acceleration_meas", lateral_acceleration_meas, MS2, NONE,
+    out!("lateral_acceleration_meas", lateral_acceleration_meas, LoadsLateralNoise, MS2, NONE,
         "Accelerometer on the roll axis: specific force along the body's lateral axis, (a_y - g sin theta) cos phi + g cos theta sin phi ~ a_y + g (phi - theta), plus noise (optional); the kinematic a_y is lateral_acceleration_kin_meas"),
     // ---------------- vehicle parameters ----------------
     par!("m_s", m_s, 100.0, 1e6, KG, NONE, "Sprung mass (Gaspar 2005 / Vu 2016 Table 2)"),
@@ -257,23 +266,23 @@ pub static REALS: &[RealVar] = &[
         "Lateral-acceleration noise mean"),
     par!("noise_sample_time", noise_sample_time, 1e-5, 10.0, S, NONE, "Sample-and-hold time of the sensor noise"),
     // ---------------- outputs added later (appended: earlier value references unchanged) ----
-    out!("roll_rate_rel_meas", roll_rate_rel_meas, RADS, DEGS,
+    out!("roll_rate_rel_meas", roll_rate_rel_meas, RollRateNoise, RADS, DEGS,
         "Road-relative roll rate p = d(phi)/dt plus the roll-rate noise (same samples as roll_rate_meas); what roll_rate_meas was before it became the body gyro"),
-    out!("lateral_acceleration_kin_meas", lateral_acceleration_kin_meas, MS2, NONE,
+    out!("lateral_acceleration_kin_meas", lateral_acceleration_kin_meas, LoadsLateralNoise, MS2, NONE,
         "Kinematic lateral acceleration a_y = dv_y/dt + r v_x plus the lateral-acceleration noise (same samples as lateral_acceleration_meas); what lateral_acceleration_meas was before it became the accelerometer"),
-    out!("roll_rate_abs", roll_rate_abs, RADS, DEGS,
+    out!("roll_rate_abs", roll_rate_abs, BodyBank, RADS, DEGS,
         "True absolute (inertial) roll rate of the sprung body, p - theta' (noise-free roll_rate_meas)"),
-    out!("roll_angle_abs", roll_angle_abs, RAD, DEGD,
+    out!("roll_angle_abs", roll_angle_abs, BodyBank, RAD, DEGD,
         "True absolute roll angle of the sprung body, phi - theta (> 0: CG towards -y)"),
-    out!("lateral_specific_force", lateral_specific_force, MS2, NONE,
+    out!("lateral_specific_force", lateral_specific_force, Loads, MS2, NONE,
         "True specific force along the body's lateral axis at the roll axis, a_y cos phi + g sin(phi - theta) with theta the bank under the body (noise-free lateral_acceleration_meas)"),
-    out!("roll_angle_susp", roll_angle_susp, RAD, DEGD,
+    out!("roll_angle_susp", roll_angle_susp, BodyBank, RAD, DEGD,
         "True roll of the body relative to the axles, mean of the front and rear suspension deflections (noise-free roll_angle_meas)"),
-    out!("bank_angle_rear", bank_angle_rear, RAD, DEGD,
+    out!("bank_angle_rear", bank_angle_rear, BankRear, RAD, DEGD,
         "Road bank under the rear axle: the front axle's bank a wheelbase earlier (built-in profile at t - L/v_x, road_bank input replayed by travelled distance); equal to bank_angle when road_axle_delay is false"),
-    out!("axle_roll_front", axle_roll_front, RAD, DEGD,
+    out!("axle_roll_front", axle_roll_front, Constant, RAD, DEGD,
         "Roll of the front axle on its tyres relative to the road, (t_w/2)(Fz_fr - Fz_fl)/k_tf (0 when tyre_roll_compliance is false)"),
-    out!("axle_roll_rear", axle_roll_rear, RAD, DEGD,
+    out!("axle_roll_rear", axle_roll_rear, Constant, RAD, DEGD,
         "Roll of the rear axle on its tyres relative to the road, (t_w/2)(Fz_rr - Fz_rl)/k_tr (0 when tyre_roll_compliance is false)"),
 ];
 
@@ -333,6 +342,7 @@ pub static BOOLEANS: &[BoolVar] = &[
         name: "speed_hold",
         description: "Speed hold on: a PI on v_x drives the rear axle to keep vx0",
         kind: Kind::Parameter,
+        init: None,
         start: Some(D.speed_hold),
         get: |m| m.p.speed_hold,
         set: Some(|m, v| m.p.speed_hold = v),
@@ -342,6 +352,7 @@ pub static BOOLEANS: &[BoolVar] = &[
         description:
             "True while any wheel's unclamped vertical load is <= 0 (wheel off the ground)",
         kind: Kind::DiscreteOutput,
+        init: Some(Init::Loads),
         start: None,
         get: |m| m.y.wheel_lift,
         set: None,
@@ -350,6 +361,7 @@ pub static BOOLEANS: &[BoolVar] = &[
         name: "road_axle_delay",
         description: "The rear axle meets the road bank a wheelbase (L/v_x, 0.23 s at 55 km/h) after the front axle; false: both axles at once",
         kind: Kind::Parameter,
+        init: None,
         start: Some(D.road_axle_delay),
         get: |m| m.p.road_axle_delay,
         set: Some(|m, v| m.p.road_axle_delay = v),
@@ -358,6 +370,7 @@ pub static BOOLEANS: &[BoolVar] = &[
         name: "tyre_roll_compliance",
         description: "Each axle rolls on its tyres (roll stiffness k_tf, k_tr in series with the suspension); false: rigid axles on the road",
         kind: Kind::Parameter,
+        init: None,
         start: Some(D.tyre_roll_compliance),
         get: |m| m.p.tyre_roll_compliance,
         set: Some(|m, v| m.p.tyre_roll_compliance = v),
@@ -477,6 +490,15 @@ pub fn units() -> Vec<Unit> {
     ]
 }
 
+/// The `ModelStructure` entry of a row: for an output, no input within a step and the
+/// `init` column's knowns in Initialization Mode; nothing for parameters and inputs.
+fn dependencies(init: Option<Init>) -> Dependencies {
+    match init {
+        Some(init) => Dependencies::declared(vec![], init.names()),
+        None => Dependencies::default(),
+    }
+}
+
 /// The complete model description of TruckPlant.
 pub fn model_description() -> ModelDescription {
     let mut variables = Vec::with_capacity(REALS.len() + INTEGERS.len() + BOOLEANS.len());
@@ -496,6 +518,7 @@ pub fn model_description() -> ModelDescription {
                 unit: v.unit,
                 display_unit: v.display_unit,
             },
+            dependencies: dependencies(v.init),
         });
     }
     for (i, v) in INTEGERS.iter().enumerate() {
@@ -512,6 +535,7 @@ pub fn model_description() -> ModelDescription {
                 min: Some(v.min),
                 max: Some(v.max),
             },
+            dependencies: Dependencies::default(),
         });
     }
     for (i, v) in BOOLEANS.iter().enumerate() {
@@ -524,6 +548,7 @@ pub fn model_description() -> ModelDescription {
             variability,
             initial,
             var_type: VarType::Boolean { start: v.start },
+            dependencies: dependencies(v.init),
         });
     }
     ModelDescription {

@@ -29,6 +29,11 @@ pub struct ModelDescriptionDoc {
     pub derivatives: Vec<u32>,
     /// `ModelStructure/InitialUnknowns/Unknown@index`.
     pub initial_unknowns: Vec<u32>,
+    /// `ModelStructure/Outputs/Unknown@dependencies` (indices; `None`: attribute absent),
+    /// parallel to `outputs`.
+    pub output_dependencies: Vec<Option<Vec<u32>>>,
+    /// `ModelStructure/InitialUnknowns/Unknown@dependencies`, parallel to `initial_unknowns`.
+    pub initial_unknown_dependencies: Vec<Option<Vec<u32>>>,
     /// Names of the children of `fmiModelDescription`, in document order (for schema
     /// order checks).
     pub element_order: Vec<String>,

@@ -51,6 +51,7 @@ fn var(
         variability,
         initial,
         var_type,
+        dependencies: Default::default(),
     }
 }
 

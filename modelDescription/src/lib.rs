@@ -3,13 +3,15 @@
 //! Public API (stable; other crates depend on these names):
 //! - [`to_xml`]: the complete `modelDescription.xml` text, GUID included.
 //! - [`guid`]: the GUID, a hash of the document generated without it.
-//! - [`validate`]: the FMI 2.0 consistency rules a table must satisfy before packaging.
+//! - [`validate`]: the FMI 2.0 consistency rules a table must satisfy before packaging
+//!   (including the declared `ModelStructure` dependencies, [`Dependencies`]).
 //! - [`parse`]: read a `modelDescription.xml` back into a [`ModelDescriptionDoc`], and
 //!   [`ModelDescriptionDoc::matches`] to compare it with a table.
 //! - [`check_schema`]: an independent check of a document against the FMI 2.0 XSD
 //!   structure and fmpy's validation rules.
 //! - [`to_html`]: the `documentation/index.html` page.
 pub mod capabilities;
+mod dependencies;
 pub mod doc;
 pub mod example;
 mod guid;
@@ -31,4 +33,7 @@ pub use read::parse;
 pub use schema::check_schema;
 pub use table::*;
 pub use validate::validate;
-pub use write::{initial_unknown_indices, output_indices, to_xml_with_guid};
+pub use write::{
+    dependency_indices, initial_unknown_indices, initial_unknowns, output_indices, output_unknowns,
+    to_xml_with_guid,
+};

@@ -7,7 +7,7 @@ use crate::guid::guid;
 use crate::number::{parse_bool, parse_real};
 use crate::rules::default_initial;
 use crate::table::{Causality, Initial, ModelDescription, VarType, Variability, Variable};
-use crate::write::{initial_unknown_indices, output_indices};
+use crate::write::{initial_unknown_indices, initial_unknowns, output_indices, output_unknowns};
 
 /// Collects "what: document has X, table has Y" lines.
 struct Diff(Vec<String>);
@@ -132,6 +132,19 @@ impl ModelDescriptionDoc {
             "ModelStructure/InitialUnknowns",
             self.initial_unknowns.clone(),
             initial_unknown_indices(md),
+        );
+        let want = |list: Vec<(u32, Option<Vec<u32>>)>| -> Vec<Option<Vec<u32>>> {
+            list.into_iter().map(|(_, deps)| deps).collect()
+        };
+        d.eq(
+            "ModelStructure/Outputs dependencies",
+            self.output_dependencies.clone(),
+            want(output_unknowns(md)),
+        );
+        d.eq(
+            "ModelStructure/InitialUnknowns dependencies",
+            self.initial_unknown_dependencies.clone(),
+            want(initial_unknowns(md)),
         );
         if d.0.is_empty() {
             Ok(())

@@ -270,11 +270,25 @@ fn handle_element(
             }
         }
         ([_, "ModelStructure", list], "Unknown") => {
-            let index: u32 = int_attr("index", &required(&attributes(e)?, "index")?)?;
+            let attrs = attributes(e)?;
+            let index: u32 = int_attr("index", &required(&attrs, "index")?)?;
+            let deps = optional(&attrs, "dependencies")
+                .map(|text| {
+                    text.split_whitespace()
+                        .map(|d| int_attr::<u32>("dependencies", d))
+                        .collect::<Result<Vec<u32>, String>>()
+                })
+                .transpose()?;
             match *list {
-                "Outputs" => doc.outputs.push(index),
+                "Outputs" => {
+                    doc.outputs.push(index);
+                    doc.output_dependencies.push(deps);
+                }
                 "Derivatives" => doc.derivatives.push(index),
-                "InitialUnknowns" => doc.initial_unknowns.push(index),
+                "InitialUnknowns" => {
+                    doc.initial_unknowns.push(index);
+                    doc.initial_unknown_dependencies.push(deps);
+                }
                 other => return Err(format!("Unknown inside {other}")),
             }
         }

@@ -65,6 +65,35 @@ pub struct Variable {
     pub variability: Variability,
     pub initial: Option<Initial>,
     pub var_type: VarType,
+    /// What the variable depends on as an output and as an initial unknown (`ModelStructure`);
+    /// only outputs and initial unknowns may declare any.
+    pub dependencies: Dependencies,
+}
+
+/// What an output or an initial unknown depends on (FMI 2.0 sec. 2.2.8, the `dependencies`
+/// attribute of `ModelStructure/Outputs` and `ModelStructure/InitialUnknowns`), by variable name.
+/// `None` leaves the attribute out, which tells an importer to assume a dependence on every known;
+/// `Some(vec![])` writes `dependencies=""`: a dependence on none.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Dependencies {
+    /// As an output: the inputs it depends on directly, within one communication point (an input
+    /// set after `fmi2DoStep` changes the output read before the next step). Empty: no direct
+    /// feedthrough, the output changes only in `fmi2DoStep`.
+    pub output: Option<Vec<&'static str>>,
+    /// As an initial unknown: the inputs and parameters (`initial="exact"`) its value in
+    /// Initialization Mode depends on.
+    pub initial: Option<Vec<&'static str>>,
+}
+
+impl Dependencies {
+    /// Both declared: `output` the direct-feedthrough inputs, `initial` the knowns of
+    /// Initialization Mode.
+    pub fn declared(output: Vec<&'static str>, initial: Vec<&'static str>) -> Self {
+        Dependencies {
+            output: Some(output),
+            initial: Some(initial),
+        }
+    }
 }
 
 /// A display unit: value_in_display_unit = factor * value_in_unit + offset.

@@ -188,6 +188,7 @@ fn variable(md: &ModelDescription, v: &Variable, p: &mut Vec<String>) {
     }
     start_rules(v, p);
     type_rules(md, v, p);
+    crate::dependencies::dependency_rules(md, v, p);
 }
 
 /// Start value required for initial exact/approx and for inputs; forbidden for initial

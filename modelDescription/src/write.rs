@@ -274,21 +274,73 @@ fn indices(md: &ModelDescription, keep: impl Fn(&Variable) -> bool) -> Vec<u32> 
         .collect()
 }
 
+/// The 1-based indices of the variables named in `names`, ascending and without repeats, as
+/// the `dependencies` attribute lists them. `None` if `names` is `None` or names a variable the
+/// table does not have: the attribute is then left out, the conservative "depends on every
+/// known" ([`crate::validate`] reports the unknown name).
+pub fn dependency_indices(md: &ModelDescription, names: Option<&[&str]>) -> Option<Vec<u32>> {
+    let mut out = Vec::new();
+    for name in names? {
+        let i = md.variables.iter().position(|v| v.name == *name)?;
+        out.push((i + 1) as u32);
+    }
+    out.sort_unstable();
+    out.dedup();
+    Some(out)
+}
+
+/// `ModelStructure/Outputs`: (index, dependencies) of every output, in variable order.
+pub fn output_unknowns(md: &ModelDescription) -> Vec<(u32, Option<Vec<u32>>)> {
+    output_indices(md)
+        .into_iter()
+        .map(|i| {
+            let v = &md.variables[i as usize - 1];
+            (i, dependency_indices(md, v.dependencies.output.as_deref()))
+        })
+        .collect()
+}
+
+/// `ModelStructure/InitialUnknowns`: (index, dependencies) of every initial unknown, ascending.
+pub fn initial_unknowns(md: &ModelDescription) -> Vec<(u32, Option<Vec<u32>>)> {
+    initial_unknown_indices(md)
+        .into_iter()
+        .map(|i| {
+            let v = &md.variables[i as usize - 1];
+            (i, dependency_indices(md, v.dependencies.initial.as_deref()))
+        })
+        .collect()
+}
+
+/// The `dependencies` attribute text: indices separated by single spaces ("" for none).
+pub(crate) fn dependency_text(deps: &[u32]) -> String {
+    deps.iter()
+        .map(u32::to_string)
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 fn write_structure(w: &mut Out, md: &ModelDescription) -> io::Result<()> {
-    let outputs = output_indices(md);
-    let initial = initial_unknown_indices(md);
+    let outputs = output_unknowns(md);
+    let initial = initial_unknowns(md);
     if outputs.is_empty() && initial.is_empty() {
         return w.empty("ModelStructure", Attrs::default());
     }
     w.start("ModelStructure", Attrs::default())?;
-    // No `dependencies` attribute: the conservative "depends on all knowns".
+    // `dependencies` as the table declares it; absent where undeclared (then an importer must
+    // assume the unknown depends on every known). No `dependenciesKind`: "dependent" applies.
     for (list, name) in [(&outputs, "Outputs"), (&initial, "InitialUnknowns")] {
         if list.is_empty() {
             continue;
         }
         w.start(name, Attrs::default())?;
-        for i in list {
-            w.empty("Unknown", Attrs::default().i("index", i))?;
+        for (i, deps) in list {
+            let text = deps.as_deref().map(dependency_text);
+            w.empty(
+                "Unknown",
+                Attrs::default()
+                    .i("index", i)
+                    .opt_s("dependencies", text.as_deref()),
+            )?;
         }
         w.end(name)?;
     }

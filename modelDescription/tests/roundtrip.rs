@@ -54,6 +54,7 @@ fn awkward_floats_round_trip_bit_exact() {
                 unit: None,
                 display_unit: None,
             },
+            dependencies: Default::default(),
         });
     }
     let doc = parse(&to_xml(&md)).unwrap();

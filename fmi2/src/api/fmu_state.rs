@@ -86,6 +86,7 @@ pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> 
                 let copy = guard("clone", || model.clone()).map_err(Fail::Reject)?;
                 inner.model = copy;
                 inner.sim = snap.sim;
+                inner.preview.clear();
                 Ok(fmi2OK)
             },
         )

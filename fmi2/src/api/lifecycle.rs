@@ -11,6 +11,7 @@ use crate::instance::{with_instance, Fail, Inner, Instance, SimState, INSTANCE_M
 use crate::logging::{LogConfig, ModelLog};
 use crate::machine::{self, MachineState};
 use crate::model::{InstanceInfo, Model};
+use crate::preview::Preview;
 
 use super::check_outputs;
 
@@ -115,6 +116,7 @@ pub unsafe fn instantiate<M: Model>(
                 sim: SimState::fresh(),
                 model,
                 instance_info,
+                preview: Preview::empty(),
             }),
         });
         Box::into_raw(inst) as fmi2Component
@@ -251,6 +253,7 @@ pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Statu
             allowed,
             |inner: &mut Inner<M>, _| {
                 inner.sim.machine = MachineState::InitializationMode;
+                inner.preview.clear();
                 inner
                     .log
                     .info("fmi2EnterInitializationMode: initialization mode");
@@ -271,6 +274,7 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status
             "fmi2ExitInitializationMode",
             allowed,
             |inner: &mut Inner<M>, info| {
+                inner.preview.clear();
                 let Inner {
                     log, sim, model, ..
                 } = inner;
@@ -321,6 +325,7 @@ pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
                 let model = guard("new", || M::new(&inner.instance_info)).map_err(Fail::Model)?;
                 inner.model = model;
                 inner.sim = SimState::fresh();
+                inner.preview.clear();
                 inner
                     .log
                     .info("fmi2Reset: instance reset to the instantiated state");

@@ -10,8 +10,9 @@ use crate::checks::{check_integer, check_real, input_slice, output_slice, settab
 use crate::ffi::*;
 use crate::info::Kind;
 use crate::instance::{with_instance, Fail, Inner};
-use crate::machine;
+use crate::machine::{self, MachineState};
 use crate::model::{Model, ModelResult};
+use crate::preview::Preview;
 
 /// Shared body of the three typed getters.
 #[allow(clippy::too_many_arguments)]
@@ -31,10 +32,28 @@ unsafe fn get_values<M: Model, C, V: Copy>(
             let vrs = input_slice(vr, nvr, "vr").map_err(Fail::Reject)?;
             let out = output_slice(value, nvr, "value").map_err(Fail::Reject)?;
             let mut vals = Vec::with_capacity(nvr);
+            let Inner {
+                model,
+                preview,
+                sim,
+                ..
+            } = inner;
+            let init = sim.machine == MachineState::InitializationMode;
             for &r in vrs {
                 let var = info.typed(r, kind).map_err(Fail::Reject)?;
-                let model = &inner.model;
-                let v = guard("get", || read(model, r))
+                // In Initialization Mode the outputs come from an initialized copy (preview.rs).
+                let source: &M = if init && Preview::<M>::applies_to(var) {
+                    preview.get(model, sim.start_time).map_err(|e| {
+                        Fail::Reject(format!(
+                            "'{}' (vr {r}) cannot be computed in Initialization Mode: the current \
+                             parameters, start values and inputs do not initialize: {e}",
+                            var.name
+                        ))
+                    })?
+                } else {
+                    model
+                };
+                let v = guard("get", || read(source, r))
                     .map_err(Fail::Model)?
                     .ok_or_else(|| {
                         Fail::Model(format!(
@@ -74,6 +93,8 @@ unsafe fn set_values<M: Model, C: Copy, V: Copy>(
             let vrs = input_slice(vr, nvr, "vr").map_err(Fail::Reject)?;
             let vals = input_slice(value, nvr, "value").map_err(Fail::Reject)?;
             let state = inner.sim.machine;
+            // Whatever happens below, an Initialization-Mode copy may now be stale.
+            inner.preview.clear();
             // 1. check every element against the table
             let mut checked = Vec::with_capacity(nvr);
             for (&r, &cv) in vrs.iter().zip(vals) {

@@ -57,6 +57,7 @@ fn real(
             unit: None,
             display_unit: None,
         },
+        dependencies: Default::default(),
     }
 }
 
@@ -107,6 +108,7 @@ impl Model for Lag {
                 min: None,
                 max: None,
             },
+            dependencies: Default::default(),
         });
         variables.push(Variable {
             name: "fault",
@@ -120,6 +122,7 @@ impl Model for Lag {
                 min: Some(0),
                 max: Some(3),
             },
+            dependencies: Default::default(),
         });
         variables.push(Variable {
             name: "hold",
@@ -129,6 +132,7 @@ impl Model for Lag {
             variability: Discrete,
             initial: None,
             var_type: VarType::Boolean { start: Some(false) },
+            dependencies: Default::default(),
         });
         ModelDescription {
             model_name: "Lag",

@@ -194,6 +194,7 @@ pub(super) fn structure(c: &mut Checker, ms: &Elem, vars: &[Var]) {
                     list.name
                 )),
             }
+            dependencies_known(c, &list.name, u.attr("dependencies"), vars);
         }
         lists.insert(list.name.as_str(), idx);
     }
@@ -230,5 +231,35 @@ pub(super) fn structure(c: &mut Checker, ms: &Elem, vars: &[Var]) {
             names(&expect_init),
             names(&init)
         ));
+    }
+}
+
+/// FMI 2.0 sec. 2.2.8: in a co-simulation FMU an output may depend only on inputs, an initial
+/// unknown only on the knowns of Initialization Mode (inputs, parameters, the independent
+/// variable); every index in range.
+fn dependencies_known(c: &mut Checker, list: &str, deps: Option<&str>, vars: &[Var]) {
+    let Some(deps) = deps else { return };
+    for d in deps.split_whitespace() {
+        let Some(v) = d
+            .parse::<usize>()
+            .ok()
+            .filter(|i| (1..=vars.len()).contains(i))
+            .map(|i| &vars[i - 1])
+        else {
+            c.0.push(format!("<{list}>: dependency index {d} out of range"));
+            continue;
+        };
+        let allowed: &[&str] = match list {
+            "Outputs" => &["input"],
+            _ => &["input", "parameter", "independent"],
+        };
+        if !allowed.contains(&v.causality.as_str()) {
+            c.0.push(format!(
+                "<{list}>: dependency {d} ('{}') has causality {}, not one of {}",
+                v.name,
+                v.causality,
+                allowed.join(", ")
+            ));
+        }
     }
 }
