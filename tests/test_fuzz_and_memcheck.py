@@ -128,12 +128,11 @@ def loss_records(log: str) -> list[tuple[str, str]]:
 @pytest.mark.parametrize("model", MODELS)
 def test_lifecycle_under_valgrind(model, fuzz_bin, fmu_paths):
     """100 x (instantiate, initialize, steps, FMU state get/set/serialize/deserialize, reset,
-    re-initialize, terminate, free) under memcheck: no invalid access, no definite or
-    indirect leak. The library is kept loaded at exit so that the report can name the FMU's
-    functions; the only block allowed to be "possibly lost" is the FMU's process-wide,
-    read-only ModelInfo (a OnceLock static built on the first fmi2Instantiate, whose hash
-    table pointer is interior), and "still reachable" (libstd, the dynamic loader, that
-    static) is reported, not counted."""
+    re-initialize, terminate, free) under memcheck: no invalid access, no lost block of any kind.
+    The library is kept loaded at exit so that the report can name the FMU's functions; its
+    variable table is freed with the last instance (fmi2's SharedInfo), so nothing of the FMU is
+    even "possibly lost"; "still reachable" (the dynamic loader's) is reported, not counted.
+    Unloading is tested by test_unload_memcheck.py."""
     log_path = FUZZ_DIR / "target" / f"valgrind-{model}.log"
     cmd = [
         "valgrind",
@@ -160,7 +159,4 @@ def test_lifecycle_under_valgrind(model, fuzz_bin, fmu_paths):
     assert no_leaks or re.search(r"definitely lost: 0 bytes in 0 blocks", log), log[-6000:]
     assert no_leaks or re.search(r"indirectly lost: 0 bytes in 0 blocks", log), log[-6000:]
     for kind, stack in loss_records(log):
-        assert kind == "possibly" and "fmi2::info::ModelInfo::new" in stack, f"unexpected {kind} lost block:\n{stack}"
-    m = re.search(r"possibly lost: ([\d,]+) bytes in (\d+) blocks", log)
-    if m:
-        assert int(m.group(2)) <= 2, f"possibly lost grows: {m.group(0)}"
+        pytest.fail(f"unexpected {kind} lost block:\n{stack}")

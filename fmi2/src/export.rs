@@ -7,9 +7,11 @@
 /// ```
 ///
 /// Call it once, in the model crate's `lib.rs` (built as `cdylib` + `rlib`). It generates a
-/// `static OnceLock<ModelInfo>` (the variable table and its GUID, computed once per process),
+/// `static SharedInfo` (the variable table and its GUID, built by the first `fmi2Instantiate`
+/// and freed with the last instance, so that unloading the library loses nothing),
 /// the model's [`crate::exports::Exports`] table (every `fmi2*` body instantiated for the
-/// model type) and a load-time constructor that registers the table. The `#[no_mangle]`
+/// model type) and a load-time constructor that registers the table (after placing std's
+/// lazily allocated buffers in the library's static memory: [`crate::load_arena`]). The `#[no_mangle]`
 /// `fmi2*` symbols themselves are defined once in [`crate::cabi`] and exported by the
 /// model's `cdylib`; so a binary may link several model crates without duplicate symbols
 /// (its C functions then refuse to serve; see [`crate::exports`]).
@@ -20,18 +22,17 @@
 macro_rules! export_fmu {
     ($model:ty) => {
         const _: () = {
-            fn model_info() -> &'static $crate::ModelInfo {
-                static INFO: ::std::sync::OnceLock<$crate::ModelInfo> =
-                    ::std::sync::OnceLock::new();
-                INFO.get_or_init(|| {
-                    $crate::ModelInfo::new(<$model as $crate::Model>::model_description())
-                })
+            fn build_info() -> $crate::ModelInfo {
+                $crate::ModelInfo::new(<$model as $crate::Model>::model_description())
             }
 
+            static INFO: $crate::SharedInfo = $crate::SharedInfo::new(build_info);
+
             static EXPORTS: $crate::exports::Exports =
-                $crate::exports::Exports::of::<$model>(model_info);
+                $crate::exports::Exports::of::<$model>(&INFO);
 
             extern "C" fn register() {
+                $crate::load_arena::preload_std_statics();
                 $crate::exports::register(&EXPORTS);
             }
 

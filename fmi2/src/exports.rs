@@ -11,23 +11,24 @@
 //! nothing else is affected: such binaries use the Rust API, not the C one.
 //!
 //! The registry is written only by those load-time constructors (write-once per model);
-//! there is no other process-wide mutable state.
+//! there is no other process-wide mutable state but the model's [`SharedInfo`] (its table,
+//! held while instances live).
 
 use std::sync::atomic::{AtomicBool, AtomicPtr, Ordering};
 
 use crate::api;
 use crate::ffi::*;
-use crate::info::ModelInfo;
+use crate::info::SharedInfo;
 use crate::model::Model;
 
 /// The model-specific bodies of the C functions (generic functions of [`crate::api`]
 /// instantiated for one model type).
 #[allow(clippy::type_complexity)]
 pub struct Exports {
-    /// The model's table and GUID (the macro's `OnceLock`).
-    pub info: fn() -> &'static ModelInfo,
+    /// The model's table and GUID (the macro's [`SharedInfo`]).
+    pub info: &'static SharedInfo,
     pub instantiate: unsafe fn(
-        fn() -> &'static ModelInfo,
+        &'static SharedInfo,
         fmi2String,
         fmi2Type,
         fmi2String,
@@ -100,7 +101,7 @@ pub struct Exports {
 
 impl Exports {
     /// The table for model `M`.
-    pub const fn of<M: Model>(info: fn() -> &'static ModelInfo) -> Exports {
+    pub const fn of<M: Model>(info: &'static SharedInfo) -> Exports {
         Exports {
             info,
             instantiate: api::instantiate::<M>,

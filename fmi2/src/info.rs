@@ -1,7 +1,10 @@
 //! [`ModelInfo`]: the variable table of one model, its GUID and a value-reference index,
-//! computed once per process (by the `static OnceLock` that [`crate::export_fmu!`] generates).
+//! shared by the model's live instances ([`SharedInfo`], the static that [`crate::export_fmu!`]
+//! generates) and freed with the last one.
 
 use std::collections::HashMap;
+use std::mem::ManuallyDrop;
+use std::sync::{Arc, Mutex, PoisonError};
 
 use model_description::{ModelDescription, VarType, Variable};
 use sha2::{Digest, Sha256};
@@ -128,5 +131,71 @@ impl ModelInfo {
             )),
             Some(v) => Ok(v),
         }
+    }
+}
+
+/// The [`ModelInfo`] of one model, shared by its live instances and freed with the last one.
+///
+/// Why not a `OnceLock`: a static that allocates on first use is never freed, and an FMU's
+/// library is loaded and unloaded once per run by many importers (fmpy unloads it in
+/// `fmi2FreeInstance`): every dlopen -> instantiate -> free -> dlclose cycle then lost the table
+/// for good (16 KB for the plant, 19.5 KB for the controller; valgrind: "definitely lost", as its
+/// pointer was unmapped with the library). Here the static holds only a `Mutex` (no allocation)
+/// around the table, which `fmi2Instantiate` builds if no instance holds it and the last
+/// `fmi2FreeInstance` drops, so nothing the library allocated outlives its instances.
+pub struct SharedInfo {
+    build: fn() -> ModelInfo,
+    slot: Mutex<Option<Arc<ModelInfo>>>,
+}
+
+impl SharedInfo {
+    /// A cell that builds the table with `build` when needed.
+    pub const fn new(build: fn() -> ModelInfo) -> Self {
+        SharedInfo {
+            build,
+            slot: Mutex::new(None),
+        }
+    }
+
+    /// The table (built if no instance holds it), held until the handle is dropped.
+    pub fn acquire(&'static self) -> InfoHandle {
+        let mut slot = self.slot.lock().unwrap_or_else(PoisonError::into_inner);
+        let info = slot.get_or_insert_with(|| Arc::new((self.build)())).clone();
+        InfoHandle {
+            info: ManuallyDrop::new(info),
+            cell: self,
+        }
+    }
+
+    /// Give back one holder's table; the last one out frees it.
+    fn release(&self, info: Arc<ModelInfo>) {
+        let mut slot = self.slot.lock().unwrap_or_else(PoisonError::into_inner);
+        drop(info);
+        if slot.as_ref().is_some_and(|a| Arc::strong_count(a) == 1) {
+            *slot = None;
+        }
+    }
+}
+
+/// One holder's reference to a [`SharedInfo`]'s table (an instance, or `fmi2Instantiate`
+/// while it checks the arguments); dropping it releases the table.
+pub struct InfoHandle {
+    info: ManuallyDrop<Arc<ModelInfo>>,
+    cell: &'static SharedInfo,
+}
+
+impl std::ops::Deref for InfoHandle {
+    type Target = ModelInfo;
+    fn deref(&self) -> &ModelInfo {
+        &self.info
+    }
+}
+
+impl Drop for InfoHandle {
+    fn drop(&mut self) {
+        // SAFETY: taken exactly once, here, and `self.info` is not used afterwards.
+        let info = unsafe { ManuallyDrop::take(&mut self.info) };
+        // Released under the cell's lock, so that the last holder out always frees the table.
+        self.cell.release(info);
     }
 }

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::barrier::panic_message;
 use crate::ffi::*;
-use crate::info::ModelInfo;
+use crate::info::{InfoHandle, ModelInfo};
 use crate::logging::LogConfig;
 use crate::machine::MachineState;
 use crate::model::{InstanceInfo, Model};
@@ -52,7 +52,8 @@ pub(crate) struct Inner<M> {
 /// What `fmi2Component` points to.
 pub(crate) struct Instance<M> {
     pub magic: u64,
-    pub info: &'static ModelInfo,
+    /// The model's table, held until the instance is freed.
+    pub info: InfoHandle,
     pub inner: Mutex<Inner<M>>,
 }
 
@@ -97,7 +98,7 @@ pub(crate) unsafe fn with_instance<M: Model>(
     c: fmi2Component,
     fname: &str,
     allowed: &[MachineState],
-    body: impl FnOnce(&mut Inner<M>, &'static ModelInfo) -> Body,
+    body: impl FnOnce(&mut Inner<M>, &ModelInfo) -> Body,
 ) -> fmi2Status {
     // SAFETY: forwarded contract.
     let Some(inst) = (unsafe { instance::<M>(c) }) else {
@@ -110,7 +111,7 @@ pub(crate) unsafe fn with_instance<M: Model>(
             inner.log.error(&format!("{fname}: {msg}"));
             return fmi2Error;
         }
-        match body(inner, inst.info) {
+        match body(inner, &inst.info) {
             Ok(status) => status,
             Err(Fail::Reject(msg)) => {
                 inner.log.error(&format!("{fname}: {msg}"));

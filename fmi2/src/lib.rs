@@ -25,8 +25,9 @@
 //! the importer's callback (respecting `loggingOn` and the enabled categories), a panic
 //! barrier on every function, and FMU-state get/set/serialize (postcard, framed with magic,
 //! version, GUID hash, length and CRC-32). Instances are independent and may be used from
-//! different threads; the only process-wide value is the read-only [`ModelInfo`] in a
-//! `OnceLock`.
+//! different threads; the only process-wide value is the read-only [`ModelInfo`], shared by the
+//! live instances through a [`SharedInfo`] and freed with the last one (a library unloaded after
+//! its last `fmi2FreeInstance` leaves nothing allocated behind).
 //!
 //! Errors (model failures, bad arguments, wrong call sequences) return `fmi2Error`. Bad
 //! arguments and wrong call sequences change nothing; a model failure (failed or non-finite
@@ -43,13 +44,14 @@ pub mod exports;
 pub mod ffi;
 mod info;
 mod instance;
+pub mod load_arena;
 mod logging;
 mod machine;
 pub mod model;
 mod preview;
 mod snapshot;
 
-pub use info::{Kind, ModelInfo};
+pub use info::{InfoHandle, Kind, ModelInfo, SharedInfo};
 pub use logging::{
     standard_log_categories, LOG_ALL, LOG_EVENTS, LOG_STATUS_DISCARD, LOG_STATUS_ERROR,
     LOG_STATUS_FATAL, LOG_STATUS_WARNING,

@@ -6,7 +6,7 @@ use std::sync::Mutex;
 
 use crate::barrier::{guard, panic_message};
 use crate::ffi::*;
-use crate::info::ModelInfo;
+use crate::info::SharedInfo;
 use crate::instance::{with_instance, Fail, Inner, Instance, SimState, INSTANCE_MAGIC};
 use crate::logging::{LogConfig, ModelLog};
 use crate::machine::{self, MachineState};
@@ -34,10 +34,11 @@ pub(crate) unsafe fn c_string(p: *const c_char) -> Option<String> {
     (!p.is_null()).then(|| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
 }
 
-/// `fmi2Instantiate`. `info` gives the model's table (the macro's `OnceLock`).
+/// `fmi2Instantiate`. `info` holds the model's table (the macro's [`SharedInfo`]); the instance
+/// keeps a handle to it until `fmi2FreeInstance`.
 #[allow(clippy::too_many_arguments)]
 pub unsafe fn instantiate<M: Model>(
-    info: fn() -> &'static ModelInfo,
+    info: &'static SharedInfo,
     instance_name: fmi2String,
     fmu_type: fmi2Type,
     fmu_guid: fmi2String,
@@ -62,7 +63,7 @@ pub unsafe fn instantiate<M: Model>(
         let Some(name) = name.clone() else {
             return fail("instanceName is NULL".into());
         };
-        let info = info();
+        let info = info.acquire();
         if let Some(e) = &info.table_error {
             return fail(e.clone());
         }

@@ -3,11 +3,10 @@
 
 use std::ffi::CString;
 use std::ptr::null_mut;
-use std::sync::OnceLock;
 
 use fmi2::cabi::*;
 use fmi2::ffi::*;
-use fmi2::{api, InstanceInfo, Logger, Model, ModelInfo, ModelResult};
+use fmi2::{api, InstanceInfo, Logger, Model, ModelInfo, ModelResult, SharedInfo};
 use model_description::ModelDescription;
 use serde::{Deserialize, Serialize, Serializer};
 
@@ -97,24 +96,22 @@ impl Model for Faulty {
     }
 }
 
-fn faulty_info() -> &'static ModelInfo {
-    static INFO: OnceLock<ModelInfo> = OnceLock::new();
-    INFO.get_or_init(|| ModelInfo::new(Faulty::model_description()))
+fn faulty_md() -> ModelInfo {
+    ModelInfo::new(Faulty::model_description())
 }
+static FAULTY_INFO: SharedInfo = SharedInfo::new(faulty_md);
 
-fn dup_info() -> &'static ModelInfo {
-    static INFO: OnceLock<ModelInfo> = OnceLock::new();
-    INFO.get_or_init(|| {
-        let mut md = Lag::model_description();
-        md.variables[1].value_reference = md.variables[0].value_reference;
-        ModelInfo::new(md)
-    })
+fn dup_md() -> ModelInfo {
+    let mut md = Lag::model_description();
+    md.variables[1].value_reference = md.variables[0].value_reference;
+    ModelInfo::new(md)
 }
+static DUP_INFO: SharedInfo = SharedInfo::new(dup_md);
 
-fn make(info: fn() -> &'static ModelInfo, name: &str, rec: &Recorder) -> fmi2Component {
+fn make(info: &'static SharedInfo, name: &str, rec: &Recorder) -> fmi2Component {
     let cb = callbacks(rec, true);
     let name = CString::new(name).unwrap();
-    let guid = CString::new(info().guid.clone()).unwrap();
+    let guid = CString::new(info.acquire().guid.clone()).unwrap();
     unsafe {
         api::instantiate::<Faulty>(
             info,
@@ -145,7 +142,7 @@ unsafe fn init(c: fmi2Component) {
 #[test]
 fn a_panic_in_new_gives_null() {
     let rec = Recorder::default();
-    assert!(make(faulty_info, "new", &rec).is_null());
+    assert!(make(&FAULTY_INFO, "new", &rec).is_null());
     assert!(
         errors(&rec).contains("deliberate panic in new"),
         "{}",
@@ -156,7 +153,7 @@ fn a_panic_in_new_gives_null() {
 #[test]
 fn an_invalid_table_refuses_instantiation() {
     let rec = Recorder::default();
-    assert!(make(dup_info, "x", &rec).is_null());
+    assert!(make(&DUP_INFO, "x", &rec).is_null());
     assert!(
         errors(&rec).contains("used by both 'u' and 'y'"),
         "{}",
@@ -167,7 +164,7 @@ fn an_invalid_table_refuses_instantiation() {
 #[test]
 fn a_panic_in_a_getter_is_an_error_state() {
     let rec = Recorder::default();
-    let c = make(faulty_info, "get", &rec);
+    let c = make(&FAULTY_INFO, "get", &rec);
     unsafe {
         assert_eq!(api::enter_initialization_mode::<Faulty>(c), fmi2OK);
         // exit checks the outputs, so the getter panics there
@@ -183,7 +180,7 @@ fn a_panic_in_a_getter_is_an_error_state() {
 #[test]
 fn a_panic_in_clone_fails_the_step_and_get_state() {
     let rec = Recorder::default();
-    let c = make(faulty_info, "clone", &rec);
+    let c = make(&FAULTY_INFO, "clone", &rec);
     unsafe {
         init(c);
         let mut s: fmi2FMUstate = null_mut();
@@ -201,7 +198,7 @@ fn a_panic_in_clone_fails_the_step_and_get_state() {
 #[test]
 fn a_panic_in_serialize_is_an_error_not_an_abort() {
     let rec = Recorder::default();
-    let c = make(faulty_info, "serialize", &rec);
+    let c = make(&FAULTY_INFO, "serialize", &rec);
     unsafe {
         init(c);
         let mut s: fmi2FMUstate = null_mut();
@@ -236,7 +233,7 @@ fn a_state_of_another_fmu_is_rejected() {
         b
     };
     let rec = Recorder::default();
-    let c = make(faulty_info, "other", &rec);
+    let c = make(&FAULTY_INFO, "other", &rec);
     unsafe {
         let mut p: fmi2FMUstate = null_mut();
         let st =
@@ -253,7 +250,7 @@ fn a_panic_outside_a_guarded_model_call_makes_the_instance_fatal_not_the_process
     // SetFMUstate drops the current model outside the model guards: the layer's own barrier
     // catches the panic, answers fmi2Fatal and refuses everything afterwards.
     let rec = Recorder::default();
-    let c = make(faulty_info, "drop", &rec);
+    let c = make(&FAULTY_INFO, "drop", &rec);
     unsafe {
         init(c);
         let mut s: fmi2FMUstate = null_mut();
