@@ -56,11 +56,10 @@ pub const BANK_INPUT: &[&str] = &["road_bank"];
 /// bank is the mix of both by `l_f`, `l_r`.
 pub const AXLE_DELAY: &[&str] = &["road_axle_delay", "l_f", "l_r", "vx0"];
 
-/// The speed hold's drive torque (its integrator starts at the rolling-resistance torque).
+/// The speed hold's drive torque: with the speed at `vx0` the error is zero, so the torque is
+/// the integrator's start (the rolling-resistance torque; none with `speed_ki` = 0), clamped.
 pub const DRIVE: &[&str] = &[
     "speed_hold",
-    "vx0",
-    "speed_kp",
     "speed_ki",
     "drive_torque_max",
     "f_roll",
@@ -70,9 +69,12 @@ pub const DRIVE: &[&str] = &[
     "R_w",
 ];
 
-/// The vehicle, tyre and suspension parameters the vertical loads and the tyre forces of the
-/// initial state depend on (the axle moment balance, the tyres' slip at the equilibrium wheel
-/// speeds, the RK4 step in the slip-speed floor, the wind moments' lever arms).
+/// The vehicle parameters the vertical loads and the accelerations of the initial state depend
+/// on: masses, inertias and geometry (the axle moment balance), suspension, friction and the
+/// longitudinal slip of the equilibrium wheel speeds (`R_w`, `Cx_norm`, `f_roll`, `speed_hold`),
+/// the wind's lever arms, the tyre model switch. Not the cornering stiffnesses (no slip angle
+/// when running straight), the tyre roll stiffnesses (the axles start unrolled), the wheel
+/// inertia, the speed-hold gains or the integration step (they only set derivatives).
 pub const VEHICLE: &[&str] = &[
     "m_s",
     "m_uf",
@@ -86,22 +88,17 @@ pub const VEHICLE: &[&str] = &[
     "l_f",
     "l_r",
     "t_w",
-    "C_f",
-    "C_r",
     "k_f",
     "k_r",
     "b_f",
     "b_r",
-    "k_tf",
-    "k_tr",
     "mu",
     "R_w",
-    "J_w",
     "Cx_norm",
     "f_roll",
+    "speed_hold",
     "l_w",
     "h_w",
-    "internal_step",
     "tyre_roll_compliance",
 ];
 
@@ -155,15 +152,18 @@ pub enum Init {
     BankAccel,
     /// The bank under the rear axle.
     BankRear,
-    /// Quantities of the bank under the body (absolute roll angle and rate, suspension roll).
+    /// Angles of the bank under the body (absolute roll angle, suspension roll).
     BodyBank,
+    /// The rate of the bank under the body (absolute roll rate): the profile's only, the input's
+    /// rate is taken as 0.
+    BodyBankRate,
     /// The speed hold's drive torque.
     Drive,
     /// Loads, LTR, accelerations: the whole initial state's forces.
     Loads,
     /// `Loads` plus the lateral accelerometer's noise.
     LoadsLateralNoise,
-    /// The body gyro's roll rate: `BodyBank` plus its noise.
+    /// The body gyro's roll rate: `BodyBankRate` plus its noise.
     BodyBankRollRateNoise,
     /// The suspension roll sensor: `BodyBank` plus its noise.
     BodyBankRollAngleNoise,
@@ -186,17 +186,10 @@ impl Init {
             BankFront => &[BANK_PROFILE, BANK_INPUT],
             BankAccel => &[BANK_PROFILE],
             BankRear => &[BANK_PROFILE, BANK_INPUT, AXLE_DELAY],
-            BodyBank => &[BANK_PROFILE, BANK_INPUT, AXLE_DELAY, VEHICLE],
+            BodyBank => &[BANK_PROFILE, BANK_INPUT, AXLE_DELAY],
+            BodyBankRate => &[BANK_PROFILE, AXLE_DELAY],
             Drive => &[DRIVE],
-            Loads => &[
-                VEHICLE,
-                WIND,
-                AERO,
-                BANK_PROFILE,
-                BANK_INPUT,
-                AXLE_DELAY,
-                DRIVE,
-            ],
+            Loads => &[VEHICLE, WIND, AERO, BANK_PROFILE, BANK_INPUT, AXLE_DELAY],
             LoadsLateralNoise => &[
                 VEHICLE,
                 WIND,
@@ -204,23 +197,10 @@ impl Init {
                 BANK_PROFILE,
                 BANK_INPUT,
                 AXLE_DELAY,
-                DRIVE,
                 NOISE_LATERAL,
             ],
-            BodyBankRollRateNoise => &[
-                BANK_PROFILE,
-                BANK_INPUT,
-                AXLE_DELAY,
-                VEHICLE,
-                NOISE_ROLL_RATE,
-            ],
-            BodyBankRollAngleNoise => &[
-                BANK_PROFILE,
-                BANK_INPUT,
-                AXLE_DELAY,
-                VEHICLE,
-                NOISE_ROLL_ANGLE,
-            ],
+            BodyBankRollRateNoise => &[BANK_PROFILE, AXLE_DELAY, NOISE_ROLL_RATE],
+            BodyBankRollAngleNoise => &[BANK_PROFILE, BANK_INPUT, AXLE_DELAY, NOISE_ROLL_ANGLE],
             RollRateNoise => &[NOISE_ROLL_RATE],
             YawRateNoise => &[NOISE_YAW_RATE],
         }

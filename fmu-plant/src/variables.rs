@@ -270,7 +270,7 @@ pub static REALS: &[RealVar] = &[
         "Road-relative roll rate p = d(phi)/dt plus the roll-rate noise (same samples as roll_rate_meas); what roll_rate_meas was before it became the body gyro"),
     out!("lateral_acceleration_kin_meas", lateral_acceleration_kin_meas, LoadsLateralNoise, MS2, NONE,
         "Kinematic lateral acceleration a_y = dv_y/dt + r v_x plus the lateral-acceleration noise (same samples as lateral_acceleration_meas); what lateral_acceleration_meas was before it became the accelerometer"),
-    out!("roll_rate_abs", roll_rate_abs, BodyBank, RADS, DEGS,
+    out!("roll_rate_abs", roll_rate_abs, BodyBankRate, RADS, DEGS,
         "True absolute (inertial) roll rate of the sprung body, p - theta' (noise-free roll_rate_meas)"),
     out!("roll_angle_abs", roll_angle_abs, BodyBank, RAD, DEGD,
         "True absolute roll angle of the sprung body, phi - theta (> 0: CG towards -y)"),
