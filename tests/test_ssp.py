@@ -12,6 +12,7 @@ differ by up to 3e-13 s, and the difference is bounded, not zero.
 
 from __future__ import annotations
 
+import re
 import shutil
 import subprocess
 import sys
@@ -85,11 +86,52 @@ def test_package_layout_and_schema(package):
     with zipfile.ZipFile(package) as z:
         assert sorted(z.namelist()) == sorted(["SystemStructure.ssd", ssp.PLANT_SOURCE, ssp.CONTROLLER_SOURCE])
         root = etree.fromstring(z.read("SystemStructure.ssd"))
-    validate_tree(root, "SystemStructureDescription.xsd")  # raises on a schema violation
+    # the official SSP 1.0 schemas (Modelica Association), as fmpy ships them; raises on a violation
+    validate_tree(root, "SystemStructureDescription.xsd")
     # the inline parameter set is not checked by the SSD schema (xs:any, lax): check it against SSV 1.0
     (pset,) = root.findall(".//{http://ssp-standard.org/SSP1/SystemStructureParameterValues}ParameterSet")
     validate_tree(pset, "SystemStructureParameterValues.xsd")
     assert ssp.read_experiment(package) == (0.0, 15.0, 0.01)
+
+
+def test_omsimulator_annotation(package):
+    """The System carries the vendor annotation OMSimulator 2.x needs (its system type and step),
+    as its SSD reader finds it: the first ssc:Annotation of the System's ssd:Annotations has type
+    org.openmodelica and holds oms:Annotations/oms:SimulationInformation/oms:FixedStepMaster with a
+    non-empty description (OMSimulator's fixed-step master "oms-ma") and the package's step; the
+    names carry exactly these prefixes (OMSimulator matches prefixed names literally); the
+    attributes are the ones OMSimulator's schema/oms.xsd requires, as xs:decimal literals. The
+    schema check of the whole SSD (SSP 1.0) is test_package_layout_and_schema."""
+    with zipfile.ZipFile(package) as z:
+        raw = z.read("SystemStructure.ssd").decode("utf-8")
+    root = etree.fromstring(raw.encode("utf-8"))
+    ns = {k: v for k, v in ssp.NS.items()}
+    (system,) = root.findall("ssd:System", ns)
+    assert etree.QName(system[-1]).localname == "Annotations"  # the schema's place: System's last child
+    anns = system.findall("ssd:Annotations/ssc:Annotation", ns)
+    assert [a.get("type") for a in anns] == ["org.openmodelica"]
+    (oms,) = anns[0]
+    assert oms.tag == f"{{{ssp.NS['oms']}}}Annotations"
+    (info,) = oms
+    assert info.tag == f"{{{ssp.NS['oms']}}}SimulationInformation"
+    (fsm,) = info
+    assert fsm.tag == f"{{{ssp.NS['oms']}}}FixedStepMaster"
+    assert set(fsm.attrib) == {"description", "stepSize", "relativeTolerance"}
+    assert fsm.get("description") == "oms-ma"
+    decimal = re.compile(r"^[+-]?(\d+(\.\d*)?|\.\d+)$")
+    assert decimal.match(fsm.get("stepSize")) and decimal.match(fsm.get("relativeTolerance")), fsm.attrib
+    for literal in ("<ssd:System ", "<ssd:Annotations>", '<ssc:Annotation type="org.openmodelica">',
+                    "<oms:Annotations>", "<oms:SimulationInformation>", "<oms:FixedStepMaster "):
+        assert literal in raw, literal
+    # the same step in both annotations, and the project's own annotation is still there
+    assert ssp.read_oms_step(package) == ssp.read_experiment(package)[2] == 0.01
+
+
+@pytest.mark.parametrize("dt", [2.0**-7, 1e-5, 0.01, 1.0 / 3.0])
+def test_oms_step_is_the_exact_double(tmp_path, snapshot, dt):
+    """The step is written as a decimal without exponent that reads back as the same double."""
+    pkg = ssp.write_ssp(tmp_path / "s.ssp", *snapshot, dt=dt, t_end=1.0)
+    assert ssp.read_oms_step(pkg) == ssp.read_experiment(pkg)[2] == dt
 
 
 def test_connections_are_the_coupling_contract(package):

@@ -42,12 +42,21 @@ SSP requires connectors only for what connections use, and fmpy would record a "
 connector as a constant 0.0 column in its results, which misleads. DefaultExperiment gives 0..15 s; the communication step
 (0.01 s, the README's "Coupling") is in an Annotation of DefaultExperiment (SSP 1.0 has no standard
 place for a master step), which `read_experiment` reads back.
+
+For OMSimulator 2.x (read from its SSD import, src/OMSimulatorLib/Model.cpp, System.cpp and
+SystemWC.cpp of github.com/OpenModelica/OMSimulator): it ignores that annotation and takes the system
+type and the step from its own vendor annotation on the System, `ssc:Annotation
+type="org.openmodelica"` / `oms:Annotations` / `oms:SimulationInformation` / `oms:FixedStepMaster
+description="oms-ma" stepSize=...`; without it the import stops ("[NewSystem] internal error"), and
+without a step it runs at 1e-3 s. The package carries both annotations with the same step
+(`read_oms_step` reads OMSimulator's back); fmpy ignores both.
 """
 
 from __future__ import annotations
 
 import math
 import zipfile
+from decimal import Decimal
 from collections.abc import Mapping
 from pathlib import Path
 from xml.etree import ElementTree as ET
@@ -61,6 +70,8 @@ NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
     "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
     "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+    # OMSimulator's vendor annotations (its schema/oms.xsd names this target namespace)
+    "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd",
 }
 for _p, _u in NS.items():
     ET.register_namespace(_p, _u)
@@ -73,6 +84,14 @@ CONTROLLER_SOURCE = "resources/RolloverController.fmu"
 
 #: annotation type holding the fixed communication step
 STEP_ANNOTATION = "org.rollover-fmu.fixedStepMaster"
+
+#: OMSimulator's annotation type; it reads the system type and the step only from here
+OMS_ANNOTATION = "org.openmodelica"
+#: OMSimulator's fixed-step co-simulation master ("weakly coupled" system)
+OMS_MASTER = "oms-ma"
+#: relative tolerance written with the master (required by OMSimulator's schema; OMSimulator's
+#: default, unused by a fixed-step master of co-simulation FMUs)
+OMS_RELATIVE_TOLERANCE = 1e-4
 
 #: outputs exposed (unconnected) so that simulate_ssp records them
 PLANT_LOGGED = (
@@ -127,6 +146,29 @@ def _fmt(typ: str, value) -> str:
             )
         return "true"
     raise ValueError(f"unsupported parameter type {typ}")
+
+
+def _decimal(x: float) -> str:
+    """`x` as an xs:decimal literal (no exponent) that parses back to the same double."""
+    return format(Decimal(repr(float(x))), "f")
+
+
+def _oms_annotations(system, dt: float) -> None:
+    """The System's annotation for OMSimulator 2.x: `ssc:Annotation type="org.openmodelica"` with
+    `oms:Annotations/oms:SimulationInformation/oms:FixedStepMaster` (description "oms-ma", the
+    step). OMSimulator takes the system's type from it (without it the import fails: "NewSystem:
+    internal error") and the communication step (else 1e-3 s). Its SSD reader matches prefixed
+    names literally ("ssc:Annotation", "oms:FixedStepMaster") and reads only the first
+    ssc:Annotation of the System's ssd:Annotations, so this one is written first and alone."""
+    anns = ET.SubElement(system, _q("ssd", "Annotations"))
+    ann = ET.SubElement(anns, _q("ssc", "Annotation"), {"type": OMS_ANNOTATION})
+    oms = ET.SubElement(ann, _q("oms", "Annotations"))
+    info = ET.SubElement(oms, _q("oms", "SimulationInformation"))
+    ET.SubElement(
+        info,
+        _q("oms", "FixedStepMaster"),
+        {"description": OMS_MASTER, "stepSize": _decimal(dt), "relativeTolerance": _decimal(OMS_RELATIVE_TOLERANCE)},
+    )
 
 
 def _variables(fmu_path) -> dict[str, object]:
@@ -221,6 +263,9 @@ def build_ssd(
             {"startElement": CONTROLLER, "startConnector": a, "endElement": PLANT, "endConnector": b},
         )
 
+    # --- OMSimulator's system annotation (last child of System in the SSD schema's order) --------
+    _oms_annotations(system, dt)
+
     # --- default experiment, with the communication step as an annotation ----------------------
     exp = ET.SubElement(root, _q("ssd", "DefaultExperiment"), {"startTime": "0.0", "stopTime": repr(float(t_end))})
     ann = ET.SubElement(exp, _q("ssd", "Annotations"))
@@ -242,6 +287,21 @@ def write_ssp(out, plant_fmu, controller_fmu, **kwargs) -> Path:
         z.write(controller_fmu, CONTROLLER_SOURCE)
     tmp.replace(out)
     return out
+
+
+def read_oms_step(ssp) -> float:
+    """The communication step as OMSimulator reads it: the first ssc:Annotation of the System's
+    ssd:Annotations, of type org.openmodelica, its oms:Annotations/oms:SimulationInformation/
+    oms:FixedStepMaster@stepSize (with a non-empty description: the system type)."""
+    with zipfile.ZipFile(ssp) as z:
+        root = ET.fromstring(z.read("SystemStructure.ssd"))
+    first = root.find("ssd:System/ssd:Annotations/ssc:Annotation", NS)
+    if first is None or first.get("type") != OMS_ANNOTATION:
+        raise ValueError(f"{ssp}: the System's first annotation is not {OMS_ANNOTATION}")
+    fsm = first.find("oms:Annotations/oms:SimulationInformation/oms:FixedStepMaster", NS)
+    if fsm is None or not fsm.get("description"):
+        raise ValueError(f"{ssp}: no oms:FixedStepMaster with a description in the {OMS_ANNOTATION} annotation")
+    return float(fsm.get("stepSize"))
 
 
 def read_experiment(ssp) -> tuple[float, float, float]:
