@@ -199,3 +199,44 @@ impl Drop for InfoHandle {
         self.cell.release(info);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    static BUILDS: AtomicUsize = AtomicUsize::new(0);
+
+    fn build() -> ModelInfo {
+        BUILDS.fetch_add(1, Ordering::SeqCst);
+        ModelInfo::new(model_description::example::example())
+    }
+
+    static CELL: SharedInfo = SharedInfo::new(build);
+
+    fn held() -> bool {
+        CELL.slot.lock().map(|s| s.is_some()).unwrap_or(true)
+    }
+
+    #[test]
+    fn the_table_is_built_once_while_held_and_freed_with_the_last_holder() {
+        assert!(!held());
+        let a = CELL.acquire();
+        let b = CELL.acquire();
+        assert_eq!(
+            BUILDS.load(Ordering::SeqCst),
+            1,
+            "two holders share one table"
+        );
+        assert_eq!(a.guid, b.guid);
+        drop(a);
+        assert!(held(), "b still holds it");
+        drop(b);
+        assert!(!held(), "freed with the last holder");
+        let c = std::thread::spawn(|| CELL.acquire().guid.clone())
+            .join()
+            .unwrap_or_default();
+        assert_eq!(BUILDS.load(Ordering::SeqCst), 2, "built again when needed");
+        assert!(!c.is_empty() && !held());
+    }
+}
