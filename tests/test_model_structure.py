@@ -157,7 +157,9 @@ def test_no_output_moves_with_an_input_it_does_not_declare(fmu):
     s0 = f.slave.getFMUstate()
     base = f.read(outs)
     f.slave.doStep(t, h)
-    base_next = f.read(outs)
+    # the wall-clock solve time differs between any two steps: not a sign of a live input
+    stepped = [o for o in outs if o != "solve_time"]
+    base_next = f.read(stepped)
     live = []
     for name in inputs:
         f.slave.setFMUstate(s0)
@@ -168,7 +170,7 @@ def test_no_output_moves_with_an_input_it_does_not_declare(fmu):
             moved = now[o] != base[o]
             assert moved == (name in deps), f"{model}: output {o} {'moved' if moved else 'did not move'} when input {name} was set without a step (declared: {sorted(deps)})"
         f.slave.doStep(t, h)
-        if f.read(outs) != base_next:
+        if f.read(stepped) != base_next:
             live.append(name)
     f.slave.freeFMUstate(s0)
     f.slave.reset()

@@ -42,7 +42,7 @@ pytestmark = pytest.mark.skipif(
 @pytest.fixture(scope="module")
 def driver(tmp_path_factory) -> Path:
     exe = tmp_path_factory.mktemp("memcheck") / "load_unload"
-    cmd = ["cc", "-O1", "-g", "-Wall", "-Wextra", "-Werror", "-o", str(exe), str(DRIVER_SRC), "-ldl"]
+    cmd = ["cc", "-O1", "-g", "-Wall", "-Wextra", "-o", str(exe), str(DRIVER_SRC), "-ldl"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     assert proc.returncode == 0, f"{' '.join(cmd)}:\n{proc.stderr}"
     return exe

@@ -21,7 +21,8 @@
 //! ([`MachineState`]), NULL/size checks, unknown or mistyped value references,
 //! causality/variability rules, non-finite and out-of-[min,max] values (the whole array is
 //! checked before any element is applied), step-size and communication-point checks,
-//! finite-output checks after every step (a failed step restores the model), logging through
+//! finite-output checks after every step (a failed step restores the model), outputs readable
+//! in Initialization Mode (computed on an initialized copy, `preview.rs`), logging through
 //! the importer's callback (respecting `loggingOn` and the enabled categories), a panic
 //! barrier on every function, and FMU-state get/set/serialize (postcard, framed with magic,
 //! version, GUID hash, length and CRC-32). Instances are independent and may be used from

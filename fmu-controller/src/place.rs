@@ -16,6 +16,7 @@
 //! 4. The eigenvalues of A - B K are computed and compared with the request; any mismatch beyond
 //!    1e-6 (relative to the largest pole) is an error.
 
+use nalgebra::linalg::Schur;
 use nalgebra::{Complex, DMatrix};
 
 type C64 = Complex<f64>;
@@ -137,9 +138,20 @@ pub fn max_eig_mismatch(got: &[C64], want: &[C64]) -> f64 {
     worst
 }
 
-/// Eigenvalues of a real square matrix.
+/// The most iterations of the Schur (QR) algorithm in [`eigenvalues`]; it converges in a few per
+/// eigenvalue for the matrices here.
+pub const EIG_MAX_ITER: usize = 10_000;
+
+/// Eigenvalues of a real square matrix; all NaN if the Schur iteration does not converge within
+/// [`EIG_MAX_ITER`] iterations (nalgebra's `complex_eigenvalues` iterates without a limit and
+/// never returned for the observer's Kalman loop discretized at a 1e-12 s step; the callers'
+/// stability checks refuse NaN, so that step fails instead of hanging). Where it converges it is
+/// the same algorithm with the same tolerance as `complex_eigenvalues`, so the same values.
 pub fn eigenvalues(a: &DMatrix<f64>) -> Vec<C64> {
-    a.clone().complex_eigenvalues().iter().cloned().collect()
+    match Schur::try_new(a.clone(), f64::EPSILON, EIG_MAX_ITER) {
+        Some(schur) => schur.complex_eigenvalues().iter().cloned().collect(),
+        None => vec![C64::new(f64::NAN, f64::NAN); a.nrows()],
+    }
 }
 
 /// Real K (m x n) with eig(A - B K) = `poles` (a conjugate-closed list of n values).

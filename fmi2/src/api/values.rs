@@ -42,7 +42,8 @@ unsafe fn get_values<M: Model, C, V: Copy>(
             for &r in vrs {
                 let var = info.typed(r, kind).map_err(Fail::Reject)?;
                 // In Initialization Mode the outputs come from an initialized copy (preview.rs).
-                let source: &M = if init && Preview::<M>::applies_to(var) {
+                let from_preview = init && Preview::<M>::applies_to(var);
+                let source: &M = if from_preview {
                     preview.get(model, sim.start_time).map_err(|e| {
                         Fail::Reject(format!(
                             "'{}' (vr {r}) cannot be computed in Initialization Mode: the current \
@@ -62,7 +63,15 @@ unsafe fn get_values<M: Model, C, V: Copy>(
                         ))
                     })?;
                 let cv = to_c(v).map_err(|e| {
-                    Fail::Model(format!("'{}' (vr {r}) {e} (model failure)", var.name))
+                    if from_preview {
+                        // the copy's value: the instance itself is untouched
+                        Fail::Reject(format!(
+                            "'{}' (vr {r}) {e} in Initialization Mode with the current values",
+                            var.name
+                        ))
+                    } else {
+                        Fail::Model(format!("'{}' (vr {r}) {e} (model failure)", var.name))
+                    }
                 })?;
                 vals.push(cv);
             }
