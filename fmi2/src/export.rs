@@ -11,7 +11,7 @@
 /// and freed with the last instance, so that unloading the library loses nothing),
 /// the model's [`crate::exports::Exports`] table (every `fmi2*` body instantiated for the
 /// model type) and a load-time constructor that registers the table (after placing std's
-/// lazily allocated buffers in the library's static memory: [`crate::load_arena`]). The `#[no_mangle]`
+/// lazily allocated buffers in the library's static memory: [`crate::allocator`]). The `#[no_mangle]`
 /// `fmi2*` symbols themselves are defined once in [`crate::cabi`] and exported by the
 /// model's `cdylib`; so a binary may link several model crates without duplicate symbols
 /// (its C functions then refuse to serve; see [`crate::exports`]).
@@ -32,7 +32,7 @@ macro_rules! export_fmu {
                 $crate::exports::Exports::of::<$model>(&INFO);
 
             extern "C" fn register() {
-                $crate::load_arena::preload_std_statics();
+                $crate::allocator::preload_std_statics();
                 $crate::exports::register(&EXPORTS);
             }
 

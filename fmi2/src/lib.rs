@@ -36,6 +36,7 @@
 //! `fmi2SetFMUstate` or `fmi2FreeInstance` lead out. A panic of this layer itself makes the
 //! instance fatal (`fmi2Fatal`).
 
+pub mod allocator;
 pub mod api;
 mod barrier;
 pub mod cabi;
@@ -45,7 +46,6 @@ pub mod exports;
 pub mod ffi;
 mod info;
 mod instance;
-pub mod load_arena;
 mod logging;
 mod machine;
 pub mod model;

@@ -1,52 +1,15 @@
-//! No heap allocation in the plant's step after initialization: a counting global allocator
-//! (counting only on the stepping thread) around `fmi2::Model::do_step`, the call behind
+//! No heap allocation in the plant's step after initialization: the allocations of the stepping
+//! thread (counted by fmi2's global allocator, `fmi2::allocator::count_allocations`) around
+//! `fmi2::Model::do_step`, the call behind
 //! `fmi2DoStep`, with the inputs set through `set_real` every step as an importer does, in
 //! S1 (wind step), S2 (sine wind on the random bank), S3 (10 deg bank, driver pulse) and with
 //! the external `road_bank` input changing every step (the rear-axle history grows to its
 //! working length). Any allocation per step would show as a count proportional to the steps.
 
+use fmi2::allocator::count_allocations;
 use fmi2::{LogLevel, Logger, Model};
 use fmu_plant::variables::value_reference;
 use fmu_plant::TruckPlant;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-/// The system allocator, counting allocations made while the current thread's flag is set.
-struct Counting;
-
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-
-fn note() {
-    if COUNTING.with(|c| c.get()) {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-    }
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        note();
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 struct Quiet;
 impl Logger for Quiet {
@@ -75,21 +38,21 @@ fn allocations(reals: &[(&str, f64)], ints: &[(&str, i32)], bank_input: bool, t_
     let (df, bank, ltr) = (vr("delta_f"), vr("road_bank"), vr("LTR"));
     let h = 0.01;
     let n = (t_end / h).round() as usize;
-    let before = ALLOCS.load(Ordering::Relaxed);
-    COUNTING.with(|c| c.set(true));
-    let mut peak: f64 = 0.0;
-    for k in 0..n {
-        let t = k as f64 * h;
-        m.set_real(df, 0.01 * (0.7 * t).sin()).unwrap();
-        if bank_input {
-            m.set_real(bank, 0.03 * (1.3 * t).sin()).unwrap();
+    let (peak, count) = count_allocations(|| {
+        let mut peak: f64 = 0.0;
+        for k in 0..n {
+            let t = k as f64 * h;
+            m.set_real(df, 0.01 * (0.7 * t).sin()).unwrap();
+            if bank_input {
+                m.set_real(bank, 0.03 * (1.3 * t).sin()).unwrap();
+            }
+            m.do_step(t, h, &mut Quiet).unwrap();
+            peak = peak.max(m.get_real(ltr).unwrap_or(f64::NAN).abs());
         }
-        m.do_step(t, h, &mut Quiet).unwrap();
-        peak = peak.max(m.get_real(ltr).unwrap_or(f64::NAN).abs());
-    }
-    COUNTING.with(|c| c.set(false));
+        peak
+    });
     assert!(peak.is_finite() && peak > 0.0);
-    ALLOCS.load(Ordering::Relaxed) - before
+    count
 }
 
 /// A scenario: name, Real and Integer parameters, whether the external bank input moves.

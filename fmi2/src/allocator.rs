@@ -1,6 +1,9 @@
 //! The global allocator of every binary that links this crate: the system allocator, except
 //! while the library's load-time constructor runs, when allocations come from a small arena in
-//! the library's own static memory.
+//! the library's own static memory; it also counts a thread's allocations on request
+//! ([`count_allocations`], for tests that a code path does not allocate). Being the one global
+//! allocator of the workspace's binaries, it is where such counting has to live: a second
+//! `#[global_allocator]` in a binary that links this crate does not compile.
 //!
 //! Why: Rust's standard library keeps a few buffers in statics that it allocates on first use
 //! and never frees: `std::io::stdout()`'s 1 KB line buffer is one, and the controller's QP solver
@@ -14,11 +17,11 @@
 //!
 //! Outside that window everything goes to [`System`]; freeing or growing a block of the arena
 //! (std never does for its line buffer, but the allocator allows it) releases nothing and moves a
-//! grown block to the system heap. The cost on every call is one relaxed atomic load (allocation)
-//! or one address comparison (free, grow).
+//! grown block to the system heap. The cost on every call is one relaxed atomic load and one
+//! thread-local flag (allocation) or one address comparison (free, grow).
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::UnsafeCell;
+use std::cell::{Cell, UnsafeCell};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// Bytes of the arena (std's stdout buffer is 1 KB).
@@ -36,6 +39,31 @@ static ARENA: Arena = Arena(UnsafeCell::new([0; ARENA_SIZE]));
 static USED: AtomicUsize = AtomicUsize::new(0);
 /// True while [`preload_std_statics`] runs.
 static CAPTURE: AtomicBool = AtomicBool::new(false);
+
+thread_local! {
+    /// Whether this thread's allocations are counted ([`count_allocations`]).
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    /// This thread's allocations while counting.
+    static COUNTED: Cell<usize> = const { Cell::new(0) };
+}
+
+/// Count one allocation (or reallocation) if this thread asked for it.
+fn note() {
+    // `try_with`: no panic in the allocator, even while the thread's locals are torn down.
+    if COUNTING.try_with(Cell::get).unwrap_or(false) {
+        let _ = COUNTED.try_with(|c| c.set(c.get() + 1));
+    }
+}
+
+/// Run `f` and return its result with the number of heap allocations and reallocations this
+/// thread made meanwhile (other threads' are not counted; calls do not nest).
+pub fn count_allocations<R>(f: impl FnOnce() -> R) -> (R, usize) {
+    COUNTED.with(|c| c.set(0));
+    COUNTING.with(|c| c.set(true));
+    let r = f();
+    COUNTING.with(|c| c.set(false));
+    (r, COUNTED.with(Cell::get))
+}
 
 fn arena_start() -> usize {
     ARENA.0.get() as usize
@@ -70,6 +98,7 @@ pub struct LoadArenaAlloc;
 // static memory that is never handed out twice and never passed to `System`.
 unsafe impl GlobalAlloc for LoadArenaAlloc {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note();
         if CAPTURE.load(Ordering::Relaxed) {
             let p = arena_alloc(layout);
             if !p.is_null() {
@@ -88,6 +117,7 @@ unsafe impl GlobalAlloc for LoadArenaAlloc {
     }
 
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note();
         if !in_arena(ptr) {
             // SAFETY: a block of `System`.
             return unsafe { System.realloc(ptr, layout, new_size) };
@@ -120,4 +150,30 @@ pub fn preload_std_statics() {
 /// Bytes of the arena in use (for tests).
 pub fn arena_used() -> usize {
     USED.load(Ordering::Relaxed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counts_this_threads_allocations_only() {
+        let (v, n) = count_allocations(|| std::hint::black_box(vec![1u8; 100]));
+        assert_eq!((v.len(), n), (100, 1));
+        let ((), n) = count_allocations(|| {
+            let mut v: Vec<u64> = std::hint::black_box(Vec::with_capacity(1));
+            v.extend([1, 2]); // grows: a reallocation
+            std::hint::black_box(&v);
+            std::thread::scope(|s| {
+                s.spawn(|| std::hint::black_box(vec![0u8; 10]));
+            });
+        });
+        // the Vec's allocation and its growth, the spawned thread's handle bookkeeping on this
+        // thread, not the spawned thread's own vector
+        assert!(n >= 2, "{n}");
+        let ((), n) = count_allocations(|| {
+            std::hint::black_box(1 + 1);
+        });
+        assert_eq!(n, 0);
+    }
 }
