@@ -21,12 +21,14 @@
 //! ([`MachineState`]), NULL/size checks, unknown or mistyped value references,
 //! causality/variability rules, non-finite and out-of-[min,max] values (the whole array is
 //! checked before any element is applied), step-size and communication-point checks,
-//! finite-output checks after every step (a failed step restores the model), logging through
+//! finite-output checks after every step (a failed step restores the model), outputs readable
+//! in Initialization Mode (computed on an initialized copy, `preview.rs`), logging through
 //! the importer's callback (respecting `loggingOn` and the enabled categories), a panic
 //! barrier on every function, and FMU-state get/set/serialize (postcard, framed with magic,
 //! version, GUID hash, length and CRC-32). Instances are independent and may be used from
-//! different threads; the only process-wide value is the read-only [`ModelInfo`] in a
-//! `OnceLock`.
+//! different threads; the only process-wide value is the read-only [`ModelInfo`], shared by the
+//! live instances through a [`SharedInfo`] and freed with the last one (a library unloaded after
+//! its last `fmi2FreeInstance` leaves nothing allocated behind).
 //!
 //! Errors (model failures, bad arguments, wrong call sequences) return `fmi2Error`. Bad
 //! arguments and wrong call sequences change nothing; a model failure (failed or non-finite
@@ -34,6 +36,7 @@
 //! `fmi2SetFMUstate` or `fmi2FreeInstance` lead out. A panic of this layer itself makes the
 //! instance fatal (`fmi2Fatal`).
 
+pub mod allocator;
 pub mod api;
 mod barrier;
 pub mod cabi;
@@ -46,9 +49,10 @@ mod instance;
 mod logging;
 mod machine;
 pub mod model;
+mod preview;
 mod snapshot;
 
-pub use info::{Kind, ModelInfo};
+pub use info::{InfoHandle, Kind, ModelInfo, SharedInfo};
 pub use logging::{
     standard_log_categories, LOG_ALL, LOG_EVENTS, LOG_STATUS_DISCARD, LOG_STATUS_ERROR,
     LOG_STATUS_FATAL, LOG_STATUS_WARNING,

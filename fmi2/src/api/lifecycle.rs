@@ -6,11 +6,12 @@ use std::sync::Mutex;
 
 use crate::barrier::{guard, panic_message};
 use crate::ffi::*;
-use crate::info::ModelInfo;
+use crate::info::SharedInfo;
 use crate::instance::{with_instance, Fail, Inner, Instance, SimState, INSTANCE_MAGIC};
 use crate::logging::{LogConfig, ModelLog};
 use crate::machine::{self, MachineState};
 use crate::model::{InstanceInfo, Model};
+use crate::preview::Preview;
 
 use super::check_outputs;
 
@@ -33,10 +34,11 @@ pub(crate) unsafe fn c_string(p: *const c_char) -> Option<String> {
     (!p.is_null()).then(|| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
 }
 
-/// `fmi2Instantiate`. `info` gives the model's table (the macro's `OnceLock`).
+/// `fmi2Instantiate`. `info` holds the model's table (the macro's [`SharedInfo`]); the instance
+/// keeps a handle to it until `fmi2FreeInstance`.
 #[allow(clippy::too_many_arguments)]
 pub unsafe fn instantiate<M: Model>(
-    info: fn() -> &'static ModelInfo,
+    info: &'static SharedInfo,
     instance_name: fmi2String,
     fmu_type: fmi2Type,
     fmu_guid: fmi2String,
@@ -61,7 +63,7 @@ pub unsafe fn instantiate<M: Model>(
         let Some(name) = name.clone() else {
             return fail("instanceName is NULL".into());
         };
-        let info = info();
+        let info = info.acquire();
         if let Some(e) = &info.table_error {
             return fail(e.clone());
         }
@@ -115,6 +117,7 @@ pub unsafe fn instantiate<M: Model>(
                 sim: SimState::fresh(),
                 model,
                 instance_info,
+                preview: Preview::empty(),
             }),
         });
         Box::into_raw(inst) as fmi2Component
@@ -251,6 +254,7 @@ pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Statu
             allowed,
             |inner: &mut Inner<M>, _| {
                 inner.sim.machine = MachineState::InitializationMode;
+                inner.preview.clear();
                 inner
                     .log
                     .info("fmi2EnterInitializationMode: initialization mode");
@@ -271,6 +275,7 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status
             "fmi2ExitInitializationMode",
             allowed,
             |inner: &mut Inner<M>, info| {
+                inner.preview.clear();
                 let Inner {
                     log, sim, model, ..
                 } = inner;
@@ -321,6 +326,7 @@ pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
                 let model = guard("new", || M::new(&inner.instance_info)).map_err(Fail::Model)?;
                 inner.model = model;
                 inner.sim = SimState::fresh();
+                inner.preview.clear();
                 inner
                     .log
                     .info("fmi2Reset: instance reset to the instantiated state");
