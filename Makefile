@@ -22,7 +22,7 @@ PYTEST_ARGS ?= -q
 export PIP_DISABLE_PIP_VERSION_CHECK := 1
 export PIP_NO_INPUT := 1
 
-.PHONY: all venv build fmus fmus-check study pin pin-study mutants test fmt-check clippy cargo-test pytest reproduce bench clean distclean help
+.PHONY: fit all venv build fmus fmus-check study pin pin-study mutants test fmt-check clippy cargo-test pytest reproduce bench clean distclean help
 
 all: fmus
 
@@ -158,3 +158,10 @@ clean:
 
 distclean: clean
 	rm -rf $(VENV)
+
+## Fit the controller's internal model to a truck FMU (docs/fit.md):
+##   make fit PLANT=path/to/truck.fmu [PLANT_PARAMS=truck.ssv] [FIT_OUT=results/fit]
+FIT_OUT ?= results/fit
+fit: venv fmus
+	@test -n "$(PLANT)" || { echo "usage: make fit PLANT=path/to/truck.fmu [PLANT_PARAMS=truck.ssv]"; exit 2; }
+	$(PY) tests/fit_truck.py --plant $(PLANT) --out $(FIT_OUT) $(if $(PLANT_PARAMS),--plant-params $(PLANT_PARAMS),)

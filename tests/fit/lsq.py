@@ -1,0 +1,168 @@
+"""The least-squares fit of the controller's model to the identification runs (docs/fit.md, "Fit").
+
+Unknowns: the logarithms of the fitted quantities (params.FITTED that the runs make identifiable)
+relative to their starting values, and per wind run the wind force's size F_0 (the force is
+F_0 times the pulse shape: the truck's force law is not the controller's business). Residuals: for
+every run and channel, (model - measured) / scale, the scale being that channel's RMS over all runs
+of the same kind (so each channel of each kind weighs alike, whatever its units).
+
+Uncertainty, two ways: (1) the Gauss-Newton covariance s^2 (J^T J)^-1 at the solution, s^2 the
+residual variance (it assumes white residuals, so it is a lower bound); (2) the spread (sample
+standard deviation) of the same fit run on each excitation seed's runs alone.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from . import model, params
+from .experiments import FitInputError
+
+
+class FitNotConverged(FitInputError):
+    """The least-squares fit did not converge or does not explain the responses."""
+
+
+#: a fit whose normalized RMS residual is above this does not describe the truck
+MAX_RESIDUAL = 0.5
+
+
+@dataclass
+class FitResult:
+    names: list[str]
+    start: dict[str, float]
+    value: dict[str, float]
+    sigma_jac: dict[str, float]
+    controller_params: dict[str, float]  # the full vehicle set for the controller
+    residual_rms: float  # normalized RMS residual (1 = as large as the signals)
+    residual_by_channel: dict[str, float]
+    wind_force: dict[str, float] = field(default_factory=dict)  # F_0 per wind run [N]
+    nfev: int = 0
+    message: str = ""
+    sigma_seeds: dict[str, float] = field(default_factory=dict)
+    per_seed: dict[int, dict[str, float]] = field(default_factory=dict)
+
+
+def _scales(records) -> dict:
+    """Per (kind, channel): RMS of the measured channel over all runs of that kind."""
+    out = {}
+    for kind in {r.experiment.kind for r in records}:
+        ys = np.vstack([r.y for r in records if r.experiment.kind == kind])
+        with np.errstate(invalid="ignore"):
+            s = np.sqrt(np.nanmean(ys**2, axis=0))
+        out[kind] = np.where(np.isfinite(s) & (s > 0), s, np.inf)
+    return out
+
+
+def fit(records, base: dict, has_ltr: bool, max_residual: float = MAX_RESIDUAL) -> FitResult:
+    """Fit the quantities the runs make identifiable; FitNotConverged with the reason otherwise."""
+    kinds = {r.experiment.kind for r in records}
+    if "steer" not in kinds:
+        raise FitInputError("no steer run: nothing is identifiable")
+    kinds |= {"ltr"} if has_ltr else set()
+    fitted = params.fitted_for(kinds)
+    names = [f.name for f in fitted]
+    q0 = params.derived(base)
+    start = {n: float(q0[n]) for n in names}
+    wind_runs = [r for r in records if r.experiment.kind == "wind"]
+    # starting force of a wind run: the lateral balance m a_y ~ F_0 at the pulse's middle
+    m = base["m_s"] + base["m_uf"] + base["m_ur"]
+    f_start = []
+    for r in wind_runs:
+        on = r.u[:, 4] > 0.5
+        f_start.append(max(1e3, abs(float(np.nanmean(r.y[on, 3]))) * m))
+    n_p = len(names)
+    theta0 = np.zeros(n_p + len(wind_runs))
+    lo = np.concatenate([np.log([f.lo for f in fitted]), np.full(len(wind_runs), np.log(0.05))])
+    hi = np.concatenate([np.log([f.hi for f in fitted]), np.full(len(wind_runs), np.log(20.0))])
+    scales = _scales(records)
+    channels = [j for j in range(5) if j < 4 or has_ltr]
+
+    def unpack(theta):
+        vals = {n: start[n] * float(np.exp(theta[i])) for i, n in enumerate(names)}
+        return params.apply(base, vals), [f * float(np.exp(t)) for f, t in zip(f_start, theta[n_p:])]
+
+    def residual(theta):
+        p, forces = unpack(theta)
+        if p["I_xx"] <= 0 or p["h"] <= 0:
+            return np.full(n_res, 1e3)
+        out = []
+        wi = 0
+        for r in records:
+            u = r.u.copy()
+            if r.experiment.kind == "wind":
+                u[:, 4] *= forces[wi]
+                wi += 1
+            y = model.simulate(p, r.vx, u, r.t_dt)
+            d = (y[:, channels] - r.y[:, channels]) / scales[r.experiment.kind][channels]
+            out.append(d.ravel())
+        return np.concatenate(out)
+
+    for r in records:
+        r.t_dt = float(r.time[1] - r.time[0])
+    n_res = sum(r.y.shape[0] for r in records) * len(channels)
+    try:
+        sol = least_squares(residual, theta0, bounds=(lo, hi), method="trf", x_scale=1.0,
+                            diff_step=1e-5, max_nfev=200 * (len(theta0) + 1))
+    except (ValueError, np.linalg.LinAlgError) as e:
+        raise FitNotConverged(f"the least-squares fit failed: {e}") from e
+    if sol.status <= 0:
+        raise FitNotConverged(f"the least-squares fit did not converge: {sol.message} ({sol.nfev} evaluations)")
+    at_bound = [n for n, a in zip(names + [f"F_0[{r.experiment.name}]" for r in wind_runs], sol.active_mask) if a]
+    if at_bound:
+        raise FitNotConverged(
+            "the least-squares fit did not converge to a truck: " + ", ".join(at_bound)
+            + " ended at the bound of its search range (a model far from this truck, or an input that "
+            "does not excite it)"
+        )
+    res = sol.fun
+    rms = float(np.sqrt(np.mean(res**2)))
+    if not np.isfinite(rms) or rms > max_residual:
+        raise FitNotConverged(
+            f"the fitted model does not explain the truck's responses: normalized RMS residual {rms:.3f} "
+            f"> {max_residual} (the truck may not be a single-track roll vehicle, or it responds nonlinearly "
+            "at these amplitudes)"
+        )
+    J = sol.jac
+    dof = max(1, res.size - J.shape[1])
+    s2 = float(res @ res) / dof
+    try:
+        cov = s2 * np.linalg.inv(J.T @ J)
+    except np.linalg.LinAlgError:
+        cov = np.full((J.shape[1],) * 2, np.inf)
+    p, forces = unpack(sol.x)
+    value = {n: start[n] * float(np.exp(sol.x[i])) for i, n in enumerate(names)}
+    sig = {n: value[n] * float(np.sqrt(max(cov[i, i], 0.0))) for i, n in enumerate(names)}
+    per_ch = {}
+    blocks = res.reshape(-1, len(channels))
+    for j, c in enumerate(channels):
+        per_ch[model.CHANNELS[c]] = float(np.sqrt(np.mean(blocks[:, j] ** 2)))
+    return FitResult(
+        names=names,
+        start=start,
+        value=value,
+        sigma_jac=sig,
+        controller_params={n: float(p[n]) for n in params.MODEL_PARAMS},
+        residual_rms=rms,
+        residual_by_channel=per_ch,
+        wind_force={r.experiment.name: f for r, f in zip(wind_runs, forces)},
+        nfev=int(sol.nfev),
+        message=str(sol.message),
+    )
+
+
+def seed_spread(records, base: dict, has_ltr: bool, full: FitResult) -> FitResult:
+    """full with sigma_seeds: the standard deviation of the per-seed fits (needs >= 2 seeds)."""
+    seeds = sorted({r.experiment.seed for r in records})
+    if len(seeds) < 2:
+        return full
+    for s in seeds:
+        sub = [r for r in records if r.experiment.seed == s]
+        full.per_seed[s] = fit(sub, base, has_ltr).value
+    for n in full.names:
+        v = np.array([full.per_seed[s][n] for s in seeds])
+        full.sigma_seeds[n] = float(np.std(v, ddof=1))
+    return full

@@ -1,0 +1,107 @@
+"""The controller's internal model (fmu-controller/src/linear_model.rs), written again in numpy from its
+equations, and its response to logged inputs. Derivation and the sensor rows: docs/fit.md, "Model".
+
+States x = [beta, r, phi, p]; inputs u = [delta_f, delta_r, T_rl, T_rr]; disturbance F_w (flat road:
+the bank and P_b are zero in the identification runs). Outputs, the truck's IMU and suspension
+sensors as the controller's default observer (obs_model 2) reads them on a flat road:
+y = [p, phi, r, a_y + g phi] (gyro, suspension roll, yaw gyro, lateral specific force), plus LTR.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import expm
+from scipy.signal import lfilter
+
+G = 9.81
+
+#: output channels of the fit, in this order (the truck's output names)
+CHANNELS = ("roll_rate_meas", "roll_angle_meas", "yaw_rate_meas", "lateral_acceleration_meas", "LTR")
+
+
+def continuous(p: dict, v: float):
+    """(A, B, C, D) of the model at speed v: x' = A x + B [u; F_w], y = C x + D [u; F_w] with the five
+    CHANNELS as rows.
+
+    Newton-Euler about the roll axis (linear_model.rs, module doc): E x' = F x + G u + W F_w with
+      lateral  m v (beta' + r) - m_s h p' = F_yf + F_yr + F_w
+      yaw      I_zz r' - I_xz p' = l_f F_yf - l_r F_yr + l_w F_w + t_w/(2 R_w)(T_rl - T_rr)
+      roll     (I_xx + m_s h^2) p' - I_xz r' - m_s h v (beta' + r) = (m_s g h - k_phi) phi - b_phi p
+               - (h_w - r) F_w
+    and the LTR of the suspension form
+      LTR = 2/(m g t_w) [k_phi phi + b_phi p + r m_s (a_y - h p') + h_u m_u a_y - r F_w]."""
+    ms, mu = p["m_s"], p["m_uf"] + p["m_ur"]
+    m = ms + mu
+    h, ra, hu = p["h"], p["r"], p["h_u"]
+    cf, cr, lf, lr = p["C_f"], p["C_r"], p["l_f"], p["l_r"]
+    ixx, ixz, izz = p["I_xx"], p["I_xz"], p["I_zz"]
+    k, b = p["k_f"] + p["k_r"], p["b_f"] + p["b_r"]
+    j = ixx + ms * h * h
+    E = np.array([[m * v, 0, 0, -ms * h], [0, izz, 0, -ixz], [-ms * h * v, -ixz, 0, j], [0, 0, 1, 0]], float)
+    F = np.array(
+        [
+            [-(cf + cr), -m * v + (cr * lr - cf * lf) / v, 0, 0],
+            [cr * lr - cf * lf, -(cf * lf**2 + cr * lr**2) / v, 0, 0],
+            [0, ms * h * v, ms * G * h - k, -b],
+            [0, 0, 0, 1],
+        ],
+        float,
+    )
+    mz = p["t_w"] / (2 * p["R_w"])
+    Gu = np.array(
+        [[cf, cr, 0, 0, 1.0], [cf * lf, -cr * lr, mz, -mz, p["l_w"]], [0, 0, 0, 0, -(p["h_w"] - ra)], [0, 0, 0, 0, 0]],
+        float,
+    )
+    Ei = np.linalg.inv(E)
+    A, B = Ei @ F, Ei @ Gu
+    ay_x = v * A[0] + np.array([0, v, 0, 0])  # a_y = v (beta' + r)
+    ay_u = v * B[0]
+    c = 2 / (m * G * p["t_w"])
+    hay = ra * ms + hu * mu
+    C = np.zeros((5, 4))
+    D = np.zeros((5, 5))
+    C[0, 3] = C[1, 2] = C[2, 1] = 1.0
+    C[3] = ay_x + np.array([0, 0, G, 0])  # specific force a_y + g phi
+    D[3] = ay_u
+    C[4] = c * (hay * ay_x - ra * ms * h * A[3] + np.array([0, 0, k, b]))
+    D[4] = c * (hay * ay_u - ra * ms * h * B[3])
+    D[4, 4] -= c * ra
+    return A, B, C, D
+
+
+def discrete(A, B, dt: float):
+    """Zero-order-hold discretization: expm of the block matrix [[A, B], [0, 0]] dt."""
+    n, nu = B.shape
+    M = np.zeros((n + nu, n + nu))
+    M[:n, :n], M[:n, n:] = A, B
+    Md = expm(M * dt)
+    return Md[:n, :n], Md[:n, n:]
+
+
+def simulate(p: dict, v: float, u: np.ndarray, dt: float) -> np.ndarray:
+    """The five CHANNELS (N x 5) for the logged inputs u (N x 5: delta_f, delta_r, T_rl, T_rr, F_w),
+    u[k] applied over [t_k, t_k+1] from rest at t_0.
+
+    Timing of a co-simulation log (harness.cosim): the outputs of row k are computed after the step
+    that used u[k-1], so y_k = C x_k + D u_{k-1} with x_k = A_d x_{k-1} + B_d u_{k-1}. In the state
+    s_k = x_{k-1} that is the standard form s_{k+1} = A_d s_k + B_d w_k, y_k = C A_d s_k + (C B_d + D) w_k
+    with w_k = u_{k-1} (w_0 = 0). It runs in A_d's modal coordinates (A_d = V diag(lambda) V^-1): each
+    mode is the first-order recursion z_{k+1} = lambda z_k + (V^-1 B_d w_k), which scipy.signal.lfilter
+    runs exactly (a transfer-function form of the whole model loses digits: its numerator is a
+    difference of nearly equal polynomials for the small brake-torque and force columns)."""
+    A, B, C, D = continuous(p, v)
+    Ad, Bd = discrete(A, B, dt)
+    w = np.vstack([np.zeros((1, u.shape[1])), u[:-1]])
+    lam, V = np.linalg.eig(Ad)
+    src = np.linalg.solve(V, Bd @ w.T)  # modes x N
+    z = np.empty_like(src)
+    for i, li in enumerate(lam):
+        z[i] = lfilter([0.0, 1.0], [1.0, -li], src[i])
+    s = (V @ z).real
+    return (C @ Ad @ s + (C @ Bd + D) @ w.T).T
+
+
+def ltr_dc_gain_steer(p: dict, v: float) -> float:
+    """Steady LTR per rad of front steer, C (-A)^-1 B + D (a safe-amplitude estimate)."""
+    A, B, C, D = continuous(p, v)
+    return float(C[4] @ np.linalg.solve(-A, B[:, 0]) + D[4, 0])
