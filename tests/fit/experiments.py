@@ -3,7 +3,7 @@ controller), driven through its inputs by harness.cosim.run_closed_loop, from st
 constant speed.
 
 - steer: a multisine of front road-wheel steer (random phases from `seed`, 12 log-spaced lines
-  0.1-2 Hz), its amplitude set so that the default model's steady LTR per steer would give |LTR| of
+  0.05-1 Hz), its amplitude set so that the default model's steady LTR per steer would give |LTR| of
   `ltr_target` (0.25) at the signal's peak, at most 2 deg;
 - brake: the same kind of multisine on the rear brake-torque difference T_rl - T_rr (3 kN m peak)
   about a common 1.5 kN m, so both torques stay >= 0 (the known yaw moment that fixes the scale);
@@ -74,7 +74,7 @@ class Record:
     offsets: np.ndarray = field(default_factory=lambda: np.zeros(5))
 
 
-def multisine(t: np.ndarray, seed: int, t0: float = T_QUIET, f_lo: float = 0.1, f_hi: float = 2.0,
+def multisine(t: np.ndarray, seed: int, t0: float = T_QUIET, f_lo: float = 0.05, f_hi: float = 1.0,
               n: int = 12) -> np.ndarray:
     """sum_i sin(2 pi f_i (t - t0) + phi_i), f_i log-spaced in [f_lo, f_hi], phases uniform from the
     seed, faded in over 0.5 s after t0 (raised cosine) and scaled to peak 1; 0 before t0."""

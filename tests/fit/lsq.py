@@ -1,7 +1,7 @@
 """The least-squares fit of the controller's model to the identification runs (docs/fit.md, "Fit").
 
 Unknowns: the logarithms of the fitted quantities (params.FITTED that the runs make identifiable)
-relative to their starting values, and per wind run the wind force's size F_0 (the force is
+relative to their starting values (I_xz, which may have either sign: its relative change), and per wind run the wind force's size F_0 (the force is
 F_0 times the pulse shape: the truck's force law is not the controller's business). Residuals: for
 every run and channel, (model - measured) / scale, the scale being that channel's RMS over all runs
 of the same kind (so each channel of each kind weighs alike, whatever its units).
@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import least_squares
+from scipy.signal import butter, sosfiltfilt
 
 from . import model, params
 from .experiments import FitInputError
@@ -25,6 +26,12 @@ from .experiments import FitInputError
 class FitNotConverged(FitInputError):
     """The least-squares fit did not converge or does not explain the responses."""
 
+
+#: the residuals are compared through a zero-phase low-pass at the top of the excitation band (4th-order
+#: Butterworth, forward and backward): what the single-track model cannot hold above it (a tyre's
+#: relaxation lag, a steering servo, the sensors' noise) then does not bend the steady and roll-mode
+#: parameters the controller relies on
+LOWPASS_HZ = 1.0
 
 #: a fit whose normalized RMS residual is above this does not describe the truck
 MAX_RESIDUAL = 0.5
@@ -76,13 +83,18 @@ def fit(records, base: dict, has_ltr: bool, max_residual: float = MAX_RESIDUAL) 
         f_start.append(max(1e3, abs(float(np.nanmean(r.y[on, 3]))) * m))
     n_p = len(names)
     theta0 = np.zeros(n_p + len(wind_runs))
-    lo = np.concatenate([np.log([f.lo for f in fitted]), np.full(len(wind_runs), np.log(0.05))])
-    hi = np.concatenate([np.log([f.hi for f in fitted]), np.full(len(wind_runs), np.log(20.0))])
+    lo = np.concatenate([[np.log(f.lo) if f.log else f.lo - 1 for f in fitted], np.full(len(wind_runs), np.log(0.05))])
+    hi = np.concatenate([[np.log(f.hi) if f.log else f.hi - 1 for f in fitted], np.full(len(wind_runs), np.log(20.0))])
+    logs = [f.log for f in fitted]
+
+    def value_of(i, t):
+        """The quantity names[i] at search coordinate t (log(v / start), or v / start - 1)."""
+        return start[names[i]] * (float(np.exp(t)) if logs[i] else 1.0 + float(t))
     scales = _scales(records)
     channels = [j for j in range(5) if j < 4 or has_ltr]
 
     def unpack(theta):
-        vals = {n: start[n] * float(np.exp(theta[i])) for i, n in enumerate(names)}
+        vals = {n: value_of(i, theta[i]) for i, n in enumerate(names)}
         return params.apply(base, vals), [f * float(np.exp(t)) for f, t in zip(f_start, theta[n_p:])]
 
     def residual(theta):
@@ -98,11 +110,12 @@ def fit(records, base: dict, has_ltr: bool, max_residual: float = MAX_RESIDUAL) 
                 wi += 1
             y = model.simulate(p, r.vx, u, r.t_dt)
             d = (y[:, channels] - r.y[:, channels]) / scales[r.experiment.kind][channels]
-            out.append(d.ravel())
+            out.append(sosfiltfilt(sos, d, axis=0).ravel())
         return np.concatenate(out)
 
     for r in records:
         r.t_dt = float(r.time[1] - r.time[0])
+    sos = butter(4, LOWPASS_HZ, fs=1.0 / records[0].t_dt, output="sos")
     n_res = sum(r.y.shape[0] for r in records) * len(channels)
     try:
         sol = least_squares(residual, theta0, bounds=(lo, hi), method="trf", x_scale=1.0,
@@ -134,8 +147,10 @@ def fit(records, base: dict, has_ltr: bool, max_residual: float = MAX_RESIDUAL) 
     except np.linalg.LinAlgError:
         cov = np.full((J.shape[1],) * 2, np.inf)
     p, forces = unpack(sol.x)
-    value = {n: start[n] * float(np.exp(sol.x[i])) for i, n in enumerate(names)}
-    sig = {n: value[n] * float(np.sqrt(max(cov[i, i], 0.0))) for i, n in enumerate(names)}
+    value = {n: value_of(i, sol.x[i]) for i, n in enumerate(names)}
+    # first order: sigma_v = |dv/dt| sigma_t, dv/dt = v (log) or start (linear)
+    sig = {n: (abs(value[n]) if logs[i] else abs(start[n])) * float(np.sqrt(max(cov[i, i], 0.0)))
+           for i, n in enumerate(names)}
     per_ch = {}
     blocks = res.reshape(-1, len(channels))
     for j, c in enumerate(channels):

@@ -31,9 +31,10 @@ class Fitted:
     needs: str  # "steer", "brake" (absolute scale), "wind", "ltr" (a truck LTR output)
     lo: float  # bounds, as factors of the starting value
     hi: float
+    log: bool = True  # searched in log(value / start); False: in value / start - 1 (may cross zero)
 
 
-#: log-parametrized, in this order; "needs" says which experiment must have run for it to be fitted
+#: in this order; "needs" says which experiment must have run for it to be fitted
 FITTED = (
     Fitted("C_f", "steer", 0.2, 5.0),
     Fitted("C_r", "steer", 0.2, 5.0),
@@ -42,7 +43,7 @@ FITTED = (
     Fitted("b_phi", "steer", 0.1, 10.0),
     Fitted("J_roll", "steer", 0.2, 5.0),  # I_xx + m_s h^2, the roll inertia about the roll axis
     Fitted("m_s_h", "steer", 0.2, 5.0),  # m_s h
-    Fitted("I_xz", "steer", 0.05, 20.0),
+    Fitted("I_xz", "steer", -3.0, 5.0, log=False),  # a product of inertia: any sign
     Fitted("m_s", "brake", 0.3, 3.0),
     Fitted("r", "ltr", 0.3, 3.0),
     Fitted("l_w", "wind", 0.05, 20.0),
