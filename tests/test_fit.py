@@ -106,14 +106,14 @@ def test_missing_interface_names_fail_clearly(controller_fmu, tmp_path):
 
 
 def test_wheel_lift_during_an_experiment_fails_clearly(linear_truck, controller_fmu, tmp_path):
-    """A truck whose roll stiffness barely holds it up lifts in the steer run: WheelLift, nothing written."""
+    """An excitation five times the safe one lifts the truck in the steer run: WheelLift, nothing written."""
     out = tmp_path / "out"
     out.mkdir()
     (out / "keep").write_text("old")
-    soft = _ssv(tmp_path, {"k_f": 100e3, "k_r": 100e3})
+    soft = _ssv(tmp_path, RIGID)
     with pytest.raises(experiments.WheelLift, match="lifted a wheel in identification run steer"):
         fit_truck(linear_truck, controller_fmu, out, soft, workers=0, seeds=(1,), speeds_kmh=(55.0,),
-                  do_check=False, log=lambda *_: None)
+                  do_check=False, amplitude_scale=5.0, log=lambda *_: None)
     assert [p.name for p in out.iterdir()] == ["keep"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "truck.ssv"]
 

@@ -33,6 +33,12 @@ class FitNotConverged(FitInputError):
 #: parameters the controller relies on
 LOWPASS_HZ = 1.0
 
+#: channels left out of the residual: the suspension roll angle is not the roll that the gyro and the
+#: accelerometer see on a truck whose axles roll on their tyres (TruckPlant: the body's absolute roll is
+#: the suspension's plus the axle's), and a single-roll model fitted to both must bend to a compromise;
+#: the gyro's roll rate carries the roll mode (docs/fit.md, "Fit")
+UNFITTED_CHANNELS = ("roll_angle_meas",)
+
 #: a fit whose normalized RMS residual is above this does not describe the truck
 MAX_RESIDUAL = 0.5
 
@@ -91,7 +97,7 @@ def fit(records, base: dict, has_ltr: bool, max_residual: float = MAX_RESIDUAL) 
         """The quantity names[i] at search coordinate t (log(v / start), or v / start - 1)."""
         return start[names[i]] * (float(np.exp(t)) if logs[i] else 1.0 + float(t))
     scales = _scales(records)
-    channels = [j for j in range(5) if j < 4 or has_ltr]
+    channels = [j for j in range(5) if (j < 4 or has_ltr) and model.CHANNELS[j] not in UNFITTED_CHANNELS]
 
     def unpack(theta):
         vals = {n: value_of(i, theta[i]) for i, n in enumerate(names)}
