@@ -19,7 +19,7 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.signal import butter, sosfiltfilt
 
-from . import model, params
+from . import model, params, truck_model
 from .experiments import FitInputError
 
 
@@ -33,11 +33,9 @@ class FitNotConverged(FitInputError):
 #: parameters the controller relies on
 LOWPASS_HZ = 1.0
 
-#: channels left out of the residual: the suspension roll angle is not the roll that the gyro and the
-#: accelerometer see on a truck whose axles roll on their tyres (TruckPlant: the body's absolute roll is
-#: the suspension's plus the axle's), and a single-roll model fitted to both must bend to a compromise;
-#: the gyro's roll rate carries the roll mode (docs/fit.md, "Fit")
-UNFITTED_CHANNELS = ("roll_angle_meas",)
+#: channels left out of the residual (none: the identification model's tyre roll compliance tells
+#: the suspension roll angle from the body's absolute roll that the gyro and accelerometer see)
+UNFITTED_CHANNELS: tuple[str, ...] = ()
 
 #: a fit whose normalized RMS residual is above this does not describe the truck
 MAX_RESIDUAL = 0.5
@@ -53,6 +51,7 @@ class FitResult:
     residual_rms: float  # normalized RMS residual (1 = as large as the signals)
     residual_by_channel: dict[str, float]
     wind_force: dict[str, float] = field(default_factory=dict)  # F_0 per wind run [N]
+    nuisance: dict[str, float] = field(default_factory=dict)  # fit.truck_model.NUISANCE values
     nfev: int = 0
     message: str = ""
     sigma_seeds: dict[str, float] = field(default_factory=dict)
@@ -88,9 +87,13 @@ def fit(records, base: dict, has_ltr: bool, max_residual: float = MAX_RESIDUAL) 
         on = r.u[:, 4] > 0.5
         f_start.append(max(1e3, abs(float(np.nanmean(r.y[on, 3]))) * m))
     n_p = len(names)
-    theta0 = np.zeros(n_p + len(wind_runs))
-    lo = np.concatenate([[np.log(f.lo) if f.log else f.lo - 1 for f in fitted], np.full(len(wind_runs), np.log(0.05))])
-    hi = np.concatenate([[np.log(f.hi) if f.log else f.hi - 1 for f in fitted], np.full(len(wind_runs), np.log(20.0))])
+    nz = truck_model.NUISANCE
+    n_w = len(wind_runs)
+    theta0 = np.concatenate([np.zeros(n_p + n_w), np.log([z[1] for z in nz])])
+    lo = np.concatenate([[np.log(f.lo) if f.log else f.lo - 1 for f in fitted], np.full(n_w, np.log(0.05)),
+                         np.log([z[2] for z in nz])])
+    hi = np.concatenate([[np.log(f.hi) if f.log else f.hi - 1 for f in fitted], np.full(n_w, np.log(20.0)),
+                         np.log([z[3] for z in nz])])
     logs = [f.log for f in fitted]
 
     def value_of(i, t):
@@ -101,10 +104,12 @@ def fit(records, base: dict, has_ltr: bool, max_residual: float = MAX_RESIDUAL) 
 
     def unpack(theta):
         vals = {n: value_of(i, theta[i]) for i, n in enumerate(names)}
-        return params.apply(base, vals), [f * float(np.exp(t)) for f, t in zip(f_start, theta[n_p:])]
+        forces = [f * float(np.exp(t)) for f, t in zip(f_start, theta[n_p:n_p + n_w])]
+        nuis = {z[0]: float(np.exp(t)) for z, t in zip(nz, theta[n_p + n_w:])}
+        return params.apply(base, vals), forces, nuis
 
     def residual(theta):
-        p, forces = unpack(theta)
+        p, forces, nuis = unpack(theta)
         if p["I_xx"] <= 0 or p["h"] <= 0:
             return np.full(n_res, 1e3)
         out = []
@@ -114,7 +119,7 @@ def fit(records, base: dict, has_ltr: bool, max_residual: float = MAX_RESIDUAL) 
             if r.experiment.kind == "wind":
                 u[:, 4] *= forces[wi]
                 wi += 1
-            y = model.simulate(p, r.vx, u, r.t_dt)
+            y = model.simulate(p, r.vx, u, r.t_dt, nuis)
             d = (y[:, channels] - r.y[:, channels]) / scales[r.experiment.kind][channels]
             out.append(sosfiltfilt(sos, d, axis=0).ravel())
         return np.concatenate(out)
@@ -130,6 +135,7 @@ def fit(records, base: dict, has_ltr: bool, max_residual: float = MAX_RESIDUAL) 
         raise FitNotConverged(f"the least-squares fit failed: {e}") from e
     if sol.status <= 0:
         raise FitNotConverged(f"the least-squares fit did not converge: {sol.message} ({sol.nfev} evaluations)")
+    # a nuisance on a bound is a physical limit (rigid tyres, no relaxation), not a failed search
     at_bound = [n for n, a in zip(names + [f"F_0[{r.experiment.name}]" for r in wind_runs], sol.active_mask) if a]
     if at_bound:
         raise FitNotConverged(
@@ -152,7 +158,7 @@ def fit(records, base: dict, has_ltr: bool, max_residual: float = MAX_RESIDUAL) 
         cov = s2 * np.linalg.inv(J.T @ J)
     except np.linalg.LinAlgError:
         cov = np.full((J.shape[1],) * 2, np.inf)
-    p, forces = unpack(sol.x)
+    p, forces, nuis = unpack(sol.x)
     value = {n: value_of(i, sol.x[i]) for i, n in enumerate(names)}
     # first order: sigma_v = |dv/dt| sigma_t, dv/dt = v (log) or start (linear)
     sig = {n: (abs(value[n]) if logs[i] else abs(start[n])) * float(np.sqrt(max(cov[i, i], 0.0)))
@@ -170,6 +176,7 @@ def fit(records, base: dict, has_ltr: bool, max_residual: float = MAX_RESIDUAL) 
         residual_rms=rms,
         residual_by_channel=per_ch,
         wind_force={r.experiment.name: f for r, f in zip(wind_runs, forces)},
+        nuisance=nuis,
         nfev=int(sol.nfev),
         message=str(sol.message),
     )

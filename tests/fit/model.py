@@ -78,27 +78,44 @@ def discrete(A, B, dt: float):
     return Md[:n, :n], Md[:n, n:]
 
 
-def simulate(p: dict, v: float, u: np.ndarray, dt: float) -> np.ndarray:
+def simulate(p: dict, v: float, u: np.ndarray, dt: float, nuisance: dict | None = None) -> np.ndarray:
     """The five CHANNELS (N x 5) for the logged inputs u (N x 5: delta_f, delta_r, T_rl, T_rr, F_w),
     u[k] applied over [t_k, t_k+1] from rest at t_0.
 
     Timing of a co-simulation log (harness.cosim): the outputs of row k are computed after the step
     that used u[k-1], so y_k = C x_k + D u_{k-1} with x_k = A_d x_{k-1} + B_d u_{k-1}. In the state
     s_k = x_{k-1} that is the standard form s_{k+1} = A_d s_k + B_d w_k, y_k = C A_d s_k + (C B_d + D) w_k
-    with w_k = u_{k-1} (w_0 = 0). It runs in A_d's modal coordinates (A_d = V diag(lambda) V^-1): each
+    with w_k = u_{k-1} (w_0 = 0). It runs in the modal coordinates of A (A = V diag(lambda) V^-1): each
     mode is the first-order recursion z_{k+1} = lambda z_k + (V^-1 B_d w_k), which scipy.signal.lfilter
     runs exactly (a transfer-function form of the whole model loses digits: its numerator is a
-    difference of nearly equal polynomials for the small brake-torque and force columns)."""
-    A, B, C, D = continuous(p, v)
-    Ad, Bd = discrete(A, B, dt)
+    difference of nearly equal polynomials for the small brake-torque and force columns).
+
+    nuisance: the identification model's tyre roll compliances and relaxation lengths
+    (fit.truck_model); None: the controller's model itself."""
+    if nuisance is None:
+        A, B, C, D = continuous(p, v)
+    else:
+        from . import truck_model
+
+        A, B, C, D = truck_model.continuous(p, v, nuisance)
     w = np.vstack([np.zeros((1, u.shape[1])), u[:-1]])
-    lam, V = np.linalg.eig(Ad)
-    src = np.linalg.solve(V, Bd @ w.T)  # modes x N
+    # zero-order hold through A's eigendecomposition A = V diag(lambda) V^-1 (the same as expm of the
+    # block matrix in `discrete`, without its cost on the fast tyre modes):
+    # A_d = V diag(e^{lambda dt}) V^-1, B_d = V diag((e^{lambda dt} - 1) / lambda) V^-1 B
+    lam_c, V = np.linalg.eig(A)
+    ld = lam_c * dt
+    lam = np.exp(ld)
+    small = np.abs(ld) < 1e-8
+    phi = np.where(small, dt * (1 + ld / 2), (lam - 1) / np.where(small, 1.0, lam_c))
+    Bm = phi[:, None] * np.linalg.solve(V, B)  # B_d in modal coordinates
+    src = Bm @ w.T  # modes x N
     z = np.empty_like(src)
     for i, li in enumerate(lam):
         z[i] = lfilter([0.0, 1.0], [1.0, -li], src[i])
-    s = (V @ z).real
-    return (C @ Ad @ s + (C @ Bd + D) @ w.T).T
+    # y_k = C A_d s_k + (C B_d + D) w_k with s = V z
+    CV = C @ V
+    y = (CV * lam[None, :]) @ z + (CV @ Bm) @ w.T
+    return y.real.T + w @ D.T
 
 
 def ltr_dc_gain_steer(p: dict, v: float) -> float:

@@ -143,6 +143,7 @@ def fit_truck(truck_fmu, controller_fmu, out_dir, plant_params_file=None, truth:
         },
         "per_seed": {str(k): v for k, v in result.per_seed.items()},
         "wind_force_N": result.wind_force,
+        "nuisance": result.nuisance,
         "residual_rms": result.residual_rms,
         "residual_by_channel": result.residual_by_channel,
         "controller_params": result.controller_params,
