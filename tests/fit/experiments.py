@@ -141,7 +141,6 @@ class _Inputs:
             self.plant_params["vx0"] = exp.vx_kmh * KMH
         t = np.arange(0.0, T_END + DT / 2, DT)
         self._k = {round(x / DT): i for i, x in enumerate(t)}
-        z = np.zeros_like(t)
         self.sig = {}
         if exp.kind == "steer":
             self.sig["delta_f"] = exp.amplitude * multisine(t, exp.seed)
@@ -154,7 +153,6 @@ class _Inputs:
             self.sig[WIND_INPUT] = exp.amplitude * wind_shape(t)
         else:
             raise FitInputError(f"unknown experiment kind {exp.kind!r}")
-        self.zero = z
 
     def inputs(self, t: float) -> dict:
         i = self._k[round(t / DT)]

@@ -104,8 +104,9 @@ def fit_truck(truck_fmu, controller_fmu, out_dir, plant_params_file=None, truth:
         checks = {}
         t_check = time.perf_counter()
         if do_check:
-            own = set(check.scenarios_for(set(k for k, c in causality.items() if c == "parameter"))) == set(check.SCENARIOS)
-            scen_names = sorted(check.scenarios_for({k for k, c in causality.items() if c == "parameter"}))
+            scen = check.scenarios_for({k for k, c in causality.items() if c == "parameter"})
+            own = set(scen) == set(check.SCENARIOS)  # the truck has TruckPlant's profiles
+            scen_names = sorted(scen)
             sets = {"default": {}, "fitted": result.controller_params}
             if truth is not None:
                 sets["true"] = {n: float(truth[n]) for n in params.MODEL_PARAMS}
@@ -174,7 +175,10 @@ def report_md(summary: dict, checks: dict) -> str:
                      f"{ss} | - | - |")
     lines += ["", "Known (not fitted): " + ", ".join(f"{n} = {k['value']:g} ({k['from']})"
                                                     for n, k in summary["known"].items()),
-              "Kept at the controller's default: " + (", ".join(summary["kept_default"]) or "none"), ""]
+              "Kept at the controller's default: " + (", ".join(summary["kept_default"]) or "none")
+              + "; the front/rear splits of k_phi and b_phi and the ratio m_u/m_s always (only the sums enter).",
+              "Identification-model nuisances (not given to the controller): "
+              + ", ".join(f"{k} = {v:.4g}" for k, v in summary.get("nuisance", {}).items()), ""]
     if checks:
         lines += ["Closed loop (peak |LTR|, steady LTR of the last 3 s, wheel lift):", "", check.table(checks), ""]
     return "\n".join(lines)
