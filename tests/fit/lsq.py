@@ -99,6 +99,7 @@ def fit(records, base: dict, has_ltr: bool, max_residual: float = MAX_RESIDUAL) 
     def value_of(i, t):
         """The quantity names[i] at search coordinate t (log(v / start), or v / start - 1)."""
         return start[names[i]] * (float(np.exp(t)) if logs[i] else 1.0 + float(t))
+
     scales = _scales(records)
     channels = [j for j in range(5) if (j < 4 or has_ltr) and model.CHANNELS[j] not in UNFITTED_CHANNELS]
 
