@@ -46,6 +46,7 @@ mod instance;
 mod logging;
 mod machine;
 pub mod model;
+pub mod provenance;
 mod snapshot;
 
 pub use info::{Kind, ModelInfo};

@@ -617,9 +617,11 @@ pub fn model_description() -> ModelDescription {
         model_name: "RolloverController",
         model_identifier: "RolloverController",
         description: "Heavy-truck rollover prevention: disturbance observer, DRC with Q-filters, LQC or MPC (Clarabel), AFS or ARS+DBC",
-        author: "fmu-controller",
+        author: fmi2::provenance::AUTHOR,
         version: env!("CARGO_PKG_VERSION"),
-        generation_tool: "fmu-controller (Rust)",
+        copyright: fmi2::provenance::COPYRIGHT,
+        license: fmi2::provenance::LICENSE,
+        generation_tool: fmi2::provenance::GENERATION_TOOL,
         units: units(),
         log_categories: fmi2::standard_log_categories(),
         default_experiment: DefaultExperiment {

@@ -531,9 +531,11 @@ pub fn model_description() -> ModelDescription {
         model_identifier: "TruckPlant",
         description: "Nonlinear 8-DoF single-unit truck (longitudinal, lateral, yaw, roll, four wheel spins) \
                       with Pacejka tyres, crosswind, road bank, brakes, wheel lift-off and noisy sensors",
-        author: "rollover-fmu project",
+        author: fmi2::provenance::AUTHOR,
         version: env!("CARGO_PKG_VERSION"),
-        generation_tool: "fmu-plant (Rust)",
+        copyright: fmi2::provenance::COPYRIGHT,
+        license: fmi2::provenance::LICENSE,
+        generation_tool: fmi2::provenance::GENERATION_TOOL,
         units: units(),
         log_categories: fmi2::standard_log_categories(),
         default_experiment: DefaultExperiment {

@@ -13,7 +13,12 @@ pub struct ModelDescriptionDoc {
     pub description: Option<String>,
     pub author: Option<String>,
     pub version: Option<String>,
+    pub copyright: Option<String>,
+    pub license: Option<String>,
     pub generation_tool: Option<String>,
+    /// `generationDateAndTime`: written at packaging time, not part of the table (and not
+    /// compared by [`ModelDescriptionDoc::matches`]).
+    pub generation_date_and_time: Option<String>,
     pub variable_naming_convention: Option<String>,
     pub number_of_event_indicators: Option<String>,
     /// Whether a `ModelExchange` element is present (this project writes none).

@@ -64,6 +64,8 @@ pub fn example() -> ModelDescription {
         description: "Example table with every kind of variable & <escaping> \"tests\"",
         author: "model-description crate",
         version: "0.1.0",
+        copyright: "Copyright (c) the model-description authors",
+        license: "MIT",
         generation_tool: "model-description (Rust)",
         units: vec![
             unit_rad(),

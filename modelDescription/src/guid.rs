@@ -5,7 +5,7 @@
 use sha2::{Digest, Sha256};
 
 use crate::table::ModelDescription;
-use crate::write::to_xml_with_guid;
+use crate::write::{to_xml_with_guid, to_xml_with_guid_and_date};
 
 /// `{xxxxxxxx-xxxx-xxxx-xxxx-xxxxxxxxxxxx}` from the first 16 bytes of the SHA-256 of
 /// the document written with an empty `guid` attribute.
@@ -25,4 +25,10 @@ pub fn guid(md: &ModelDescription) -> String {
 /// The complete `modelDescription.xml` document for `md`, its GUID embedded.
 pub fn to_xml(md: &ModelDescription) -> String {
     to_xml_with_guid(md, &guid(md))
+}
+
+/// [`to_xml`] with a `generationDateAndTime` attribute (`xs:dateTime`, e.g.
+/// `2026-12-18T21:40:00Z`); the GUID is the same as without it.
+pub fn to_xml_dated(md: &ModelDescription, date: &str) -> String {
+    to_xml_with_guid_and_date(md, &guid(md), Some(date))
 }

@@ -25,10 +25,12 @@ mod write;
 
 pub use capabilities::{CoSimulationCapabilities, CAPABILITIES};
 pub use doc::ModelDescriptionDoc;
-pub use guid::{guid, to_xml};
-pub use html::to_html;
+pub use guid::{guid, to_xml, to_xml_dated};
+pub use html::{to_html, to_html_with, Section};
 pub use read::parse;
 pub use schema::check_schema;
 pub use table::*;
 pub use validate::validate;
-pub use write::{initial_unknown_indices, output_indices, to_xml_with_guid};
+pub use write::{
+    initial_unknown_indices, output_indices, to_xml_with_guid, to_xml_with_guid_and_date,
+};

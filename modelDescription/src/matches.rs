@@ -59,6 +59,13 @@ impl ModelDescriptionDoc {
         );
         d.eq("author", self.author.as_deref(), Some(md.author));
         d.eq("version", self.version.as_deref(), Some(md.version));
+        let non_empty = |s: &'static str| (!s.is_empty()).then_some(s);
+        d.eq(
+            "copyright",
+            self.copyright.as_deref(),
+            non_empty(md.copyright),
+        );
+        d.eq("license", self.license.as_deref(), non_empty(md.license));
         d.eq(
             "generationTool",
             self.generation_tool.as_deref(),

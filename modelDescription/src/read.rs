@@ -148,7 +148,10 @@ fn handle_element(
             doc.description = optional(&a, "description");
             doc.author = optional(&a, "author");
             doc.version = optional(&a, "version");
+            doc.copyright = optional(&a, "copyright");
+            doc.license = optional(&a, "license");
             doc.generation_tool = optional(&a, "generationTool");
+            doc.generation_date_and_time = optional(&a, "generationDateAndTime");
             doc.variable_naming_convention = optional(&a, "variableNamingConvention");
             doc.number_of_event_indicators = optional(&a, "numberOfEventIndicators");
         }

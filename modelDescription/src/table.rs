@@ -115,6 +115,10 @@ pub struct ModelDescription {
     pub description: &'static str,
     pub author: &'static str,
     pub version: &'static str,
+    /// `copyright` attribute (e.g. "Copyright (c) 2026 Someone"); omitted when empty.
+    pub copyright: &'static str,
+    /// `license` attribute (e.g. an SPDX expression); omitted when empty.
+    pub license: &'static str,
     pub generation_tool: &'static str,
     pub units: Vec<Unit>,
     pub log_categories: Vec<LogCategory>,

@@ -96,14 +96,22 @@ impl Out {
 
 /// The `modelDescription.xml` text of `md` with the given `guid` attribute.
 pub fn to_xml_with_guid(md: &ModelDescription, guid: &str) -> String {
-    match write_document(md, guid) {
+    to_xml_with_guid_and_date(md, guid, None)
+}
+
+/// As [`to_xml_with_guid`], with a `generationDateAndTime` attribute if `date` is given
+/// (an `xs:dateTime` such as `2026-12-18T21:40:00Z`). The GUID never covers the date: it
+/// identifies the interface the binary implements, which does not change with the time
+/// an archive was written.
+pub fn to_xml_with_guid_and_date(md: &ModelDescription, guid: &str, date: Option<&str>) -> String {
+    match write_document(md, guid, date) {
         Ok(bytes) => String::from_utf8_lossy(&bytes).into_owned(),
         // Writing into a Vec<u8> cannot fail; keep the FMI boundary panic-free anyway.
         Err(e) => format!("<!-- modelDescription writer failed: {e} -->"),
     }
 }
 
-fn write_document(md: &ModelDescription, guid: &str) -> io::Result<Vec<u8>> {
+fn write_document(md: &ModelDescription, guid: &str, date: Option<&str>) -> io::Result<Vec<u8>> {
     let mut w = Out(Writer::new_with_indent(Vec::new(), b' ', 2));
     w.0.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
     w.start(
@@ -115,7 +123,13 @@ fn write_document(md: &ModelDescription, guid: &str) -> io::Result<Vec<u8>> {
             .s("description", md.description)
             .s("author", md.author)
             .s("version", md.version)
+            .opt_s(
+                "copyright",
+                (!md.copyright.is_empty()).then_some(md.copyright),
+            )
+            .opt_s("license", (!md.license.is_empty()).then_some(md.license))
             .s("generationTool", md.generation_tool)
+            .opt_s("generationDateAndTime", date)
             .s("variableNamingConvention", "flat")
             .s("numberOfEventIndicators", "0"),
     )?;

@@ -1,9 +1,37 @@
-//! Building the shared libraries with a nested `cargo build --release --lib`.
+//! Building the shared libraries with a nested cargo build of the `fmu-release` profile
+//! (the release code generation without debug info and local symbols, see the root
+//! `Cargo.toml`).
+//!
+//! Two toolchains: [`Toolchain::Portable`] (the default) links with `cargo zigbuild` against
+//! the glibc 2.17 symbol versions, so the FMUs load on any x86_64 Linux from 2012 on (RHEL 7,
+//! Ubuntu 14.04, Debian 8 and later); [`Toolchain::Native`] is a plain `cargo build`, whose
+//! binaries need the build machine's glibc (or newer).
 
+use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use crate::fmus::FmuSpec;
+
+/// The cargo profile of the FMU shared libraries (root `Cargo.toml`).
+pub const PROFILE: &str = "fmu-release";
+
+/// The Rust target of `binaries/linux64`.
+pub const TARGET: &str = "x86_64-unknown-linux-gnu";
+
+/// The oldest glibc the portable binaries need: cargo-zigbuild's target suffix.
+pub const PORTABLE_GLIBC: &str = "2.17";
+
+/// How the shared libraries are linked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Toolchain {
+    /// `cargo zigbuild --target x86_64-unknown-linux-gnu.2.17` (zig as the linker, glibc 2.17
+    /// symbol versions). cargo-zigbuild and zig come from `requirements.txt` (`make venv`).
+    #[default]
+    Portable,
+    /// `cargo build` with the host's linker and glibc.
+    Native,
+}
 
 /// Where cargo and the workspace are.
 #[derive(Debug, Clone)]
@@ -52,30 +80,81 @@ impl Workspace {
         }
     }
 
-    /// `<target>/release/lib<lib_name>.so`.
-    pub fn shared_object(&self, spec: &FmuSpec) -> PathBuf {
-        self.target_dir
-            .join("release")
-            .join(format!("lib{}.so", spec.lib_name))
+    /// `<target>/x86_64-unknown-linux-gnu/fmu-release/lib<lib_name>.so` (portable) or
+    /// `<target>/fmu-release/lib<lib_name>.so` (native).
+    pub fn shared_object(&self, spec: &FmuSpec, toolchain: Toolchain) -> PathBuf {
+        let dir = match toolchain {
+            Toolchain::Portable => self.target_dir.join(TARGET).join(PROFILE),
+            Toolchain::Native => self.target_dir.join(PROFILE),
+        };
+        dir.join(format!("lib{}.so", spec.lib_name))
     }
 
-    /// Run `cargo build --release --lib -p <package>...` in the workspace root.
-    pub fn build(&self, specs: &[FmuSpec]) -> Result<(), String> {
-        let mut cmd = Command::new(&self.cargo);
+    /// The cargo-zigbuild executable: `$CARGO_ZIGBUILD` if set, else the one `make venv`
+    /// installs in `<root>/.venv/bin`, else `cargo-zigbuild` on PATH; with the directory to
+    /// put first on PATH for it (where `python3 -m ziglang` finds zig).
+    fn zigbuild(&self) -> (PathBuf, Option<PathBuf>) {
+        if let Some(z) = std::env::var_os("CARGO_ZIGBUILD").filter(|z| !z.is_empty()) {
+            let z = PathBuf::from(z);
+            let dir = z.parent().map(Path::to_path_buf);
+            return (z, dir);
+        }
+        let venv_bin = self.root.join(".venv").join("bin");
+        let venv = venv_bin.join("cargo-zigbuild");
+        if venv.is_file() {
+            (venv, Some(venv_bin))
+        } else {
+            (PathBuf::from("cargo-zigbuild"), None)
+        }
+    }
+
+    /// Build the shared libraries of `specs` in the workspace root with `toolchain`.
+    pub fn build(&self, specs: &[FmuSpec], toolchain: Toolchain) -> Result<(), String> {
+        let mut cmd = match toolchain {
+            Toolchain::Native => {
+                let mut c = Command::new(&self.cargo);
+                c.arg("build");
+                c
+            }
+            Toolchain::Portable => {
+                let (zigbuild, dir) = self.zigbuild();
+                let mut c = Command::new(&zigbuild);
+                c.arg("zigbuild")
+                    .arg("--target")
+                    .arg(format!("{TARGET}.{PORTABLE_GLIBC}"))
+                    // cargo-zigbuild runs cargo itself: the same one as this build.
+                    .env("CARGO", &self.cargo);
+                if let Some(dir) = dir {
+                    let mut path = OsString::from(dir.as_os_str());
+                    if let Some(old) = std::env::var_os("PATH") {
+                        path.push(":");
+                        path.push(old);
+                    }
+                    c.env("PATH", path);
+                }
+                c
+            }
+        };
         cmd.current_dir(&self.root)
-            .args(["build", "--release", "--lib"])
+            .args(["--profile", PROFILE, "--lib", "--locked"])
             .env("CARGO_TARGET_DIR", &self.target_dir);
         for s in specs {
             cmd.args(["-p", s.package]);
         }
         eprintln!("packaging: running {cmd:?}");
-        let status = cmd
-            .status()
-            .map_err(|e| format!("cannot run {}: {e}", self.cargo.display()))?;
+        let status = cmd.status().map_err(|e| match toolchain {
+            Toolchain::Portable => format!(
+                "cannot run {:?}: {e}\n  the portable build needs cargo-zigbuild and zig \
+                 (`make venv` installs both from requirements.txt); `--native` links against \
+                 this machine's glibc instead",
+                cmd.get_program()
+            ),
+            Toolchain::Native => format!("cannot run {}: {e}", self.cargo.display()),
+        })?;
         if status.success() {
             Ok(())
         } else {
-            Err(format!("cargo build failed ({status})"))
+            Err(format!("{:?} failed ({status})", cmd.get_program()))
         }
     }
 }

@@ -136,6 +136,8 @@ impl Model for Lag {
             description: "first-order lag",
             author: "test",
             version: "1",
+            copyright: "",
+            license: "",
             generation_tool: "test",
             units: vec![],
             log_categories: fmi2::standard_log_categories(),
