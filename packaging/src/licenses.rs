@@ -5,7 +5,9 @@
 //! `license-file`). Nothing here is kept by hand: a new dependency brings its texts along.
 //!
 //! "In the binary" means reachable from the model's package over normal (not dev, not
-//! build) dependencies for `x86_64-unknown-linux-gnu`. Procedural-macro crates run in the
+//! build) dependencies for `x86_64-unknown-linux-gnu` in cargo metadata's resolve, whose
+//! features are those of the whole workspace: the list may hold a crate or two that the
+//! features of the FMU build leave out (the safe side), never fewer. Procedural-macro crates run in the
 //! compiler, but their expansions are compiled in, so they are listed too (their own
 //! dependencies, such as syn, are not: none of their code reaches the binary).
 
@@ -250,7 +252,8 @@ pub fn entries(
          expression its Cargo.toml declares and the licence files it ships (in the folder \
          <crate>-<version>/). Generated from `cargo metadata` when the FMU was packaged.\n\
          \"proc-macro\": a procedural macro, run by the compiler; its expansions are in \
-         the binary.\n\
+         the binary. (Features are resolved for the whole workspace, so a crate or two may \
+         be listed that this binary's features leave out.)\n\
          The binary also links the GNU C library (libc.so.6, libm.so.6, ...) of the \
          machine it runs on: LGPL-2.1-or-later, dynamically linked, not shipped here.\n"
     );

@@ -312,3 +312,51 @@ pub fn entries(model_identifier: &str, trace: &Trace) -> Vec<(String, Vec<u8>)> 
         ),
     ]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn real_text_reads_back_to_the_same_double() {
+        for x in [
+            0.0,
+            -0.0,
+            1.0,
+            0.1,
+            -2.5e-7,
+            1e-300,
+            6.02e23,
+            std::f64::consts::PI,
+            61.111111111111114,
+            f64::MIN_POSITIVE,
+            f64::MAX,
+        ] {
+            let t = real_text(x);
+            assert_eq!(
+                t.parse::<f64>().unwrap().to_bits(),
+                x.to_bits(),
+                "{x} -> {t}"
+            );
+        }
+        assert_eq!(real_text(0.25), "0.25");
+        assert_eq!(real_text(2.5e-7), "2.5e-7");
+    }
+
+    #[test]
+    fn csv_layout() {
+        let cols = [
+            Column {
+                name: "a",
+                values: vec![0.5, -1.0],
+                kind: ColumnKind::Real,
+            },
+            Column {
+                name: "on",
+                values: vec![1.0, 0.0],
+                kind: ColumnKind::Boolean,
+            },
+        ];
+        assert_eq!(csv(&[0.0, 0.01], &cols), "time,a,on\n0,0.5,1\n0.01,-1,0\n");
+    }
+}

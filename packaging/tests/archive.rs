@@ -93,10 +93,20 @@ fn refuses_a_bad_binary() {
 fn arguments() {
     let p = |v: &[&str]| packaging::parse_args(v.iter().map(|s| s.to_string()));
     assert_eq!(p(&[]).unwrap(), packaging::Options::default());
-    let o = p(&["--only", "TruckPlant", "--out", "/tmp/x", "--no-build"]).unwrap();
+    assert_eq!(p(&[]).unwrap().toolchain(), packaging::Toolchain::Portable);
+    let o = p(&[
+        "--only",
+        "TruckPlant",
+        "--out",
+        "/tmp/x",
+        "--no-build",
+        "--native",
+    ])
+    .unwrap();
     assert_eq!(o.only.as_deref(), Some("TruckPlant"));
     assert_eq!(o.out.as_deref(), Some(std::path::Path::new("/tmp/x")));
     assert!(o.no_build);
+    assert_eq!(o.toolchain(), packaging::Toolchain::Native);
     assert!(p(&["--only"]).is_err());
     assert!(p(&["--bogus"]).is_err());
     let all = packaging::fmus::all();
@@ -123,17 +133,34 @@ fn workspace_in(dir: &std::path::Path) -> packaging::Workspace {
     }
 }
 
+/// The example table as an FMU of the `model-description` package (the crate that
+/// provides it: its licences are those of a real package of this workspace).
+fn example_spec() -> packaging::FmuSpec {
+    packaging::FmuSpec {
+        package: "model-description",
+        lib_name: "example",
+        model_description: example,
+        side: None,
+    }
+}
+
 #[test]
 fn run_writes_every_selected_fmu() {
     let dir = tempfile::tempdir().unwrap();
-    let ws = workspace_in(dir.path());
-    let spec = packaging::FmuSpec {
-        package: "example",
-        lib_name: "example",
-        model_description: example,
+    // The real workspace (cargo metadata, LICENSE) with the output in a temporary folder.
+    let ws = packaging::Workspace {
+        target_dir: dir.path().join("target"),
+        ..packaging::Workspace::from_env()
     };
-    let so = ws.shared_object(&spec);
-    assert_eq!(so, dir.path().join("target/release/libexample.so"));
+    let spec = example_spec();
+    let native = ws.shared_object(&spec, packaging::Toolchain::Native);
+    assert_eq!(native, dir.path().join("target/fmu-release/libexample.so"));
+    let so = ws.shared_object(&spec, packaging::Toolchain::Portable);
+    assert_eq!(
+        so,
+        dir.path()
+            .join("target/x86_64-unknown-linux-gnu/fmu-release/libexample.so")
+    );
     fs::create_dir_all(so.parent().unwrap()).unwrap();
     fs::write(&so, elf_like()).unwrap();
     let opts = packaging::Options {
@@ -144,17 +171,19 @@ fn run_writes_every_selected_fmu() {
     assert_eq!(written.len(), 1);
     assert_eq!(written[0].path, dir.path().join("target/fmu/Example.fmu"));
     common::verify_fmu(&written[0].path, &example(), Some(&elf_like()), "");
+    // Outside the closed loop: licences, but no reference result and no coupling figure.
+    let names = common::entry_list(&written[0].path);
+    assert!(names.contains(&"documentation/licenses/README.txt".to_owned()));
+    assert!(names.contains(&"documentation/licenses/LICENSE.txt".to_owned()));
+    assert!(names.iter().all(|n| !n.starts_with("extra/")), "{names:?}");
+    assert!(!names.contains(&"documentation/closed_loop.svg".to_owned()));
 }
 
 #[test]
 fn run_refuses_before_building_when_a_table_is_invalid() {
     let dir = tempfile::tempdir().unwrap();
     let ws = workspace_in(dir.path());
-    let good = packaging::FmuSpec {
-        package: "example",
-        lib_name: "example",
-        model_description: example,
-    };
+    let good = example_spec();
     let bad = packaging::FmuSpec {
         model_description: invalid_example,
         ..good

@@ -170,6 +170,16 @@ fn coupling_joins_outputs_to_inputs_of_same_type_and_unit() {
         (&ctrl, "brake_torque_rr_cmd", &plant, "brake_torque_rr"),
         (&plant, "wind_force", &ctrl, "wind_force_est"), // same quantity, for comparison
     ];
+    // The coupling the reference run connects and the documentation shows is this one.
+    let documented: Vec<(&str, &str, &str)> = packaging::coupling::LINKS
+        .iter()
+        .map(|l| (l.from.model_identifier(), l.from_var, l.to_var))
+        .collect();
+    let contract: Vec<(&str, &str, &str)> = links[..12]
+        .iter()
+        .map(|(from, a, _, b)| (from.model_identifier, *a, *b))
+        .collect();
+    assert_eq!(documented, contract);
     let mut p = Vec::new();
     for (i, (from, a, to, b)) in links.iter().enumerate() {
         let (Some(va), Some(vb)) = (from.by_name(a), to.by_name(b)) else {

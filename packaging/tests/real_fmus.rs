@@ -18,7 +18,7 @@ mod common;
 
 use std::fs;
 
-use packaging::{fmus, write_fmu, Workspace};
+use packaging::{fmus, write_fmu, Toolchain, Workspace};
 
 fn require() -> bool {
     std::env::var_os("PACKAGING_REQUIRE_FMUS").is_some_and(|v| v != "0")
@@ -41,7 +41,7 @@ fn package_built_libraries_into_temp_dir() {
     let ws = Workspace::from_env();
     let dir = tempfile::tempdir().unwrap();
     for s in fmus::all() {
-        let so = ws.shared_object(&s);
+        let so = ws.shared_object(&s, Toolchain::Portable);
         if !so.exists() {
             assert!(!require(), "{} missing", so.display());
             skipped!(

@@ -8,17 +8,44 @@ use model_description::{check_schema, guid, parse, ModelDescription};
 use packaging::{check_shared_object, entry_names};
 use zip::CompressionMethod;
 
-/// Open `path` and check: exactly the three FMI entries (forward slashes, deflated),
+/// Every entry name of the archive at `path`, in archive order.
+#[allow(dead_code)] // not used by every test file
+pub fn entry_list(path: &Path) -> Vec<String> {
+    let zip = zip::ZipArchive::new(File::open(path).unwrap()).unwrap();
+    zip.file_names().map(str::to_owned).collect()
+}
+
+/// Open `path` and check: the three FMI entries first, in order, every other entry under
+/// `documentation/` or `extra/` (forward slashes, all deflated),
 /// the XML parses back, `matches` the table and satisfies the schema rules, its GUID is
 /// `guid(md)`, the binary is an ELF with the FMI exports (and equals `so` if given), and
 /// the documentation lists every variable.
+#[allow(dead_code)] // not used by every test file
 pub fn verify_fmu(path: &Path, md: &ModelDescription, so: Option<&[u8]>, hint: &str) {
     let mut zip = zip::ZipArchive::new(File::open(path).unwrap()).unwrap();
-    let mut names: Vec<String> = zip.file_names().map(str::to_owned).collect();
-    names.sort();
-    let mut expected = entry_names(md.model_identifier).to_vec();
-    expected.sort();
-    assert_eq!(names, expected, "{}: archive layout", path.display());
+    let names: Vec<String> = (0..zip.len())
+        .map(|i| zip.by_index_raw(i).unwrap().name().to_owned())
+        .collect();
+    let expected = entry_names(md.model_identifier).to_vec();
+    assert_eq!(
+        names[..3],
+        expected[..],
+        "{}: archive layout",
+        path.display()
+    );
+    for n in &names[3..] {
+        assert!(
+            (n.starts_with("documentation/") || n.starts_with("extra/"))
+                && !n.contains('\\')
+                && !n.contains(".."),
+            "{}: unexpected entry {n}",
+            path.display()
+        );
+    }
+    for i in 0..zip.len() {
+        let f = zip.by_index_raw(i).unwrap();
+        assert_eq!(f.compression(), CompressionMethod::Deflated, "{}", f.name());
+    }
     let mut read = |name: &str| {
         let mut f = zip.by_name(name).unwrap();
         assert_eq!(f.compression(), CompressionMethod::Deflated, "{name}");
