@@ -5,7 +5,8 @@
 #   make pin         re-pin the reported figures (tests/baseline/) and regenerate the docs
 #
 # Needs: a Rust toolchain (cargo), python3 with venv, and libclang (Debian: libclang-dev) for the
-# second importer's bindgen. `.ci/run` installs the system packages on a fresh machine.
+# second importer's bindgen. `.ci/run` installs the system packages on a fresh machine. The FMUs'
+# portable link step (zig, cargo-zigbuild) comes from PyPI with the venv.
 
 SHELL := /bin/bash
 .SHELLFLAGS := -eu -o pipefail -c
@@ -42,9 +43,13 @@ $(STAMP): requirements.txt
 build:
 	$(CARGO) build --release --workspace
 
-## target/fmu/TruckPlant.fmu and target/fmu/RolloverController.fmu
-fmus:
-	$(CARGO) run --release -p packaging
+## target/fmu/TruckPlant.fmu and target/fmu/RolloverController.fmu: the portable build
+## (cargo-zigbuild and zig from the venv: glibc 2.17 symbol versions), stripped; the time stamp
+## is the last commit's (or SOURCE_DATE_EPOCH). `make fmus PACKAGING_ARGS=--native` links with
+## the host's toolchain and glibc instead (no venv needed for that).
+PACKAGING_ARGS ?=
+fmus: $(if $(findstring --native,$(PACKAGING_ARGS)),,venv)
+	$(CARGO) run --release -p packaging -- $(PACKAGING_ARGS)
 
 ## rustfmt check (skipped with a message when the rustfmt component is missing).
 fmt-check:
