@@ -24,7 +24,7 @@ fn esc(s: &str) -> String {
 
 /// A "nice" tick spacing for a span (1, 2 or 5 times a power of ten, about 4 ticks).
 fn tick_step(span: f64) -> f64 {
-    if !(span > 0.0) || !span.is_finite() {
+    if span.is_nan() || span <= 0.0 || !span.is_finite() {
         return 1.0;
     }
     let raw = span / 4.0;
