@@ -54,6 +54,8 @@ fn guid_changes_with_any_change() {
         ("author", |m| m.author = "someone"),
         ("version", |m| m.version = "0.1.1"),
         ("generation tool", |m| m.generation_tool = "x"),
+        ("copyright", |m| m.copyright = "Copyright (c) someone else"),
+        ("license", |m| m.license = "Apache-2.0"),
         ("unit exponent", |m| m.units[1].s = -2),
         ("display unit factor", |m| {
             m.units[0].display_units[0].factor = 57.3
@@ -119,4 +121,38 @@ fn guid_changes_with_any_change() {
             "GUID after changing {what} equals an earlier one"
         );
     }
+}
+
+#[test]
+fn the_generation_date_is_written_but_not_hashed() {
+    let md = example();
+    let dated = model_description::to_xml_dated(&md, "2026-12-18T21:40:00Z");
+    let doc = model_description::parse(&dated).unwrap();
+    assert_eq!(
+        doc.generation_date_and_time.as_deref(),
+        Some("2026-12-18T21:40:00Z")
+    );
+    assert_eq!(doc.guid, guid(&md));
+    assert_eq!(doc.copyright.as_deref(), Some(md.copyright));
+    assert_eq!(doc.license.as_deref(), Some(md.license));
+    doc.matches(&md).unwrap();
+    model_description::check_schema(&dated).unwrap();
+    // Without the date the document is the undated one, attribute for attribute.
+    assert_eq!(
+        dated.replace(" generationDateAndTime=\"2026-12-18T21:40:00Z\"", ""),
+        to_xml(&md)
+    );
+    // An empty copyright or licence is left out, not written empty.
+    let mut bare = example();
+    bare.copyright = "";
+    bare.license = "";
+    let xml = to_xml(&bare);
+    assert!(
+        !xml.contains("copyright=") && !xml.contains("license="),
+        "{xml}"
+    );
+    model_description::parse(&xml)
+        .unwrap()
+        .matches(&bare)
+        .unwrap();
 }
