@@ -1,4 +1,4 @@
-"""The packaged binaries: stripped and small, portable (the newest GLIBC symbol version they need
+"""The packaged binaries: stripped of debug info (the symbol table stays) and small, portable (the newest GLIBC symbol version they need
 is at most 2.17, read from the ELF `.gnu.version_r` section with pyelftools, as auditwheel reads
 it), and bit for bit the same closed loop as a native build of the same sources.
 
@@ -82,7 +82,8 @@ def test_binaries_are_stripped_and_small(any_fmu):
     elf = ELFFile(io.BytesIO(data))
     names = [s.name for s in elf.iter_sections()]
     assert not [n for n in names if n.startswith(".debug")], names
-    assert ".symtab" not in names, "local symbol table left in"
+    # What is left on purpose: the symbol table (function names for valgrind and profilers).
+    assert ".symtab" in names
     # The FMI entry points are still exported (the dynamic symbol table stays).
     dynsym = {s.name for s in elf.get_section_by_name(".dynsym").iter_symbols()}
     assert {"fmi2Instantiate", "fmi2DoStep", "fmi2GetReal"} <= dynsym

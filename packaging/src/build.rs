@@ -80,14 +80,63 @@ impl Workspace {
         }
     }
 
-    /// `<target>/x86_64-unknown-linux-gnu/fmu-release/lib<lib_name>.so` (portable) or
-    /// `<target>/fmu-release/lib<lib_name>.so` (native).
-    pub fn shared_object(&self, spec: &FmuSpec, toolchain: Toolchain) -> PathBuf {
+    /// Where cargo writes the library: `<target>/x86_64-unknown-linux-gnu/fmu-release/
+    /// lib<lib_name>.so` (portable) or `<target>/fmu-release/lib<lib_name>.so` (native).
+    pub fn built_object(&self, spec: &FmuSpec, toolchain: Toolchain) -> PathBuf {
         let dir = match toolchain {
             Toolchain::Portable => self.target_dir.join(TARGET).join(PROFILE),
             Toolchain::Native => self.target_dir.join(PROFILE),
         };
         dir.join(format!("lib{}.so", spec.lib_name))
+    }
+
+    /// The library that goes into the FMU: [`Self::built_object`] without debug info, in the
+    /// `stripped/` folder beside it ([`Self::strip`] writes it).
+    pub fn shared_object(&self, spec: &FmuSpec, toolchain: Toolchain) -> PathBuf {
+        let built = self.built_object(spec, toolchain);
+        let name = built.file_name().map(PathBuf::from).unwrap_or_default();
+        built
+            .parent()
+            .map(|d| d.join("stripped").join(&name))
+            .unwrap_or(name)
+    }
+
+    /// `objcopy --strip-debug` (`$OBJCOPY` if set; binutils, which the Rust toolchain's C
+    /// linker brings) from each built library to its [`Self::shared_object`]: the debug
+    /// sections go, the symbol table stays.
+    pub fn strip(&self, specs: &[FmuSpec], toolchain: Toolchain) -> Result<(), String> {
+        let objcopy = std::env::var_os("OBJCOPY")
+            .filter(|o| !o.is_empty())
+            .unwrap_or_else(|| OsString::from("objcopy"));
+        for s in specs {
+            let (from, to) = (
+                self.built_object(s, toolchain),
+                self.shared_object(s, toolchain),
+            );
+            if let Some(dir) = to.parent() {
+                std::fs::create_dir_all(dir)
+                    .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+            }
+            let status = Command::new(&objcopy)
+                .arg("--strip-debug")
+                .arg(&from)
+                .arg(&to)
+                .status()
+                .map_err(|e| {
+                    format!(
+                        "cannot run {}: {e} (binutils; or set OBJCOPY)",
+                        objcopy.to_string_lossy()
+                    )
+                })?;
+            if !status.success() {
+                return Err(format!(
+                    "{} --strip-debug {} failed ({status})",
+                    objcopy.to_string_lossy(),
+                    from.display()
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// The cargo-zigbuild executable: `$CARGO_ZIGBUILD` if set, else the one `make venv`

@@ -116,6 +116,7 @@ pub fn run(ws: &Workspace, specs: &[FmuSpec], opts: &Options) -> Result<Vec<Writ
     }
     if !opts.no_build {
         ws.build(specs, opts.toolchain())?;
+        ws.strip(specs, opts.toolchain())?;
     }
     let out = opts
         .out

@@ -154,12 +154,15 @@ fn run_writes_every_selected_fmu() {
     };
     let spec = example_spec();
     let native = ws.shared_object(&spec, packaging::Toolchain::Native);
-    assert_eq!(native, dir.path().join("target/fmu-release/libexample.so"));
+    assert_eq!(
+        native,
+        dir.path().join("target/fmu-release/stripped/libexample.so")
+    );
     let so = ws.shared_object(&spec, packaging::Toolchain::Portable);
     assert_eq!(
         so,
         dir.path()
-            .join("target/x86_64-unknown-linux-gnu/fmu-release/libexample.so")
+            .join("target/x86_64-unknown-linux-gnu/fmu-release/stripped/libexample.so")
     );
     fs::create_dir_all(so.parent().unwrap()).unwrap();
     fs::write(&so, elf_like()).unwrap();
