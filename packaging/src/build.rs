@@ -157,6 +157,35 @@ impl Workspace {
         }
     }
 
+    /// The rustc flags of the FMU build: the caller's (`CARGO_ENCODED_RUSTFLAGS`, else
+    /// `RUSTFLAGS`), then `--remap-path-prefix` for the workspace root and the cargo home,
+    /// so the source paths compiled into the binaries (panic locations) do not depend on
+    /// where the repository was cloned or who built it: two builds of one commit in
+    /// different folders give the same bytes. Encoded as `CARGO_ENCODED_RUSTFLAGS` (0x1f
+    /// between flags: paths may hold spaces).
+    pub fn rustflags(&self) -> String {
+        let mut flags: Vec<String> = match std::env::var("CARGO_ENCODED_RUSTFLAGS") {
+            Ok(f) if !f.is_empty() => f.split('\x1f').map(str::to_owned).collect(),
+            _ => std::env::var("RUSTFLAGS")
+                .unwrap_or_default()
+                .split_whitespace()
+                .map(str::to_owned)
+                .collect(),
+        };
+        let cargo_home = std::env::var_os("CARGO_HOME")
+            .filter(|h| !h.is_empty())
+            .map(PathBuf::from)
+            .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cargo")));
+        let mut remaps = vec![(self.root.clone(), "/build/rollover-fmu")];
+        if let Some(home) = cargo_home {
+            remaps.push((home, "/build/cargo"));
+        }
+        for (from, to) in remaps {
+            flags.push(format!("--remap-path-prefix={}={to}", from.display()));
+        }
+        flags.join("\x1f")
+    }
+
     /// Build the shared libraries of `specs` in the workspace root with `toolchain`.
     pub fn build(&self, specs: &[FmuSpec], toolchain: Toolchain) -> Result<(), String> {
         let mut cmd = match toolchain {
@@ -186,7 +215,9 @@ impl Workspace {
         };
         cmd.current_dir(&self.root)
             .args(["--profile", PROFILE, "--lib", "--locked"])
-            .env("CARGO_TARGET_DIR", &self.target_dir);
+            .env("CARGO_TARGET_DIR", &self.target_dir)
+            .env("CARGO_ENCODED_RUSTFLAGS", self.rustflags())
+            .env_remove("RUSTFLAGS");
         for s in specs {
             cmd.args(["-p", s.package]);
         }
