@@ -50,6 +50,7 @@ mod logging;
 mod machine;
 pub mod model;
 mod preview;
+pub mod provenance;
 mod snapshot;
 
 pub use info::{InfoHandle, Kind, ModelInfo, SharedInfo};

@@ -39,7 +39,8 @@ fmi2::export_fmu!(LinearTruck);
 
 use fmi2::{InstanceInfo, Logger, Model, ModelResult};
 use model_description::{
-    Causality, DefaultExperiment, Initial, ModelDescription, VarType, Variability, Variable,
+    Causality, DefaultExperiment, Dependencies, Initial, ModelDescription, VarType, Variability,
+    Variable,
 };
 use serde::{Deserialize, Serialize};
 
@@ -290,6 +291,7 @@ impl Model for LinearTruck {
                 variability: Variability::Fixed,
                 initial: Some(Initial::Exact),
                 var_type: real(Some(*start)),
+                dependencies: Dependencies::default(),
             });
         }
         for (i, (name, d)) in INPUTS.iter().enumerate() {
@@ -301,6 +303,7 @@ impl Model for LinearTruck {
                 variability: Variability::Continuous,
                 initial: None,
                 var_type: real(Some(0.0)),
+                dependencies: Dependencies::default(),
             });
         }
         for (i, (name, d)) in OUTPUTS.iter().enumerate() {
@@ -312,6 +315,12 @@ impl Model for LinearTruck {
                 variability: Variability::Continuous,
                 initial: Some(Initial::Calculated),
                 var_type: real(None),
+                // outputs change only in fmi2DoStep (no direct feedthrough); initial unknowns
+                // left undeclared (depend on everything, as FMI 2.0 reads an absent list)
+                dependencies: Dependencies {
+                    output: Some(Vec::new()),
+                    initial: None,
+                },
             });
         }
         variables.push(Variable {
@@ -322,13 +331,19 @@ impl Model for LinearTruck {
             variability: Variability::Discrete,
             initial: Some(Initial::Calculated),
             var_type: VarType::Boolean { start: None },
+            dependencies: Dependencies {
+                output: Some(Vec::new()),
+                initial: None,
+            },
         });
         ModelDescription {
             model_name: "LinearTruck",
             model_identifier: "LinearTruck",
             description: "Test truck: linear single-track roll model with tyre relaxation (controller-fit tests)",
-            author: "linear-truck",
+            author: fmi2::provenance::AUTHOR,
             version: env!("CARGO_PKG_VERSION"),
+            copyright: fmi2::provenance::COPYRIGHT,
+            license: fmi2::provenance::LICENSE,
             generation_tool: "linear-truck (Rust)",
             units: Vec::new(),
             log_categories: fmi2::standard_log_categories(),
