@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 
 scipy = pytest.importorskip("scipy")
-from scipy.linalg import expm, solve_discrete_are  # noqa: E402
+from scipy.linalg import solve_discrete_are  # noqa: E402
 
+from fit.model import discrete, newton_euler  # noqa: E402
 from harness.cosim import fmu_defaults  # noqa: E402
 
-G = 9.81
 VX = 55.0 / 3.6
 TS, Q1, Q2, R = 0.05, 10.0, 5.0, 2.0  # what lqc_dump designs with
 
@@ -37,52 +37,10 @@ def dob(controller_dump):
 
 @pytest.fixture(scope="module")
 def model(controller_fmu):
-    """(A, B, B_w, C_ltr, D_ltr, D_w,ltr) from the equations, states [beta, r, phi, p], inputs
-    [delta_f, delta_r, T_rl, T_rr], disturbances [F_w, theta, P_b]."""
-    p = fmu_defaults(controller_fmu)
-    ms, muf, mur = p["m_s"], p["m_uf"], p["m_ur"]
-    mu = muf + mur
-    m = ms + mu
-    ixx, ixz, izz = p["I_xx"], p["I_xz"], p["I_zz"]
-    h, ra, hu = p["h"], p["r"], p["h_u"]
-    lf, lr, tw = p["l_f"], p["l_r"], p["t_w"]
-    cf, cr = p["C_f"], p["C_r"]
-    k, b = p["k_f"] + p["k_r"], p["b_f"] + p["b_r"]
-    rw, lw, hw = p["R_w"], p["l_w"], p["h_w"]
-    v = VX
-    j = ixx + ms * h * h
-    # Newton-Euler, E x' = F x + G u + W w, rows: lateral (a_y = v (beta' + r)), yaw, roll, phi' = p
-    E = np.array([[m * v, 0, 0, -ms * h], [0, izz, 0, -ixz], [-ms * h * v, -ixz, 0, j], [0, 0, 1, 0]], float)
-    F = np.array(
-        [
-            [-(cf + cr), -m * v + (cr * lr - cf * lf) / v, 0, 0],
-            [cr * lr - cf * lf, -(cf * lf**2 + cr * lr**2) / v, 0, 0],
-            [0, ms * h * v, ms * G * h - k, -b],
-            [0, 0, 0, 1],
-        ],
-        float,
-    )
-    mz = tw / (2 * rw)
-    Gu = np.array([[cf, cr, 0, 0], [cf * lf, -cr * lr, mz, -mz], [0, 0, 0, 0], [0, 0, 0, 0]], float)
-    W = np.array([[1, m * G, 0], [lw, 0, 0], [-(hw - ra), -ms * G * h, j], [0, 0, 0]], float)
-    Ei = np.linalg.inv(E)
-    A, B, Bw = Ei @ F, Ei @ Gu, Ei @ W
-    # LTR = 2/(m g t_w) [k phi + b p + r m_s (a_y - h p') + h_u m_u a_y - r F_w - (m_s r + m_u h_u) g theta]
-    c = 2 / (m * G * tw)
-    ay_x, ay_u, ay_w = v * A[0] + np.array([0, v, 0, 0]), v * B[0], v * Bw[0]
-    hay = ra * ms + hu * mu
-    C = c * (hay * ay_x - ra * ms * h * A[3] + np.array([0, 0, k, b]))
-    D = c * (hay * ay_u - ra * ms * h * B[3])
-    Dw = c * (hay * ay_w - ra * ms * h * Bw[3] - np.array([ra, (ms * ra + mu * hu) * G, 0]))
-    return A, B, Bw, C, D, Dw
-
-
-def _zoh(A, B, ts):
-    n, nu = B.shape
-    M = np.zeros((n + nu, n + nu))
-    M[:n, :n], M[:n, n:] = A, B
-    Md = expm(M * ts)
-    return Md[:n, :n], Md[:n, n:]
+    """(A, B, B_w, C_ltr, D_ltr, D_w,ltr) from the equations (fit.model.newton_euler, the numpy model
+    the controller fit identifies with), states [beta, r, phi, p], inputs [delta_f, delta_r, T_rl,
+    T_rr], disturbances [F_w, theta, P_b]."""
+    return newton_euler(fmu_defaults(controller_fmu), VX)
 
 
 def _rel(a, b):
@@ -105,7 +63,7 @@ def test_continuous_model_equals_the_observers(model, dob):
 
 def test_discrete_lq_problem_and_gain_from_the_parameters(model, lqc):
     A, B, _, C, D, _ = model
-    ad, bd = _zoh(A, B[:, :1], TS)
+    ad, bd = discrete(A, B[:, :1], TS)
     n = 4
     Aa = np.zeros((n + 1, n + 1))
     Aa[:n, :n], Aa[n, :n], Aa[n, n] = ad, C * TS, 1.0

@@ -19,17 +19,20 @@ G = 9.81
 CHANNELS = ("roll_rate_meas", "roll_angle_meas", "yaw_rate_meas", "lateral_acceleration_meas", "LTR")
 
 
-def continuous(p: dict, v: float):
-    """(A, B, C, D) of the model at speed v: x' = A x + B [u; F_w], y = C x + D [u; F_w] with the five
-    CHANNELS as rows.
+def newton_euler(p: dict, v: float):
+    """(A, B, B_w, C_ltr, D_ltr, D_w,ltr) of the controller's linear model at speed v: states
+    [beta, r, phi, p], inputs [delta_f, delta_r, T_rl, T_rr], disturbances w = [F_w, theta, P_b];
+    x' = A x + B u + B_w w and LTR = C_ltr x + D_ltr u + D_w,ltr w.
 
-    Newton-Euler about the roll axis (linear_model.rs, module doc): E x' = F x + G u + W F_w with
-      lateral  m v (beta' + r) - m_s h p' = F_yf + F_yr + F_w
+    Newton-Euler about the roll axis (linear_model.rs, module doc): E x' = F x + G u + W w with
+      lateral  m v (beta' + r) - m_s h p' = F_yf + F_yr + F_w + m g theta
       yaw      I_zz r' - I_xz p' = l_f F_yf - l_r F_yr + l_w F_w + t_w/(2 R_w)(T_rl - T_rr)
       roll     (I_xx + m_s h^2) p' - I_xz r' - m_s h v (beta' + r) = (m_s g h - k_phi) phi - b_phi p
-               - (h_w - r) F_w
+               - (h_w - r) F_w - m_s g h theta + (I_xx + m_s h^2) P_b
     and the LTR of the suspension form
-      LTR = 2/(m g t_w) [k_phi phi + b_phi p + r m_s (a_y - h p') + h_u m_u a_y - r F_w]."""
+      LTR = 2/(m g t_w) [k_phi phi + b_phi p + r m_s (a_y - h p') + h_u m_u a_y - r F_w
+                         - (m_s r + m_u h_u) g theta].
+    tests/test_oracle_linear_model.py checks it against the controller's own matrices."""
     ms, mu = p["m_s"], p["m_uf"] + p["m_ur"]
     m = ms + mu
     h, ra, hu = p["h"], p["r"], p["h_u"]
@@ -48,24 +51,35 @@ def continuous(p: dict, v: float):
         float,
     )
     mz = p["t_w"] / (2 * p["R_w"])
-    Gu = np.array(
-        [[cf, cr, 0, 0, 1.0], [cf * lf, -cr * lr, mz, -mz, p["l_w"]], [0, 0, 0, 0, -(p["h_w"] - ra)], [0, 0, 0, 0, 0]],
-        float,
-    )
+    Gu = np.array([[cf, cr, 0, 0], [cf * lf, -cr * lr, mz, -mz], [0, 0, 0, 0], [0, 0, 0, 0]], float)
+    W = np.array([[1, m * G, 0], [p["l_w"], 0, 0], [-(p["h_w"] - ra), -ms * G * h, j], [0, 0, 0]], float)
     Ei = np.linalg.inv(E)
-    A, B = Ei @ F, Ei @ Gu
+    A, B, Bw = Ei @ F, Ei @ Gu, Ei @ W
+    c = 2 / (m * G * p["t_w"])
+    ay_x, ay_u, ay_w = v * A[0] + np.array([0, v, 0, 0]), v * B[0], v * Bw[0]  # a_y = v (beta' + r)
+    hay = ra * ms + hu * mu
+    C = c * (hay * ay_x - ra * ms * h * A[3] + np.array([0, 0, k, b]))
+    D = c * (hay * ay_u - ra * ms * h * B[3])
+    Dw = c * (hay * ay_w - ra * ms * h * Bw[3] - np.array([ra, (ms * ra + mu * hu) * G, 0]))
+    return A, B, Bw, C, D, Dw
+
+
+def continuous(p: dict, v: float):
+    """(A, B, C, D) of the model at speed v on a flat road: x' = A x + B [u; F_w], y = C x + D [u; F_w]
+    with the five CHANNELS as rows ([`newton_euler`]'s model with the wind column; the IMU rows
+    gyro p, suspension roll phi, yaw gyro r, specific force a_y + g phi, and LTR)."""
+    A, Bu, Bw, C_ltr, D_ltr, Dw_ltr = newton_euler(p, v)
+    B = np.hstack([Bu, Bw[:, :1]])
     ay_x = v * A[0] + np.array([0, v, 0, 0])  # a_y = v (beta' + r)
     ay_u = v * B[0]
-    c = 2 / (m * G * p["t_w"])
-    hay = ra * ms + hu * mu
     C = np.zeros((5, 4))
     D = np.zeros((5, 5))
     C[0, 3] = C[1, 2] = C[2, 1] = 1.0
     C[3] = ay_x + np.array([0, 0, G, 0])  # specific force a_y + g phi
     D[3] = ay_u
-    C[4] = c * (hay * ay_x - ra * ms * h * A[3] + np.array([0, 0, k, b]))
-    D[4] = c * (hay * ay_u - ra * ms * h * B[3])
-    D[4, 4] -= c * ra
+    C[4] = C_ltr
+    D[4, :4] = D_ltr
+    D[4, 4] = Dw_ltr[0]
     return A, B, C, D
 
 
