@@ -90,6 +90,17 @@ impl Workspace {
         dir.join(format!("lib{}.so", spec.lib_name))
     }
 
+    /// The default folder of the packaged archives, `target/fmu`.
+    pub fn fmu_dir(&self) -> PathBuf {
+        self.target_dir.join("fmu")
+    }
+
+    /// Where `make fmus` writes `spec`'s archive: `target/fmu/<modelIdentifier>.fmu`.
+    pub fn packaged_fmu(&self, spec: &FmuSpec) -> PathBuf {
+        self.fmu_dir()
+            .join(format!("{}.fmu", spec.model_identifier()))
+    }
+
     /// The library that goes into the FMU: [`Self::built_object`] without debug info, in the
     /// `stripped/` folder beside it ([`Self::strip`] writes it).
     pub fn shared_object(&self, spec: &FmuSpec, toolchain: Toolchain) -> PathBuf {

@@ -118,10 +118,7 @@ pub fn run(ws: &Workspace, specs: &[FmuSpec], opts: &Options) -> Result<Vec<Writ
         ws.build(specs, opts.toolchain())?;
         ws.strip(specs, opts.toolchain())?;
     }
-    let out = opts
-        .out
-        .clone()
-        .unwrap_or_else(|| ws.target_dir.join("fmu"));
+    let out = opts.out.clone().unwrap_or_else(|| ws.fmu_dir());
     let extras = extras(ws, specs)?;
     specs
         .iter()

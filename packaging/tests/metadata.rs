@@ -16,10 +16,6 @@ use std::process::Command;
 
 use packaging::{fmus, licenses, Toolchain, Workspace};
 
-fn require() -> bool {
-    std::env::var_os("PACKAGING_REQUIRE_FMUS").is_some_and(|v| v != "0")
-}
-
 /// `(name, version)` of every package `cargo tree` prints for `package` with edge kinds
 /// `edges` on the FMU target.
 fn cargo_tree(ws: &Workspace, package: &str, edges: &str) -> BTreeSet<(String, String)> {
@@ -251,7 +247,7 @@ fn built() -> bool {
     if missing.is_empty() {
         return true;
     }
-    assert!(!require(), "{missing:?} missing");
+    assert!(!common::require(), "{missing:?} missing");
     use std::io::Write as _;
     let _ = writeln!(std::io::stderr(), "SKIPPED: {missing:?} not built");
     false
@@ -354,12 +350,9 @@ fn packaged_licences_are_the_crates_own_files() {
     let meta = licenses::metadata(&ws).unwrap();
     let project = fs::read(ws.root.join("LICENSE")).unwrap();
     for s in fmus::all() {
-        let path = ws
-            .target_dir
-            .join("fmu")
-            .join(format!("{}.fmu", s.model_identifier()));
+        let path = ws.packaged_fmu(&s);
         if !path.exists() {
-            assert!(!require(), "{} missing", path.display());
+            assert!(!common::require(), "{} missing", path.display());
             continue;
         }
         assert_eq!(

@@ -20,10 +20,6 @@ use std::fs;
 
 use packaging::{fmus, write_fmu, Toolchain, Workspace};
 
-fn require() -> bool {
-    std::env::var_os("PACKAGING_REQUIRE_FMUS").is_some_and(|v| v != "0")
-}
-
 #[test]
 fn every_model_table_is_valid() {
     for s in fmus::all() {
@@ -43,7 +39,7 @@ fn package_built_libraries_into_temp_dir() {
     for s in fmus::all() {
         let so = ws.shared_object(&s, Toolchain::Portable);
         if !so.exists() {
-            assert!(!require(), "{} missing", so.display());
+            assert!(!common::require(), "{} missing", so.display());
             skipped!(
                 "SKIPPED {}: {} not built",
                 s.model_identifier(),
@@ -61,18 +57,15 @@ fn package_built_libraries_into_temp_dir() {
 fn packaged_outputs_match_the_tables() {
     let ws = Workspace::from_env();
     for s in fmus::all() {
-        let path = ws
-            .target_dir
-            .join("fmu")
-            .join(format!("{}.fmu", s.model_identifier()));
+        let path = ws.packaged_fmu(&s);
         if !path.exists() {
-            assert!(!require(), "{} missing", path.display());
+            assert!(!common::require(), "{} missing", path.display());
             skipped!("SKIPPED: {} not packaged yet", path.display());
             continue;
         }
         let md = (s.model_description)();
         let packaged_guid = common::packaged_guid(&path);
-        if packaged_guid != model_description::guid(&md) && !require() {
+        if packaged_guid != model_description::guid(&md) && !common::require() {
             skipped!(
                 "SKIPPED: {} is stale (GUID {packaged_guid}, table {}); re-run packaging",
                 path.display(),

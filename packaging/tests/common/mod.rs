@@ -8,6 +8,13 @@ use model_description::{check_schema, guid, parse, ModelDescription};
 use packaging::{check_shared_object, entry_names};
 use zip::CompressionMethod;
 
+/// `PACKAGING_REQUIRE_FMUS` set (and not 0): a missing or stale built library or archive fails
+/// the test instead of skipping it (`make fmus-check`).
+#[allow(dead_code)] // not used by every test file
+pub fn require() -> bool {
+    std::env::var_os("PACKAGING_REQUIRE_FMUS").is_some_and(|v| v != "0")
+}
+
 /// Every entry name of the archive at `path`, in archive order.
 #[allow(dead_code)] // not used by every test file
 pub fn entry_list(path: &Path) -> Vec<String> {
