@@ -95,21 +95,20 @@ def test_a_truck_the_controller_was_not_tuned_for(plant_fmu, controller_fmu, sce
 
 def test_s3_never_worse_than_no_control(plant_fmu, controller_fmu):
     worse = []
-    for d in (0.3, 0.4, 0.5, 0.6, 0.7):
-        off = _run(plant_fmu, controller_fmu, "S3", "OFF", driver_duration=d)
+
+    def compare(label, **variant):
+        off = _run(plant_fmu, controller_fmu, "S3", "OFF", **variant)
         for row in DEFAULTS:
-            m = _run(plant_fmu, controller_fmu, "S3", row, driver_duration=d)
-            print(f"pulse {d} s: OFF lift {off['lift_s']:.2f} s, {_msg(m)}")
+            m = _run(plant_fmu, controller_fmu, "S3", row, **variant)
+            print(f"{label}: OFF lift {off['lift_s']:.2f} s, {_msg(m)}")
             if off["lift_s"] == 0.0 and m["lift_s"] > 0.0:
-                worse.append(f"pulse {d} s: {_msg(m)}")
+                worse.append(f"{label}: {_msg(m)}")
+
+    for d in (0.3, 0.4, 0.5, 0.6, 0.7):
+        compare(f"pulse {d} s", driver_duration=d)
     # the lane change in 3 s, more than the truck can follow on S3's bank: OFF (which does not track
     # the lane) keeps its wheels down; the controllers must lag the reference rather than lift
-    off = _run(plant_fmu, controller_fmu, "S3", "OFF", y_ref=fast_lane_change)
-    for row in DEFAULTS:
-        m = _run(plant_fmu, controller_fmu, "S3", row, y_ref=fast_lane_change)
-        print(f"lane change in 3 s: OFF lift {off['lift_s']:.2f} s, {_msg(m)}")
-        if off["lift_s"] == 0.0 and m["lift_s"] > 0.0:
-            worse.append(f"lane change in 3 s: {_msg(m)}")
+    compare("lane change in 3 s", y_ref=fast_lane_change)
     assert not worse, "; ".join(worse)
 
 
