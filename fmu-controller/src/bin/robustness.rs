@@ -402,22 +402,24 @@ fn main() -> Result<(), String> {
                 // the lane change and the driver's pulse to the other side (-y): with the bank's
                 // load transfer instead of against it
                 for (lane, fast) in [("5 s", false), ("3 s", true)] {
-                    let n = jobs.len();
-                    push_jobs(
-                        &mut jobs,
-                        "S3mirror",
-                        "S3",
-                        format!("-10 m in {lane}, pulse -10 deg"),
-                        &[("driver_peak", Value::Real(-10f64.to_radians()))],
-                        &rows,
-                        &over,
-                    );
-                    for j in jobs.iter_mut().skip(n) {
-                        j.setup.y_ref = if fast {
-                            |t| -s3_y_ref_fast(t)
-                        } else {
-                            |t| -s3_y_ref(t)
-                        };
+                    for pulse in [-10.0f64, 10.0] {
+                        let n = jobs.len();
+                        push_jobs(
+                            &mut jobs,
+                            "S3mirror",
+                            "S3",
+                            format!("-10 m in {lane}, pulse {pulse:+} deg"),
+                            &[("driver_peak", Value::Real(pulse.to_radians()))],
+                            &rows,
+                            &over,
+                        );
+                        for j in jobs.iter_mut().skip(n) {
+                            j.setup.y_ref = if fast {
+                                |t| -s3_y_ref_fast(t)
+                            } else {
+                                |t| -s3_y_ref(t)
+                            };
+                        }
                     }
                 }
             }
