@@ -113,13 +113,11 @@ def test_s3_never_worse_than_no_control(plant_fmu, controller_fmu):
 
 
 #: (lane change, pulse sign, row) where the controlled truck lifts and OFF does not, kept visible
-#: (strict: the test fails when one starts to hold). The ARS+DBC LQC, a linear servo without an LTR
-#: limit, steering back to a lane 9 m away after the driver's pulse has turned the truck the other
-#: way, holds |LTR| above 1 for 1.6-2.1 s; saturating its lateral error as the MPC's (1.5-5 m), or
-#: fading its lane-tracking part or its whole command near the LTR limit (both raise the peak), or
-#: integrating only a saturated or small lateral error (anti-windup), was tried and does not remove
-#: the lift (and costs lane error in S3). The MPC, with its LTR constraint and saturated lateral error, does not lift.
-KNOWN_OPEN = {("-10 m in 5 s", 1, "LQC"), ("-10 m in 3 s", 1, "LQC")}
+#: (strict: the test fails when one starts to hold). Empty since the ARS+DBC LQC regulates towards
+#: its steady target and saturates its lateral error (`ars_lqc_steady_target`,
+#: `ars_lqc_lateral_error_max`): before, steering back to a lane 13 m away after the driver's pulse
+#: had turned the truck the other way, it held |LTR| above 1 for 1.6-2.1 s (5 s and 3 s lane change).
+KNOWN_OPEN: set[tuple[str, int, str]] = set()
 
 
 def test_s3_lane_change_to_the_other_side(plant_fmu, controller_fmu):

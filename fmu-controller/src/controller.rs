@@ -16,7 +16,7 @@
 use crate::c2d::c2d;
 use crate::drc::{drc_gains, Drc};
 use crate::linear_model::{input, LinearModel, NU, NX};
-use crate::lqc::{Lqc, LqcDesign, Servo, ServoDesign};
+use crate::lqc::{steady_target, Lqc, LqcDesign, Servo, ServoDesign};
 use crate::monitor::{Monitor, MonitorInput};
 use crate::mpc::{Mpc, MpcInput, MpcSettings, PredictionModel, SolveStatus};
 use crate::observer::{Dob, ObsOptions, ObserverDesign};
@@ -91,7 +91,18 @@ pub struct Controller {
     /// The safety monitor (None with `monitor` off) and the gain it gives the command.
     monitor: Option<Monitor>,
     gain: f64,
+    /// The disturbance estimate [F_w, theta, P_b] low-passed over [`TARGET_DISTURBANCE_TAU`]: what
+    /// the ARS+DBC LQC's steady target is computed from.
+    w_target: [f64; 3],
 }
+
+/// Time constant [s] of the low-pass through which the ARS+DBC LQC's steady target
+/// (`ars_lqc_steady_target`) sees the disturbance estimate. The target is a steady state: during a
+/// driver's steer pulse the observer reads part of the unmodelled transient as crosswind and bank,
+/// and a feedforward of that raw estimate steered against the pulse's aftermath (S3 at 75 km/h with a
+/// 0.7 s pulse: peak |LTR| 2.45 with the raw estimate, 1.51 through this filter). Measured with
+/// src/bin/robustness.rs: 2, 3, 5 and 10 s give the same lift figures within 0.05 s; 3 s.
+const TARGET_DISTURBANCE_TAU: f64 = 3.0;
 
 /// A message for the importer's log: (warning, text).
 pub type Event = (bool, String);
@@ -378,19 +389,32 @@ pub fn ars_servo(lm: &LinearModel, s: &Settings) -> Result<ServoDesign, String> 
     let mut ci = DMatrix::zeros(1, n);
     ci[(0, NX)] = 1.0;
     let di = DMatrix::zeros(1, 2);
-    ServoDesign::new(
+    let qz = [s.ars_lqc_weight_y, s.ars_lqc_weight_ltr];
+    let r = [s.ars_lqc_r_steer, s.ars_lqc_r_brake * 1e-6];
+    let mut design = ServoDesign::new(
         &ad,
         &bd,
         &cz,
         &dz,
-        &[s.ars_lqc_weight_y, s.ars_lqc_weight_ltr],
+        &qz,
         &ci,
         &di,
         &[s.ars_lqc_weight_int],
-        &[s.ars_lqc_r_steer, s.ars_lqc_r_brake * 1e-6],
+        &r,
         s.ts,
     )
-    .map_err(|e| format!("ARS+DBC LQC: {e}"))
+    .map_err(|e| format!("ARS+DBC LQC: {e}"))?;
+    if s.ars_lqc_steady_target {
+        // the lane held (Y - Y_ref = 0, the integral's output) under a constant disturbance: the
+        // continuous extended model's equilibrium of least steady cost, LTR with its disturbance
+        // feedthrough
+        let (_, _, bwe) = lm.extended();
+        let mut dzw = DMatrix::zeros(2, bwe.ncols());
+        dzw.view_mut((1, 0), (1, bwe.ncols())).copy_from(&lm.dw_ltr);
+        design.target = steady_target(&ae, &bin, &bwe, &ci, &cz, &dz, &dzw, &qz, &r)
+            .map_err(|e| format!("ARS+DBC LQC: {e}"))?;
+    }
+    Ok(design)
 }
 
 /// The DRC with fresh Q-filters of (gain, tau) per disturbance [F_w, theta, P_b].
@@ -442,6 +466,7 @@ impl Controller {
             },
             monitor: None,
             gain: 1.0,
+            w_target: [0.0; 3],
         }
         .with_monitor())
     }
@@ -516,6 +541,7 @@ impl Controller {
     /// Restart the estimates and the controller's memories from zero (the designs are kept).
     fn restart(&mut self) {
         self.dob = Dob::new(self.dob.design.clone(), self.settings.pb_tau);
+        self.w_target = [0.0; 3];
         self.drc = new_drc(self.designs.drc_gains, self.settings.qf);
         self.lqc = self.designs.lqc.clone().map(Lqc::new);
         self.servo = self.designs.servo.clone().map(Servo::new);
@@ -688,13 +714,24 @@ impl Controller {
                     self.u_ctrl[0] = if u.is_finite() { u } else { 0.0 };
                 }
                 if let Some(servo) = self.servo.as_mut() {
+                    // the steady target under the slowly filtered disturbance estimate
+                    let a = (s.ts / TARGET_DISTURBANCE_TAU).min(1.0);
+                    for (wt, w) in self.w_target.iter_mut().zip(w_hat.iter()) {
+                        if w.is_finite() {
+                            *wt += a * (w - *wt);
+                        }
+                    }
+                    let (x_ss, u_ss) = servo.target(&self.w_target, self.u_ctrl.len());
+                    // the error from it, the lateral error saturated (a reference governor)
                     let mut e = DVector::zeros(NX + 2);
                     e.rows_mut(0, NX).copy_from(x_hat);
-                    e[NX] = m.y_pos - m.y_ref;
                     e[NX + 1] = m.heading;
-                    let u = servo.feedback(&e);
+                    e -= &x_ss;
+                    let lim = s.ars_lqc_lateral_error_max;
+                    e[NX] = (m.y_pos - m.y_ref).clamp(-lim, lim);
+                    let u = servo.feedback(&e) + u_ss;
                     let saturated = (0..u.len()).any(|k| (u[k] + offset[k]).abs() > umax[k]);
-                    servo.integrate(&DVector::from_element(1, m.y_pos - m.y_ref), saturated);
+                    servo.integrate(&DVector::from_element(1, e[NX]), saturated);
                     if u.iter().all(|v| v.is_finite()) && u.len() == self.u_ctrl.len() {
                         self.u_ctrl = u;
                     }

@@ -108,6 +108,9 @@ pub struct ServoDesign {
     pub k: DMatrix<f64>,
     /// Number of integral states.
     pub n_int: usize,
+    /// The steady-state target per unit disturbance ([`steady_target`]): [x_ss; u_ss] = T w
+    /// ((n + m) x n_w; 0 x 0 when the servo regulates to x = 0, u = 0).
+    pub target: DMatrix<f64>,
 }
 
 impl ServoDesign {
@@ -164,8 +167,72 @@ impl ServoDesign {
             p,
             k,
             n_int: ni,
+            target: DMatrix::zeros(0, 0),
         })
     }
+}
+
+/// The steady state a servo should hold under a constant disturbance w (the "target
+/// calculation" of offset-free control), as a linear map: [x_ss; u_ss] = T w.
+///
+/// The continuous model x' = A x + B u + B_w w has, for a given w, a family of equilibria
+/// (0 = A x + B u + B_w w, with the equality rows `fix` x = 0 added: the tracked outputs at
+/// their reference). Of these the target is the one of least steady cost
+///   (C_z x + D_z u + D_zw w)' Q_z (C_z x + D_z u + D_zw w) + u' R u,
+/// the servo's own stage weights. The KKT system of this equality-constrained least squares,
+///   [H   E'] [v]   [-F w]        H = 2 (M' Q_z M + blkdiag(0, R)),  M = [C_z D_z],
+///   [E   0 ] [l] = [-G w],       F = 2 M' Q_z D_zw,  E = [[A B]; [fix 0]],  G = [B_w; 0],
+/// is solved once per design for the unit disturbances (columns of T). Without it the servo
+/// regulates towards x = 0, which is no equilibrium on a banked road or in a steady crosswind
+/// (the body leans, the tyres carry the side force): it then holds the lane only through its
+/// integral action, whose large steady value (S3's 10 deg bank: about 13 m s) winds further up
+/// whenever the truck is pushed far off the lane, and then steers it back at its LTR limit.
+/// `fix` selects the states held at zero (the lane error); the rows of T are the extended
+/// model's states then its inputs.
+#[allow(clippy::too_many_arguments)]
+pub fn steady_target(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    bw: &DMatrix<f64>,
+    fix: &DMatrix<f64>,
+    cz: &DMatrix<f64>,
+    dz: &DMatrix<f64>,
+    dzw: &DMatrix<f64>,
+    qz: &[f64],
+    r: &[f64],
+) -> Result<DMatrix<f64>, String> {
+    let (n, m, nw, nf) = (a.nrows(), b.ncols(), bw.ncols(), fix.nrows());
+    let nv = n + m;
+    let nc = n + nf;
+    let mut mz = DMatrix::zeros(cz.nrows(), nv);
+    mz.view_mut((0, 0), (cz.nrows(), n)).copy_from(cz);
+    mz.view_mut((0, n), (cz.nrows(), m)).copy_from(dz);
+    let qzm = DMatrix::from_diagonal(&DVector::from_column_slice(qz));
+    let mut h = mz.transpose() * &qzm * &mz * 2.0;
+    for k in 0..m {
+        h[(n + k, n + k)] += 2.0 * r[k];
+    }
+    let f = mz.transpose() * &qzm * dzw * 2.0;
+    let mut kkt = DMatrix::zeros(nv + nc, nv + nc);
+    kkt.view_mut((0, 0), (nv, nv)).copy_from(&h);
+    let mut e = DMatrix::zeros(nc, nv);
+    e.view_mut((0, 0), (n, n)).copy_from(a);
+    e.view_mut((0, n), (n, m)).copy_from(b);
+    e.view_mut((n, 0), (nf, n)).copy_from(fix);
+    kkt.view_mut((nv, 0), (nc, nv)).copy_from(&e);
+    kkt.view_mut((0, nv), (nv, nc)).copy_from(&e.transpose());
+    let mut rhs = DMatrix::zeros(nv + nc, nw);
+    rhs.view_mut((0, 0), (nv, nw)).copy_from(&(-f));
+    rhs.view_mut((nv, 0), (n, nw)).copy_from(&(-bw));
+    let sol = kkt
+        .lu()
+        .solve(&rhs)
+        .ok_or_else(|| "steady target: the KKT system is singular".to_string())?;
+    let t = sol.rows(0, nv).into_owned();
+    if t.iter().any(|v| !v.is_finite()) {
+        return Err("steady target: not finite".into());
+    }
+    Ok(t)
 }
 
 /// The running LQ servo: design and integral states.
@@ -190,6 +257,19 @@ impl Servo {
         xa.rows_mut(0, n).copy_from(x_err);
         xa.rows_mut(n, self.z.len()).copy_from(&self.z);
         -(&self.design.k * xa)
+    }
+
+    /// The steady target ([`steady_target`]) for the disturbance `w`: (x_ss, u_ss) with `nu`
+    /// inputs; zeros when the design has no target.
+    pub fn target(&self, w: &[f64], nu: usize) -> (DVector<f64>, DVector<f64>) {
+        let t = &self.design.target;
+        let n = t.nrows().saturating_sub(nu);
+        if t.nrows() < nu || t.ncols() != w.len() {
+            let nx = self.design.a.nrows() - self.design.n_int;
+            return (DVector::zeros(nx), DVector::zeros(nu));
+        }
+        let v = t * DVector::from_column_slice(w);
+        (v.rows(0, n).into_owned(), v.rows(n, nu).into_owned())
     }
 
     /// Integrate the tracked errors over one sample unless saturated (anti-windup).
@@ -339,5 +419,87 @@ mod tests {
             x = &ad * &x + &bu * uv + &bw * &w;
         }
         assert!(ltr.abs() < 1e-6, "{ltr}");
+    }
+
+    /// The steady target of the ARS+DBC servo's problem (rear steer and brake differential, lane
+    /// error held at zero): each column is an equilibrium of the continuous extended model under
+    /// its unit disturbance, and the least-cost one. Optimality is checked by a second method: the
+    /// equilibria are v = v_0 + N a with N a basis of the constraints' null space (SVD), and the
+    /// cost's gradient along N must vanish at the target (it is a convex quadratic in a).
+    #[test]
+    fn steady_target_is_the_least_cost_equilibrium() {
+        let lm = LinearModel::new(&Vehicle::default_truck(), 55.0 / 3.6).unwrap();
+        let (ae, be, bwe) = lm.extended();
+        let n = ae.nrows();
+        let b = be.select_columns(&[input::DELTA_R, input::T_RL]);
+        let mut cz = DMatrix::zeros(2, n);
+        cz[(0, 4)] = 1.0;
+        cz.view_mut((1, 0), (1, 4)).copy_from(&lm.c_ltr);
+        let mut dz = DMatrix::zeros(2, 2);
+        dz[(1, 0)] = lm.d_ltr[(0, input::DELTA_R)];
+        dz[(1, 1)] = lm.d_ltr[(0, input::T_RL)];
+        let mut dzw = DMatrix::zeros(2, 3);
+        dzw.view_mut((1, 0), (1, 3)).copy_from(&lm.dw_ltr);
+        let mut fix = DMatrix::zeros(1, n);
+        fix[(0, 4)] = 1.0;
+        let (qz, r) = ([0.00521, 5.0], [5.0, 5e-6]);
+        let t = steady_target(&ae, &b, &bwe, &fix, &cz, &dz, &dzw, &qz, &r).unwrap();
+        assert_eq!((t.nrows(), t.ncols()), (n + 2, 3));
+        // the constraints E v = -G w and their null space
+        let mut e = DMatrix::zeros(n + 1, n + 2);
+        e.view_mut((0, 0), (n, n)).copy_from(&ae);
+        e.view_mut((0, n), (n, 2)).copy_from(&b);
+        e.view_mut((n, 0), (1, n)).copy_from(&fix);
+        // null space of E: the eigenvectors of E'E (square, so all of them) of zero eigenvalue;
+        // E's rows are scaled to 1 first, its entries span ten decades
+        let mut en = e.clone();
+        for mut row in en.row_iter_mut() {
+            let s = row.norm();
+            row /= s;
+        }
+        let eig = (en.transpose() * &en).symmetric_eigen();
+        let lmax = eig.eigenvalues.max();
+        let null: Vec<_> = (0..n + 2)
+            .filter(|&k| eig.eigenvalues[k] < 1e-12 * lmax)
+            .map(|k| eig.eigenvectors.column(k).into_owned())
+            .collect();
+        // one free direction: the brake differential, with the side slip and rear steer that
+        // balance its yaw moment
+        assert_eq!(null.len(), 1, "the equilibria form a one-parameter family");
+        let mut mz = DMatrix::zeros(2, n + 2);
+        mz.view_mut((0, 0), (2, n)).copy_from(&cz);
+        mz.view_mut((0, n), (2, 2)).copy_from(&dz);
+        for j in 0..3 {
+            let v = t.column(j).into_owned();
+            let mut w = DVector::zeros(3);
+            w[j] = 1.0;
+            let mut g = DVector::zeros(n + 1);
+            g.rows_mut(0, n).copy_from(&(&bwe * &w));
+            let res = &e * &v + &g;
+            assert!(
+                res.norm() <= 1e-9 * (g.norm() + 1.0),
+                "column {j}: residual {}",
+                res.norm()
+            );
+            // gradient of (Mv + D_zw w)' Q (Mv + D_zw w) + u' R u along the null space
+            let z = &mz * &v + &dzw * &w;
+            let mut grad =
+                mz.transpose() * DVector::from_vec(vec![qz[0] * z[0], qz[1] * z[1]]) * 2.0;
+            grad[n] += 2.0 * r[0] * v[n];
+            grad[n + 1] += 2.0 * r[1] * v[n + 1];
+            for nv in &null {
+                let d = grad.dot(nv);
+                // relative to the size of the gradient's terms
+                let scale =
+                    (mz.transpose() * z.abs()).norm() + r[0] * v[n].abs() + r[1] * v[n + 1].abs();
+                assert!(
+                    d.abs() <= 1e-8 * scale.max(1e-300),
+                    "column {j}: gradient {d} along the family"
+                );
+            }
+        }
+        // a crosswind to the left needs a steady input; the lane error is held at zero
+        assert!(t.column(0).rows(n, 2).norm() > 0.0);
+        assert!(t.row(4).norm() < 1e-9);
     }
 }

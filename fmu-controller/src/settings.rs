@@ -83,6 +83,9 @@ pub struct Settings {
     pub driver_forecast_tau: f64,
     /// ARS+DBC: saturation of the lateral error Y - Y_ref the controllers act on [m].
     pub lateral_error_max: f64,
+    /// ARS+DBC LQC: saturation of the lateral error it acts on [m] and its steady target on.
+    pub ars_lqc_lateral_error_max: f64,
+    pub ars_lqc_steady_target: bool,
     /// Kalman gain for the absolute-roll observer (`obs_gain` 1) and its noise intensities
     /// (wind in kN, the observer's unit).
     pub obs_kalman: bool,
@@ -188,6 +191,8 @@ impl Settings {
             obs_pole_bank_accel: g(R::ObsPoleBankAccel),
             driver_forecast_tau: g(R::DriverForecastTau),
             lateral_error_max: g(R::LateralErrorMax),
+            ars_lqc_lateral_error_max: g(R::ArsLqcLateralErrorMax),
+            ars_lqc_steady_target: bools[Bo::ArsLqcSteadyTarget as usize],
             obs_kalman: gi(I::ObsGain) == 1,
             kalman: KalmanNoise {
                 q_beta: g(R::KfQBeta),

@@ -139,10 +139,12 @@ pub enum R {
     FaultRecoveryTime,
     // ARS+DBC lane tracking: the lateral error the MPC acts on is saturated
     LateralErrorMax,
+    // ARS+DBC LQC: the lateral error it acts on (and integrates) is saturated
+    ArsLqcLateralErrorMax,
 }
 
 /// Number of Real variables.
-pub const N_REAL: usize = R::LateralErrorMax as usize + 1;
+pub const N_REAL: usize = R::ArsLqcLateralErrorMax as usize + 1;
 
 /// Integer variables, value reference `INT_BASE + index`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -188,6 +190,15 @@ pub const DEFAULT_HC: i32 = 4;
 /// 0.5 m leaves 2.7 m of lane error. 1.5 m is the middle of that range.
 pub const DEFAULT_LATERAL_ERROR_MAX: f64 = 1.5;
 
+/// Default of `ars_lqc_lateral_error_max` [m], chosen by measurement with src/bin/robustness.rs
+/// (sets S3, S3pulses, S3fast, S3speeds, S3mirror) together with the steady target
+/// (`ars_lqc_steady_target`): from 1.5 to 2 m the lane change to the other side with the driver's
+/// pulse against it no longer lifts a wheel (without the saturation the LQC lifts for 2.1 s there,
+/// the uncontrolled truck not at all); 1.5 m lets a 0.7 s pulse at 65 km/h lift 0.67 s (the
+/// uncontrolled truck 0.50 s) and leaves up to 3.8 m of lane error at 15 s, 2 m up to 2.9 m, 3 m
+/// lifts the mirrored lane change again for 0.37 s.
+pub const DEFAULT_ARS_LQC_LATERAL_ERROR_MAX: f64 = 2.0;
+
 /// Default of `driver_forecast_tau` [s] (0 = eq. 44's hold).
 pub const DEFAULT_DRIVER_FORECAST_TAU: f64 = 0.25;
 
@@ -199,9 +210,10 @@ pub enum Bo {
     ObsRollRateBias,
     Monitor,
     Active,
+    ArsLqcSteadyTarget,
 }
 /// Number of Boolean variables.
-pub const N_BOOL: usize = Bo::Active as usize + 1;
+pub const N_BOOL: usize = Bo::ArsLqcSteadyTarget as usize + 1;
 
 impl R {
     pub const fn vr(self) -> u32 {
@@ -396,6 +408,7 @@ fn real_specs() -> Vec<RealSpec> {
         param(ActivationFadeTime, "activation_fade_time", Some("s"), 0.5, 1e-3, 100.0, "Time for the command to fade in or out at activation and after a fall-back"),
         param(FaultRecoveryTime, "fault_recovery_time", Some("s"), 2.0, 0.0, 1e4, "After a sensor fault the command stays at zero until every sensor has been plausible this long"),
         param(LateralErrorMax, "lateral_error_max", Some("m"), DEFAULT_LATERAL_ERROR_MAX, 1e-3, 1e6, "ARS+DBC MPC: the lateral error Y - Y_ref it acts on is saturated at +-this (a reference governor: a reference far ahead asks for no harsher manoeuvre than one this far, which leaves LTR margin for the driver's steer); 1e6 turns it off (the paper)"),
+        param(ArsLqcLateralErrorMax, "ars_lqc_lateral_error_max", Some("m"), DEFAULT_ARS_LQC_LATERAL_ERROR_MAX, 1e-3, 1e6, "ARS+DBC LQC: the lateral error Y - Y_ref it acts on and integrates is saturated at +-this (a reference governor, as lateral_error_max for the MPC: after a driver's steer has pushed the truck far off the lane it steers back no harder than from this far, instead of turning at its LTR limit); 1e6 turns it off (the paper)"),
     ]
 }
 
@@ -422,7 +435,7 @@ pub fn int_starts() -> Vec<i32> {
 
 /// Start values of all Booleans.
 pub fn bool_starts() -> Vec<bool> {
-    vec![true, DEFAULT_OBS_ROLL_RATE_BIAS, true, false]
+    vec![true, DEFAULT_OBS_ROLL_RATE_BIAS, true, false, true]
 }
 
 fn units() -> Vec<Unit> {
@@ -641,6 +654,16 @@ pub fn model_description() -> ModelDescription {
         initial: Some(Initial::Calculated),
         var_type: VarType::Boolean { start: None },
         dependencies: output_dependencies(),
+    });
+    variables.push(Variable {
+        name: "ars_lqc_steady_target",
+        value_reference: Bo::ArsLqcSteadyTarget.vr(),
+        description: "ARS+DBC LQC regulates towards the steady state that holds the lane under the estimated (slowly filtered) crosswind and bank, with its steady input as feedforward (a target calculation), instead of towards zero; off: the paper's regulation to zero, the integral action alone holds the lane",
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        initial: Some(Initial::Exact),
+        var_type: VarType::Boolean { start: Some(true) },
+        dependencies: Dependencies::default(),
     });
     variables.push(int_out(I::SensorFault, "sensor_fault", "Faults latched by the safety monitor, a bitmask: 1 roll rate, 2 roll angle, 4 yaw rate, 8 lateral acceleration, 16 speed, 32 no response to steering (not a sensor); a cross-check that compares two sensors sets both bits; 0 = none"));
     ModelDescription {

@@ -116,3 +116,37 @@ fn s3_fast_lane_change_keeps_the_wheels_down() {
         }
     }
 }
+
+/// The lane change to the other side (-10 m, the way the bank already loads the truck) with the
+/// driver's pulse against it: the pulse turns the truck 3 m the wrong way while the reference
+/// moves 10 m off, so the lane is 13 m away when the pulse ends. The uncontrolled truck keeps its
+/// wheels down; so must both controllers. Before the LQC steered towards its steady target and
+/// saturated its lateral error (`ars_lqc_steady_target`, `ars_lqc_lateral_error_max`) it steered
+/// back at |LTR| above 1 and lifted a wheel for 2.1 s here.
+#[test]
+fn s3_lane_change_to_the_other_side_keeps_the_wheels_down() {
+    fn mirrored(t: f64) -> f64 {
+        -y_ref(t)
+    }
+    for (name, c) in [("OFF", 0), ("LQC", 1), ("MPC", 2)] {
+        let setup = Setup {
+            plant: s3_disturbances(),
+            ctrl: vec![("controller", Value::Int(c)), ("actuation", Value::Int(2))],
+            h: 0.01,
+            t_end: 15.0,
+            y_ref: mirrored,
+        };
+        let tr = run::<TruckPlant>(&setup).unwrap();
+        let peak = tr.plant("LTR").iter().fold(0.0f64, |a, b| a.max(b.abs()));
+        let y_end = tr.plant("Y").last().copied().unwrap_or(f64::NAN);
+        eprintln!("S3 mirrored {name}: peak |LTR| {peak:.3}, Y(15 s) {y_end:.2} m");
+        assert_eq!(tr.lift_points(), 0, "{name} lifts: peak |LTR| {peak:.3}");
+        if c == 1 {
+            assert!(
+                (y_end + 10.0).abs() < 1.0,
+                "LQC lane error at 15 s: {:.2} m",
+                y_end + 10.0
+            );
+        }
+    }
+}

@@ -89,6 +89,8 @@ PAPER_PARAMS: dict[str, object] = {
     "ars_lqc_weight_ltr": 0.01505,
     "monitor": False,
     "lateral_error_max": 1e6,
+    "ars_lqc_lateral_error_max": 1e6,
+    "ars_lqc_steady_target": False,
 }
 
 #: Rows: OFF = controller 0 (zero command; the observer still runs). LQC and MPC are the controller's

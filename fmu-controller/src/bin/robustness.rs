@@ -60,6 +60,8 @@ fn row_params(
             ("ars_lqc_weight_ltr", Value::Real(0.01505)),
             ("monitor", Value::Bool(false)),
             ("lateral_error_max", Value::Real(1e6)),
+            ("ars_lqc_lateral_error_max", Value::Real(1e6)),
+            ("ars_lqc_steady_target", Value::Bool(false)),
             ("mpc_disturbance", Value::Int(0)),
         ]);
         let (w, b) = match (scenario, kind) {
