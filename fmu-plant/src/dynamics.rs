@@ -134,6 +134,31 @@ pub struct Eval {
     pub passes: usize,
 }
 
+/// Solve L L' x = b for the lower Cholesky factor `l` of the 4x4 mass matrix: the same forward
+/// and back substitution as nalgebra's `Cholesky::solve`, operation for operation (column axpy
+/// forward, then dot products from the bottom up, each accumulated from 0 in index order), so the
+/// result is bit-identical (test `chol_solve4_is_nalgebras_solve_bit_for_bit`). Written out
+/// because the generic solve, with its dynamically sized views and bounds bookkeeping, was 18 % of
+/// the plant's time for a 4x4 system solved 7-8 times per evaluation (the load fixed point).
+fn chol_solve4(l: &Matrix4<f64>, b: &Vector4<f64>) -> Vector4<f64> {
+    let mut x = *b;
+    for i in 0..4 {
+        let c = x[i] / l[(i, i)];
+        x[i] = c;
+        for j in i + 1..4 {
+            x[j] = -c * l[(j, i)] + x[j];
+        }
+    }
+    for i in (0..4).rev() {
+        let mut dot = 0.0;
+        for k in i + 1..4 {
+            dot += l[(k, i)] * x[k];
+        }
+        x[i] = (x[i] - dot) / l[(i, i)];
+    }
+    x
+}
+
 /// Wheel positions from the CG: x (fl, fr, rl, rr).
 fn wheel_x(p: &Params) -> [f64; 4] {
     [p.l_f, p.l_f, -p.l_r, -p.l_r]
@@ -327,7 +352,8 @@ pub fn evaluate(
     );
     let chol = mm
         .cholesky()
-        .ok_or_else(|| "mass matrix not positive definite".to_string())?;
+        .ok_or_else(|| "mass matrix not positive definite".to_string())?
+        .unpack();
 
     // Fixed point: loads -> tyre forces -> accelerations -> loads. What does not change
     // over the passes is computed once: the trigonometry of the loads and of the moments.
@@ -385,7 +411,7 @@ pub fn evaluate(
                 + msh * p.h * r * r * sphi * cphi
                 + (p.i_xx + msh * p.h) * ddth,
         );
-        acc = chol.solve(&rhs);
+        acc = chol_solve4(&chol, &rhs);
         let new = vertical_loads_with(
             p,
             &LoadInputs {
@@ -477,4 +503,35 @@ pub fn evaluate(
         drive_torque: t_drive,
         passes,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Bit-identity with nalgebra's Cholesky solve, on random SPD matrices of the mass matrix's
+    /// scales (entries from 1e0 to 1e5 and mixed signs) and random right-hand sides: the plant's
+    /// results do not move by a single bit with the hand-written substitution.
+    #[test]
+    fn chol_solve4_is_nalgebras_solve_bit_for_bit() {
+        let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        for k in 0..20_000 {
+            let scale = 10f64.powi(k % 6);
+            let g = Matrix4::from_fn(|_, _| rnd() * scale);
+            let a = g * g.transpose() + Matrix4::identity() * (1e-3 * scale * scale);
+            let b = Vector4::from_fn(|_, _| rnd() * 1e4);
+            let chol = a.cholesky().unwrap();
+            let want = chol.solve(&b);
+            let got = chol_solve4(&chol.unpack(), &b);
+            for i in 0..4 {
+                assert_eq!(got[i].to_bits(), want[i].to_bits(), "case {k}, row {i}");
+            }
+        }
+    }
 }
