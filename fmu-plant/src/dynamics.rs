@@ -146,7 +146,7 @@ fn chol_solve4(l: &Matrix4<f64>, b: &Vector4<f64>) -> Vector4<f64> {
         let c = x[i] / l[(i, i)];
         x[i] = c;
         for j in i + 1..4 {
-            x[j] = -c * l[(j, i)] + x[j];
+            x[j] += -c * l[(j, i)];
         }
     }
     for i in (0..4).rev() {
