@@ -10,6 +10,8 @@
 //! - [`check_schema`]: an independent check of a document against the FMI 2.0 XSD
 //!   structure and fmpy's validation rules.
 //! - [`to_html`]: the `documentation/index.html` page.
+//! - [`check_vr_list`]: a table against a committed list of value references (stable by
+//!   declaration).
 pub mod capabilities;
 mod dependencies;
 pub mod doc;
@@ -23,6 +25,7 @@ pub mod rules;
 mod schema;
 pub mod table;
 mod validate;
+mod vr_list;
 mod write;
 
 pub use capabilities::{CoSimulationCapabilities, CAPABILITIES};
@@ -33,6 +36,7 @@ pub use read::parse;
 pub use schema::check_schema;
 pub use table::*;
 pub use validate::validate;
+pub use vr_list::{check_vr_list, parse_vr_list, VrRow};
 pub use write::{
     dependency_indices, initial_unknown_indices, initial_unknowns, output_indices, output_unknowns,
     to_xml_with_guid, to_xml_with_guid_and_date,
