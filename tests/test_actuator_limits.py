@@ -3,7 +3,7 @@ communication step of the coupled 15 s runs (the commands as applied to the plan
 
 The limits are the controller's declared start values (its modelDescription), overridden by the
 parameters the run set (scenario and row, `run.meta["controller_params"]`), never copied numbers:
-- AFS (actuation 1): |delta_f_cmd| <= steer_max, |change per step| <= steer_rate_max * dt;
+- AFS (actuation 1): |delta_f_cmd| <= front_steer_max, |change per step| <= front_steer_rate_max * dt;
   delta_r_cmd and both brake torques stay 0.
 - ARS+DBC (actuation 2): |delta_r_cmd| <= rear_steer_max, rate <= rear_steer_rate_max; each brake
   torque in [0, brake_torque_max], one side at a time, and each torque and the differential
@@ -70,8 +70,8 @@ def test_commands_within_declared_limits_every_step(plant_fmu, controller_fmu, s
             if np.any(x != 0.0):
                 problems.append(f"OFF: {k} is not 0 (max |.| {np.max(np.abs(x)):.3g})")
     elif int(lim["actuation"]) == 1:
-        used["delta_f"] = _check("delta_f_cmd", cmd["delta_f"], float(lim["steer_max"]),
-                                 float(lim["steer_rate_max"]), dt, problems)
+        used["delta_f"] = _check("delta_f_cmd", cmd["delta_f"], float(lim["front_steer_max"]),
+                                 float(lim["front_steer_rate_max"]), dt, problems)
         for k in ("delta_r", "brake_torque_rl", "brake_torque_rr"):
             if np.any(cmd[k] != 0.0):
                 problems.append(f"AFS: {k} is not 0")
@@ -98,6 +98,6 @@ def test_the_limits_come_from_the_model_description(controller_fmu):
     """The limit parameters exist with positive finite start values (else the checks above would
     silently test nothing)."""
     d = fmu_defaults(controller_fmu)
-    for k in ("steer_max", "steer_rate_max", "rear_steer_max", "rear_steer_rate_max", "brake_torque_max",
+    for k in ("front_steer_max", "front_steer_rate_max", "rear_steer_max", "rear_steer_rate_max", "brake_torque_max",
               "brake_torque_rate_max"):
         assert k in d and math.isfinite(float(d[k])) and float(d[k]) > 0.0, (k, d.get(k))

@@ -36,11 +36,9 @@ PLANT_OUTPUTS = {
         "delta_r_actual", "wind_speed_total", "bank_accel"]},
     "wheel_lift": "B",
 }
-VEHICLE = ["m_s", "m_uf", "m_ur", "I_xx", "I_xz", "I_zz", "h", "r", "h_u", "l_f", "l_r", "t_w",
-           "C_f", "C_r", "k_f", "k_r", "b_f", "b_r", "k_tf", "k_tr", "mu", "R_w", "J_w"]
-AERO = ["C_y", "S_w", "rho_air", "l_w", "h_w"]
+# The truck's vehicle and aero parameters are not listed here: they are declared once
+# (truck-params/src/lib.rs), and test_the_shared_truck_parameters_agree compares the two FMUs.
 PLANT_PARAMETERS = {
-    **{n: "R" for n in VEHICLE + AERO},
     "vx0": "R", "speed_hold": "B", "steer_max": "R", "steer_rate_max": "R",
     "internal_step": "R",
     "wind_profile": "I", "wind_t0": "R", "wind_v0": "R", "wind_amp": "R", "wind_freq": "R",
@@ -65,11 +63,10 @@ CTRL_PARAMETERS = {
     **{n: "R" for n in [
         "qf_wind_gain", "qf_wind_tau", "qf_bank_gain", "qf_bank_tau", "qf_pb_gain", "qf_pb_tau",
         "mpc_weight_ltr", "mpc_weight_roll", "mpc_weight_du", "ltr_limit",
-        "lqc_R", "lqc_Q1", "lqc_Q2", "steer_max", "steer_rate_max", "rear_steer_max",
+        "lqc_R", "lqc_Q1", "lqc_Q2", "front_steer_max", "front_steer_rate_max", "rear_steer_max",
         "rear_steer_rate_max", "brake_torque_max", "brake_torque_rate_max",
         "obs_pole_re_1", "obs_pole_re_2", "obs_pole_re_3",
         "obs_pole_im_1", "obs_pole_im_2", "obs_pole_im_3"]},
-    **{n: "R" for n in VEHICLE + AERO},
 }
 CONTRACT = {
     "TruckPlant": {"input": PLANT_INPUTS, "output": PLANT_OUTPUTS, "parameter": PLANT_PARAMETERS},
@@ -121,11 +118,11 @@ EXPECTED_DIMENSIONS = {
         "brake_torque_rr_cmd": NM, "wind_force_est": N, "bank_angle_est": RAD,
         "bank_accel_est": RAD_S2, "solve_time": S,
         "Ts": S, "qf_wind_tau": S, "qf_bank_tau": S, "qf_pb_tau": S,
-        "steer_max": RAD, "steer_rate_max": RAD_S, "rear_steer_max": RAD,
+        "front_steer_max": RAD, "front_steer_rate_max": RAD_S, "rear_steer_max": RAD,
         "rear_steer_rate_max": RAD_S, "brake_torque_max": NM,
         "brake_torque_rate_max": {**NM, "s": -3},
         "m_s": KG, "I_xx": KGM2, "h": M, "t_w": M, "C_f": {**N, "rad": -1},
-        "k_f": {**NM, "rad": -1}, "S_w": {"m": 2}, "rho_air": {"kg": 1, "m": -3},
+        "k_f": {**NM, "rad": -1},
     },
 }
 # Real variables that are dimensionless by nature (a unit is optional for them): LTR, friction
@@ -135,20 +132,15 @@ DIMENSIONLESS = re.compile(
     r"^LTR|^mu$|^C_y$|^Cx_norm$|^f_roll$|^ltr_limit$|weight|^lqc_|_gain$|slack|^obs_pole"
     r"|^noise_power")
 
-# Defaults: the default truck, the paper's Tables 1-3 and the README's interface.
-VEHICLE_DEFAULTS = {
-    "m_s": 12487, "m_uf": 706, "m_ur": 1000, "I_xx": 24201, "I_xz": 4200, "I_zz": 34917,
-    "h": 1.15, "r": 0.83, "h_u": 0.53, "l_f": 1.95, "l_r": 1.54, "t_w": 1.86,
-    "C_f": 582e3, "C_r": 783e3, "k_f": 380e3, "k_r": 684e3, "b_f": 100e3, "b_r": 100e3,
-    "k_tf": 2060e3, "k_tr": 3337e3, "mu": 1.0, "R_w": 0.5,
-}
+# Defaults: the paper's Tables 1-3 and the README's interface (the truck's own defaults are declared
+# once, truck-params/src/lib.rs, and compared between the two FMUs below).
 PLANT_DEFAULTS = {
-    **VEHICLE_DEFAULTS, "vx0": 55 / 3.6, "speed_hold": True, "steer_max": math.radians(30),
+    "vx0": 55 / 3.6, "speed_hold": True, "steer_max": math.radians(30),
     "steer_rate_max": math.radians(30), "internal_step": 0.001,
     "wind_profile": 0, "bank_profile": 0, "driver_profile": 0,
 }
 CTRL_DEFAULTS = {
-    **VEHICLE_DEFAULTS, "controller": 2, "actuation": 1, "drc": True, "mpc_disturbance": 1,
+    "controller": 2, "actuation": 1, "drc": True, "mpc_disturbance": 1,
     # Table 2's numbers, except where the shipped defaults depart from them (docs/results.md, "How
     # the defaults were chosen": Hc 9 -> 4, ltr_limit 1 -> 0.7, lqc_R 2 -> 100; the paper's values
     # are the rows LQC_paper / MPC_paper, tests/harness/scenarios.py PAPER_PARAMS)
@@ -156,7 +148,7 @@ CTRL_DEFAULTS = {
     "mpc_weight_du": 0.1, "ltr_limit": 0.7, "lqc_R": 100, "lqc_Q1": 10, "lqc_Q2": 5,
     "obs_model": 2, "obs_gain": 1, "obs_roll_rate_bias": True, "driver_forecast_tau": 0.25,
     "monitor": True, "activation_speed_on": 8.0, "activation_speed_off": 6.0, "lateral_error_max": 1.5,
-    "steer_max": math.radians(20), "qf_wind_gain": 1.1, "qf_wind_tau": 0.02,
+    "front_steer_max": math.radians(20), "qf_wind_gain": 1.1, "qf_wind_tau": 0.02,
     "qf_bank_gain": 0.0, "qf_pb_gain": 0.0,
     "obs_pole_re_1": -18, "obs_pole_re_2": -15, "obs_pole_re_3": -13,
 }
@@ -382,19 +374,45 @@ def test_documented_defaults(fmu_paths, name, defaults):
     assert errors == [], "\n".join(errors)
 
 
-def test_controller_internal_model_defaults_equal_the_plant(fmu_paths):
-    """The controller's internal-model parameters default to the plant's (the README's interface)."""
+def _shared_parameters(fmu_paths) -> list[str]:
+    """The parameters both FMUs declare (the controller's internal model of the truck)."""
     p = _variables(_xml(fmu_paths["TruckPlant"]))
     c = _variables(_xml(fmu_paths["RolloverController"]))
+    return sorted(n for n in p.keys() & c.keys()
+                  if p[n][0].get("causality") == c[n][0].get("causality") == "parameter")
+
+
+def test_the_shared_truck_parameters_agree(fmu_paths):
+    """Every parameter both FMUs declare means the same in both: the same type, start, bounds, unit
+    and description (each is the truck's, declared once), so a value one FMU accepts the other
+    accepts too."""
+    p = _variables(_xml(fmu_paths["TruckPlant"]))
+    c = _variables(_xml(fmu_paths["RolloverController"]))
+    shared = _shared_parameters(fmu_paths)
+    # the internal model's vehicle (fmu-controller/src/vehicle.rs) is shared, the plant's
+    # actuators (steer_max) are not the controller's command limits (front_steer_max)
+    assert {"m_s", "I_xx", "C_f", "k_f", "h_w"} <= set(shared), shared
+    assert "steer_max" not in c and "steer_rate_max" not in c
     diffs = []
-    for n in VEHICLE + AERO:
-        if n in p and n in c:
-            a, b = _start(p[n][1]), _start(c[n][1])
-            if a != b:
-                diffs.append(f"{n}: plant {a}, controller {b}")
-            if p[n][1].get("unit") and c[n][1].get("unit") != p[n][1].get("unit"):
-                diffs.append(f"{n}: unit {p[n][1].get('unit')} vs {c[n][1].get('unit')}")
+    for n in shared:
+        (ps, pt), (cs, ct) = p[n], c[n]
+        if pt.tag != ct.tag:
+            diffs.append(f"{n}: type {pt.tag} vs {ct.tag}")
+        for attr in ("start", "min", "max", "unit", "displayUnit"):
+            if pt.get(attr) != ct.get(attr):
+                diffs.append(f"{n}: {attr} plant {pt.get(attr)!r}, controller {ct.get(attr)!r}")
+        if ps.get("description") != cs.get("description"):
+            diffs.append(f"{n}: descriptions differ")
     assert diffs == [], "\n".join(diffs)
+
+
+def test_the_controller_declares_no_plant_only_truck_parameter(fmu_paths):
+    """The controller's internal model has no tyre roll, friction, wheel spin or aerodynamic
+    coefficients (the observer estimates the wind force): it declares none of those truck
+    parameters, which would do nothing there."""
+    c = _variables(_xml(fmu_paths["RolloverController"]))
+    for n in ("k_tf", "k_tr", "mu", "J_w", "C_y", "S_w", "rho_air"):
+        assert n not in c, n
 
 
 @pytest.mark.parametrize("name", FMUS)

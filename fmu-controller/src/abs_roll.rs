@@ -310,10 +310,7 @@ mod tests {
     /// converges on the linear truck with a truck's sensors to the true wind and bank.
     #[test]
     fn kalman_design_converges_on_the_linear_model() {
-        use crate::variables::{bool_starts, int_starts, real_starts};
-        let s =
-            crate::settings::Settings::from_storage(&real_starts(), &int_starts(), &bool_starts())
-                .unwrap();
+        let s = crate::settings::Settings::defaults().unwrap();
         let m = lm();
         let o = ObsOptions {
             imu: true,

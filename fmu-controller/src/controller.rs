@@ -774,10 +774,9 @@ impl Controller {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::variables::{bool_starts, int_starts, real_starts};
 
     fn settings() -> Settings {
-        Settings::from_storage(&real_starts(), &int_starts(), &bool_starts()).unwrap()
+        Settings::defaults().unwrap()
     }
 
     fn meas(vx: f64) -> Measurements {

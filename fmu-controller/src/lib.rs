@@ -38,29 +38,33 @@ pub mod vehicle;
 
 fmi2::export_fmu!(RolloverController);
 
-use controller::{Controller, Measurements};
+use controller::{Controller, Measurements, Outputs};
 use fmi2::{InstanceInfo, LogLevel, Logger, Model, ModelResult};
 use model_description::ModelDescription;
 use serde::{Deserialize, Serialize};
 use settings::Settings;
-use variables::{BOOL_BASE, I, INT_BASE, N_BOOL, N_INT, N_REAL, R};
+use variables::{Inputs, ROWS};
 
-/// The RolloverController FMU model: the variable storage and, after initialization, the
-/// running [`controller::Controller`].
+/// The RolloverController FMU model: the variables (the parameter rows of
+/// [`variables::ROWS`] write into `settings`, the inputs into `inputs`, the outputs read
+/// `outputs`) and, after initialization, the running [`controller::Controller`].
 #[derive(Clone, Serialize, Deserialize)]
 pub struct RolloverController {
-    reals: Vec<f64>,
-    ints: Vec<i32>,
-    bools: Vec<bool>,
+    pub(crate) settings: Settings,
+    pub(crate) inputs: Inputs,
+    pub(crate) outputs: Outputs,
     ctrl: Option<Controller>,
 }
 
 impl RolloverController {
-    fn r(&self, id: R) -> f64 {
-        self.reals[id as usize]
-    }
-    fn set_r(&mut self, id: R, v: f64) {
-        self.reals[id as usize] = v;
+    /// Every field blank (the table then writes its start values, [`variables::with_starts`]).
+    pub(crate) fn blank() -> Self {
+        RolloverController {
+            settings: Settings::default(),
+            inputs: Inputs::default(),
+            outputs: Outputs::default(),
+            ctrl: None,
+        }
     }
 
     /// The running controller (after initialization).
@@ -69,44 +73,24 @@ impl RolloverController {
     }
 
     fn measurements(&self) -> Measurements {
+        let u = &self.inputs;
         Measurements {
-            roll_rate: self.r(R::RollRateMeas),
-            roll_angle: self.r(R::RollAngleMeas),
-            yaw_rate: self.r(R::YawRateMeas),
-            lat_acc: self.r(R::LatAccMeas),
-            y_pos: self.r(R::YMeas),
-            heading: self.r(R::HeadingMeas),
-            vx: self.r(R::Vx),
-            delta_f_driver: self.r(R::DeltaFDriver),
-            y_ref: self.r(R::YRef),
+            roll_rate: u.roll_rate,
+            roll_angle: u.roll_angle,
+            yaw_rate: u.yaw_rate,
+            lat_acc: u.lat_acc,
+            y_pos: u.y_pos,
+            heading: u.heading,
+            vx: u.vx,
+            delta_f_driver: u.delta_f_driver,
+            y_ref: u.y_ref,
         }
     }
 
-    /// Copy the controller's outputs into the variable storage.
+    /// Copy the controller's outputs into the output variables.
     fn publish(&mut self) {
-        let Some(o) = self.ctrl.as_ref().map(|c| *c.outputs()) else {
-            return;
-        };
-        self.set_r(R::DeltaFCmd, o.delta_f);
-        self.set_r(R::DeltaRCmd, o.delta_r);
-        self.set_r(R::BrakeRlCmd, o.t_rl);
-        self.set_r(R::BrakeRrCmd, o.t_rr);
-        self.set_r(R::WindForceEst, o.w_hat[0]);
-        self.set_r(R::BankAngleEst, o.w_hat[1]);
-        self.set_r(R::BankAccelEst, o.w_hat[2]);
-        self.set_r(R::LtrEst, o.ltr_est);
-        self.set_r(R::SolveTime, o.solve_time);
-        for (id, v) in [
-            (I::SolverStatus, o.solver_status),
-            (I::SolverIterations, o.solver_iterations),
-            (I::SensorFault, o.sensor_fault),
-        ] {
-            if let Some(x) = self.ints.get_mut(id as usize) {
-                *x = v;
-            }
-        }
-        if let Some(x) = self.bools.get_mut(variables::Bo::Active as usize) {
-            *x = o.active;
+        if let Some(c) = self.ctrl.as_ref() {
+            self.outputs = *c.outputs();
         }
     }
 }
@@ -117,62 +101,37 @@ impl Model for RolloverController {
     }
 
     fn new(_info: &InstanceInfo) -> Self {
-        RolloverController {
-            reals: variables::real_starts(),
-            ints: variables::int_starts(),
-            bools: variables::bool_starts(),
-            ctrl: None,
-        }
+        variables::with_starts()
     }
 
     fn get_real(&self, vr: u32) -> Option<f64> {
-        self.reals.get(vr as usize).copied()
+        ROWS.get_real(self, vr)
     }
 
     fn set_real(&mut self, vr: u32, value: f64) -> ModelResult {
-        match self.reals.get_mut(vr as usize) {
-            Some(x) => {
-                *x = value;
-                Ok(())
-            }
-            None => Err(format!("value reference {vr} is not a Real")),
-        }
+        ROWS.set_real(self, vr, value)
     }
 
     fn get_integer(&self, vr: u32) -> Option<i32> {
-        let i = vr.checked_sub(INT_BASE)? as usize;
-        (i < N_INT).then(|| self.ints[i])
+        ROWS.get_integer(self, vr)
     }
 
     fn set_integer(&mut self, vr: u32, value: i32) -> ModelResult {
-        match vr.checked_sub(INT_BASE).map(|i| i as usize) {
-            Some(i) if i < N_INT => {
-                self.ints[i] = value;
-                Ok(())
-            }
-            _ => Err(format!("value reference {vr} is not an Integer")),
-        }
+        ROWS.set_integer(self, vr, value)
     }
 
     fn get_boolean(&self, vr: u32) -> Option<bool> {
-        let i = vr.checked_sub(BOOL_BASE)? as usize;
-        (i < N_BOOL).then(|| self.bools[i])
+        ROWS.get_boolean(self, vr)
     }
 
     fn set_boolean(&mut self, vr: u32, value: bool) -> ModelResult {
-        match vr.checked_sub(BOOL_BASE).map(|i| i as usize) {
-            Some(i) if i < N_BOOL => {
-                self.bools[i] = value;
-                Ok(())
-            }
-            _ => Err(format!("value reference {vr} is not a Boolean")),
-        }
+        ROWS.set_boolean(self, vr, value)
     }
 
     fn exit_initialization(&mut self, start_time: f64, log: &mut dyn Logger) -> ModelResult {
-        debug_assert_eq!(self.reals.len(), N_REAL);
-        let settings = Settings::from_storage(&self.reals, &self.ints, &self.bools)?;
-        let vx = self.r(R::Vx);
+        let settings = self.settings.clone();
+        settings.validate()?;
+        let vx = self.inputs.vx;
         if vx < settings.vx_min {
             log.log(
                 LogLevel::Warning,

@@ -1,31 +1,34 @@
-//! The controller's configuration, read from the FMU parameters once at initialization.
+//! The controller's configuration: the FMU's parameter rows ([`crate::variables`]) write straight
+//! into these fields; [`Settings::validate`] checks their relations at initialization.
 
 use crate::kalman::KalmanNoise;
 use crate::monitor::MonitorSettings;
-use crate::observer::FW_SCALE;
-use crate::variables::{Bo, I, R};
 use crate::vehicle::Vehicle;
 use serde::{Deserialize, Serialize};
 
 /// Which controller runs (parameter `controller`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum ControllerKind {
+    #[default]
     Off,
     Lqc,
     Mpc,
 }
 
 /// Which actuators are used (parameter `actuation`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum Actuation {
     /// Active front steering: input delta_f.
+    #[default]
     Afs,
     /// Active rear steering + differential braking: inputs [delta_r, T_rl - T_rr].
     ArsDbc,
 }
 
-/// Every parameter the controller uses (SI units).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// Every parameter the controller uses (SI units). `Default` is the blank set (zeros, the first
+/// variant of each choice) the variable table writes its start values into; the shipped defaults
+/// are [`Settings::defaults`].
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Settings {
     pub controller: ControllerKind,
     pub actuation: Actuation,
@@ -87,6 +90,8 @@ pub struct Settings {
     /// (wind in kN, the observer's unit).
     pub obs_kalman: bool,
     pub kalman: KalmanNoise,
+    /// `kf_q_wind` as declared [N^2/s] (`kalman.q_wind` holds it in kN^2/s, set with it).
+    pub kf_q_wind: f64,
     /// The safety monitor (parameter `monitor`) and its settings ([`crate::monitor`]).
     pub monitor: bool,
     pub monitor_settings: MonitorSettings,
@@ -96,134 +101,48 @@ pub struct Settings {
 }
 
 impl Settings {
-    /// Read and check the parameters.
-    pub fn from_storage(reals: &[f64], ints: &[i32], bools: &[bool]) -> Result<Settings, String> {
-        let g = |id: R| reals[id as usize];
-        let gi = |id: I| ints[id as usize];
-        let controller = match gi(I::Controller) {
-            0 => ControllerKind::Off,
-            1 => ControllerKind::Lqc,
-            2 => ControllerKind::Mpc,
-            c => return Err(format!("controller = {c}: use 0 (off), 1 (LQC) or 2 (MPC)")),
-        };
-        let actuation = match gi(I::Actuation) {
-            1 => Actuation::Afs,
-            2 => Actuation::ArsDbc,
-            a => return Err(format!("actuation = {a}: use 1 (AFS) or 2 (ARS_DBC)")),
-        };
-        let mpc_offset_free = match gi(I::MpcDisturbance) {
-            0 => false,
-            1 => true,
-            d => {
-                return Err(format!(
-                    "mpc_disturbance = {d}: use 0 (paper form) or 1 (offset-free)"
-                ))
-            }
-        };
-        let obs_model = gi(I::ObsModel);
-        if !(0..=2).contains(&obs_model) {
+    /// The shipped defaults (the variable table's start values), checked.
+    pub fn defaults() -> Result<Settings, String> {
+        let s = crate::variables::default_settings();
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Check the relations between parameters (the FMI layer has checked each one's bounds and
+    /// finiteness when it was set).
+    pub fn validate(&self) -> Result<(), String> {
+        if !(0..=2).contains(&self.obs_model) {
             return Err(format!(
-                "obs_model = {obs_model}: use 0 (relative roll, paper), 1 (absolute roll, \
-                 road-relative sensors) or 2 (absolute roll, truck IMU)"
+                "obs_model = {}: use 0 (relative roll, paper), 1 (absolute roll, \
+                 road-relative sensors) or 2 (absolute roll, truck IMU)",
+                self.obs_model
             ));
         }
-        if !(0..=1).contains(&gi(I::ObsGain)) {
-            return Err(format!(
-                "obs_gain = {}: use 0 (pole placement) or 1 (Kalman)",
-                gi(I::ObsGain)
-            ));
-        }
-        let (hp, hc) = (gi(I::Hp), gi(I::Hc));
+        let (hp, hc) = (self.hp, self.hc);
         if hp < 1 || hc < 1 || hc > hp {
             return Err(format!("need 1 <= Hc <= Hp, got Hp = {hp}, Hc = {hc}"));
         }
-        let s = Settings {
-            controller,
-            actuation,
-            drc: bools[Bo::Drc as usize],
-            mpc_offset_free,
-            ts: g(R::Ts),
-            hp: hp as usize,
-            hc: hc as usize,
-            qf: [
-                (g(R::QfWindGain), g(R::QfWindTau)),
-                (g(R::QfBankGain), g(R::QfBankTau)),
-                (g(R::QfPbGain), g(R::QfPbTau)),
-            ],
-            pb_tau: g(R::PbFilterTau),
-            mpc_weight_ltr: g(R::MpcWeightLtr),
-            mpc_weight_roll: g(R::MpcWeightRoll),
-            mpc_weight_du: g(R::MpcWeightDu),
-            ltr_limit: g(R::LtrLimit),
-            slack_quadratic: g(R::SlackWeightQuadratic),
-            slack_linear: g(R::SlackWeightLinear),
-            lqc_r: g(R::LqcR),
-            lqc_q1: g(R::LqcQ1),
-            lqc_q2: g(R::LqcQ2),
-            steer_max: g(R::SteerMax),
-            steer_rate_max: g(R::SteerRateMax),
-            rear_steer_max: g(R::RearSteerMax),
-            rear_steer_rate_max: g(R::RearSteerRateMax),
-            brake_max: g(R::BrakeTorqueMax),
-            brake_rate_max: g(R::BrakeTorqueRateMax),
-            ars_weight_y: g(R::ArsWeightY),
-            ars_weight_ltr: g(R::ArsWeightLtr),
-            ars_weight_du_steer: g(R::ArsWeightDuSteer),
-            ars_weight_du_brake: g(R::ArsWeightDuBrake),
-            ars_lqc_weight_y: g(R::ArsLqcWeightY),
-            ars_lqc_weight_ltr: g(R::ArsLqcWeightLtr),
-            ars_lqc_r_steer: g(R::ArsLqcRSteer),
-            ars_lqc_r_brake: g(R::ArsLqcRBrake),
-            ars_lqc_weight_int: g(R::ArsLqcWeightInt),
-            poles: [
-                (g(R::ObsPoleRe1), g(R::ObsPoleIm1)),
-                (g(R::ObsPoleRe2), g(R::ObsPoleIm2)),
-                (g(R::ObsPoleRe3), g(R::ObsPoleIm3)),
-            ],
-            obs_roll_rate_bias: bools[Bo::ObsRollRateBias as usize],
-            obs_pole_bias: g(R::ObsPoleBias),
-            obs_model,
-            obs_bank_rate_tau: g(R::ObsBankRateTau),
-            obs_pole_bank_rate: g(R::ObsPoleBankRate),
-            obs_pole_bank_accel: g(R::ObsPoleBankAccel),
-            driver_forecast_tau: g(R::DriverForecastTau),
-            lateral_error_max: g(R::LateralErrorMax),
-            obs_kalman: gi(I::ObsGain) == 1,
-            kalman: KalmanNoise {
-                q_beta: g(R::KfQBeta),
-                q_yaw: g(R::KfQYaw),
-                q_roll: g(R::KfQRoll),
-                q_wind: g(R::KfQWind) / (FW_SCALE * FW_SCALE),
-                q_bank: g(R::KfQBank),
-                q_gyro_bias: g(R::KfQGyroBias),
-                sigma: [
-                    g(R::KfSigmaRollRate),
-                    g(R::KfSigmaRollAngle),
-                    g(R::KfSigmaYawRate),
-                    g(R::KfSigmaLatAcc),
-                ],
-            },
-            monitor: bools[Bo::Monitor as usize],
-            monitor_settings: MonitorSettings {
-                v_on: g(R::ActivationSpeedOn),
-                v_off: g(R::ActivationSpeedOff),
-                fade_time: g(R::ActivationFadeTime),
-                recovery_time: g(R::FaultRecoveryTime),
-                ..MonitorSettings::default()
-            },
-            vx_tolerance: g(R::VxTolerance),
-            vx_min: g(R::VxMin),
-            vehicle: Vehicle::from_reals(reals),
-        };
-        if reals.iter().any(|v| !v.is_finite()) {
-            return Err("a Real parameter is not finite".into());
-        }
-        s.monitor_settings
+        self.monitor_settings
             .validate()
             .map_err(|e| format!("safety monitor: {e}"))?;
-        if s.slack_quadratic + s.slack_linear <= 0.0 {
+        if self.slack_quadratic + self.slack_linear <= 0.0 {
             return Err("slack_weight_quadratic and slack_weight_linear must not both be 0".into());
         }
-        Ok(s)
+        Ok(())
+    }
+}
+
+/// The blank noise set (zeros) of [`Settings::default`], before the table's starts are written.
+impl Default for KalmanNoise {
+    fn default() -> Self {
+        KalmanNoise {
+            q_beta: 0.0,
+            q_yaw: 0.0,
+            q_roll: 0.0,
+            q_wind: 0.0,
+            q_bank: 0.0,
+            q_gyro_bias: 0.0,
+            sigma: [0.0; 4],
+        }
     }
 }

@@ -1,166 +1,29 @@
-//! The RolloverController variable table (the README's interface), declared once.
+//! The RolloverController variable table (the README's interface), declared once: one row per
+//! variable with its value reference, name, accessors into the model ([`RolloverController`]'s
+//! settings, inputs and outputs), unit, start, bounds and description. The model description, the
+//! get/set dispatch, the start values and the default [`Settings`] all come from [`ROWS`].
 //!
-//! Storage layout: every Real lives in `reals[vr]` (value references 0..N_REAL), every Integer in
-//! `ints[vr - INT_BASE]`, every Boolean in `bools[vr - BOOL_BASE]`. The enums [`R`], [`I`], [`Bo`]
-//! name the slots; a unit test checks that the table order matches the enum order, so a value
-//! reference can never point at the wrong field.
+//! Value references are the rows' own (Reals 0.., Integers 1000.., Booleans 2000..), stable by
+//! declaration and checked against the committed list `value_references.csv`
+//! (tests/value_references.rs); a new variable takes the next free number of its type, a removed
+//! one's number stays retired there.
 //!
-//! All values are SI (rad, rad/s, m, m/s, N, N.m, kg, s); angles carry the display unit deg.
+//! All values are SI (rad, rad/s, m, m/s, N, N.m, kg, s); angles carry the display unit deg. The
+//! internal model's vehicle rows take name, unit, default, bounds and description from the shared
+//! truck ([`truck_params`]), the same definition as TruckPlant's rows of the same names.
 
+use crate::observer::FW_SCALE;
+use crate::settings::{Actuation, ControllerKind, Settings};
+use crate::RolloverController;
+use model_description::rows::{BooleanRow, IntegerRow, RealRow, RowKind, Rows};
 use model_description::{
-    Causality, DefaultExperiment, Dependencies, DisplayUnit, Initial, ModelDescription, Unit,
-    VarType, Variability, Variable,
+    DefaultExperiment, Dependencies, DisplayUnit, ModelDescription, Unit, VarType,
 };
-
-/// First value reference of the Integer variables.
-pub const INT_BASE: u32 = 1000;
-/// First value reference of the Boolean variables.
-pub const BOOL_BASE: u32 = 2000;
+use serde::{Deserialize, Serialize};
+use truck_params as truck;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
-
-/// Real variables, in value-reference order.
-#[allow(non_camel_case_types, clippy::upper_case_acronyms)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum R {
-    // inputs
-    RollRateMeas,
-    RollAngleMeas,
-    YawRateMeas,
-    LatAccMeas,
-    YMeas,
-    HeadingMeas,
-    Vx,
-    DeltaFDriver,
-    YRef,
-    // outputs
-    DeltaFCmd,
-    DeltaRCmd,
-    BrakeRlCmd,
-    BrakeRrCmd,
-    WindForceEst,
-    BankAngleEst,
-    BankAccelEst,
-    LtrEst,
-    SolveTime,
-    // controller parameters
-    Ts,
-    QfWindGain,
-    QfWindTau,
-    QfBankGain,
-    QfBankTau,
-    QfPbGain,
-    QfPbTau,
-    PbFilterTau,
-    MpcWeightLtr,
-    MpcWeightRoll,
-    MpcWeightDu,
-    LtrLimit,
-    SlackWeightQuadratic,
-    SlackWeightLinear,
-    LqcR,
-    LqcQ1,
-    LqcQ2,
-    SteerMax,
-    SteerRateMax,
-    RearSteerMax,
-    RearSteerRateMax,
-    BrakeTorqueMax,
-    BrakeTorqueRateMax,
-    ArsWeightY,
-    ArsWeightLtr,
-    ArsWeightDuSteer,
-    ArsWeightDuBrake,
-    ArsLqcWeightY,
-    ArsLqcWeightLtr,
-    ArsLqcRSteer,
-    ArsLqcRBrake,
-    ArsLqcWeightInt,
-    ObsPoleRe1,
-    ObsPoleIm1,
-    ObsPoleRe2,
-    ObsPoleIm2,
-    ObsPoleRe3,
-    ObsPoleIm3,
-    ObsPoleBias,
-    VxTolerance,
-    VxMin,
-    // internal-model vehicle parameters (same names and defaults as TruckPlant)
-    Ms,
-    Muf,
-    Mur,
-    Ixx,
-    Ixz,
-    Izz,
-    H,
-    Rra,
-    Hu,
-    Lf,
-    Lr,
-    Tw,
-    Cf,
-    Cr,
-    Kf,
-    Kr,
-    Bf,
-    Br,
-    Ktf,
-    Ktr,
-    Mu,
-    Rw,
-    Jw,
-    Cy,
-    Sw,
-    RhoAir,
-    Lw,
-    Hw,
-    // observer internal model 1 (absolute roll), appended to keep the earlier value references
-    ObsBankRateTau,
-    ObsPoleBankRate,
-    ObsPoleBankAccel,
-    // driver-steer forecast of the MPC prediction, appended to keep the earlier value references
-    DriverForecastTau,
-    // Kalman gain of the absolute-roll observer (obs_gain 1)
-    KfQBeta,
-    KfQYaw,
-    KfQRoll,
-    KfQWind,
-    KfQBank,
-    KfSigmaRollRate,
-    KfSigmaRollAngle,
-    KfSigmaYawRate,
-    KfSigmaLatAcc,
-    KfQGyroBias,
-    // safety monitor (src/monitor): activation by speed, fall-back
-    ActivationSpeedOn,
-    ActivationSpeedOff,
-    ActivationFadeTime,
-    FaultRecoveryTime,
-    // ARS+DBC lane tracking: the lateral error the MPC acts on is saturated
-    LateralErrorMax,
-}
-
-/// Number of Real variables.
-pub const N_REAL: usize = R::LateralErrorMax as usize + 1;
-
-/// Integer variables, value reference `INT_BASE + index`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum I {
-    Controller,
-    Actuation,
-    MpcDisturbance,
-    Hp,
-    Hc,
-    SolverStatus,
-    SolverIterations,
-    ObsModel,
-    ObsGain,
-    SensorFault,
-}
-/// Number of Integer variables.
-pub const N_INT: usize = I::SensorFault as usize + 1;
+const KMH: f64 = 1.0 / 3.6;
 
 /// Default of the parameter `obs_gain`: 1, the Kalman gain of [`crate::kalman`] (used with
 /// `obs_model` 1 and 2; the paper's model 0 always uses its pole placement).
@@ -191,238 +54,379 @@ pub const DEFAULT_LATERAL_ERROR_MAX: f64 = 1.5;
 /// Default of `driver_forecast_tau` [s] (0 = eq. 44's hold).
 pub const DEFAULT_DRIVER_FORECAST_TAU: f64 = 0.25;
 
-/// Boolean variables, value reference `BOOL_BASE + index`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum Bo {
-    Drc,
-    ObsRollRateBias,
-    Monitor,
-    Active,
+/// The controller's inputs as the FMI variables hold them (the rows `inp!` below).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Inputs {
+    pub roll_rate: f64,
+    pub roll_angle: f64,
+    pub yaw_rate: f64,
+    pub lat_acc: f64,
+    pub y_pos: f64,
+    pub heading: f64,
+    pub vx: f64,
+    pub delta_f_driver: f64,
+    pub y_ref: f64,
 }
-/// Number of Boolean variables.
-pub const N_BOOL: usize = Bo::Active as usize + 1;
 
-impl R {
-    pub const fn vr(self) -> u32 {
-        self as u32
+/// What every output of the controller depends on (`ModelStructure`): no input within a step
+/// (the outputs change only in `fmi2DoStep`: the command and the estimates are computed from
+/// the measurements at the step's start and published at its end; an input set afterwards acts
+/// in the next step), and no known in Initialization Mode (the controller starts with a zero
+/// command, zero estimates, solver status 0 and `active` false until initialized, whatever its
+/// parameters and inputs).
+fn output_dependencies() -> Dependencies {
+    Dependencies::declared(vec![], vec![])
+}
+
+/// A parameter row: `par!(vr, name, {field path in the model}, unit, start, [min, max], description)`.
+macro_rules! par {
+    ($vr:literal, $name:literal, {$($f:tt)+}, $unit:expr, $start:expr, [$min:expr, $max:expr], $desc:literal) => {
+        RealRow {
+            vr: $vr,
+            name: $name,
+            description: $desc,
+            kind: RowKind::Parameter,
+            unit: $unit,
+            display_unit: None,
+            start: $start,
+            min: Some($min),
+            max: Some($max),
+            get: |m: &RolloverController| m.$($f)+,
+            set: Some(|m: &mut RolloverController, v: f64| m.$($f)+ = v),
+        }
+    };
+}
+
+/// An input row: the physically possible range is declared, so the FMI layer refuses values
+/// outside it (a 1e300 speed or roll rate is a broken signal, not a truck) and the observer and
+/// the model scheduling never see them.
+macro_rules! inp {
+    ($vr:literal, $name:literal, {$($f:tt)+}, $unit:expr, $start:expr, [$min:expr, $max:expr], $desc:literal) => {
+        RealRow {
+            kind: RowKind::Input,
+            ..par!($vr, $name, {$($f)+}, $unit, $start, [$min, $max], $desc)
+        }
+    };
+}
+
+/// An output row (no start, no bounds, no setter).
+macro_rules! out {
+    ($vr:literal, $name:literal, {$($f:tt)+}, $unit:expr, $desc:literal) => {
+        RealRow {
+            vr: $vr,
+            name: $name,
+            description: $desc,
+            kind: RowKind::Output(output_dependencies),
+            unit: $unit,
+            display_unit: None,
+            start: 0.0,
+            min: None,
+            max: None,
+            get: |m: &RolloverController| m.$($f)+,
+            set: None,
+        }
+    };
+}
+
+/// A row of the shared truck ([`truck_params`]): name, unit, default, bounds and description
+/// from its definition.
+macro_rules! truck {
+    ($vr:literal, $t:ident, {$($f:tt)+}) => {
+        RealRow {
+            vr: $vr,
+            name: truck::$t.name,
+            description: truck::$t.description,
+            kind: RowKind::Parameter,
+            unit: truck::$t.unit,
+            display_unit: None,
+            start: truck::$t.default,
+            min: Some(truck::$t.min),
+            max: Some(truck::$t.max),
+            get: |m: &RolloverController| m.$($f)+,
+            set: Some(|m: &mut RolloverController, v: f64| m.$($f)+ = v),
+        }
+    };
+}
+
+/// The Real variables, in value-reference order (the gaps are retired variables: the internal
+/// model's inert k_tf, k_tr, mu, J_w, C_y, S_w and rho_air, value_references.csv).
+#[rustfmt::skip]
+pub static REALS: &[RealRow<RolloverController>] = &[
+    inp!(0, "roll_rate_meas", {inputs.roll_rate}, Some("rad/s"), 0.0, [-10.0, 10.0], "Measured roll rate p (sensor output of the truck)"),
+    inp!(1, "roll_angle_meas", {inputs.roll_angle}, Some("rad"), 0.0, [-1.5, 1.5], "Measured roll angle phi (phi > 0 moves the sprung CG to -y)"),
+    inp!(2, "yaw_rate_meas", {inputs.yaw_rate}, Some("rad/s"), 0.0, [-10.0, 10.0], "Measured yaw rate r"),
+    inp!(3, "lateral_acceleration_meas", {inputs.lat_acc}, Some("m/s2"), 0.0, [-100.0, 100.0], "Measured lateral acceleration a_y = v_y' + v_x r"),
+    inp!(4, "Y_meas", {inputs.y_pos}, Some("m"), 0.0, [-1e6, 1e6], "Measured lateral position Y (ARS+DBC lane tracking)"),
+    inp!(5, "heading_meas", {inputs.heading}, Some("rad"), 0.0, [-1e6, 1e6], "Measured heading psi (ARS+DBC lane tracking)"),
+    inp!(6, "vx", {inputs.vx}, Some("m/s"), 55.0 * KMH, [0.0, 100.0], "Measured longitudinal speed: the linear models are scheduled on it"),
+    inp!(7, "delta_f_driver", {inputs.delta_f_driver}, Some("rad"), 0.0, [-1.5, 1.5], "Driver front steer (ARS+DBC: measured disturbance)"),
+    inp!(8, "Y_ref", {inputs.y_ref}, Some("m"), 0.0, [-1e6, 1e6], "Lateral position reference (ARS+DBC)"),
+    out!(9, "delta_f_cmd", {outputs.delta_f}, Some("rad"), "Front road-wheel steer command (AFS; controller + DRC, limited)"),
+    out!(10, "delta_r_cmd", {outputs.delta_r}, Some("rad"), "Rear road-wheel steer command (ARS+DBC)"),
+    out!(11, "brake_torque_rl_cmd", {outputs.t_rl}, Some("N.m"), "Rear-left brake torque command (>= 0, ARS+DBC)"),
+    out!(12, "brake_torque_rr_cmd", {outputs.t_rr}, Some("N.m"), "Rear-right brake torque command (>= 0, ARS+DBC)"),
+    out!(13, "wind_force_est", {outputs.w_hat[0]}, Some("N"), "Disturbance-observer estimate of the lateral wind force F_w (> 0 pushes +y)"),
+    out!(14, "bank_angle_est", {outputs.w_hat[1]}, Some("rad"), "Disturbance-observer estimate of the road bank angle theta"),
+    out!(15, "bank_accel_est", {outputs.w_hat[2]}, Some("rad/s2"), "Estimate of P_b = theta'' (filtered second derivative of the bank estimate)"),
+    out!(16, "LTR_est", {outputs.ltr_est}, None, "Estimated load transfer ratio (linear model, eq. 19 form, from the observer state)"),
+    out!(17, "solve_time", {outputs.solve_time}, Some("s"), "Wall-clock time of the last MPC solve (0 when the MPC did not run)"),
+    par!(18, "Ts", {settings.ts}, Some("s"), 0.05, [1e-3, 1.0], "Controller (LQC/MPC) sample time, zero-order hold (Table 2)"),
+    par!(19, "qf_wind_gain", {settings.qf[0].0}, None, 1.1, [0.0, 10.0], "Q-filter pass-band gain for the wind compensation (eq. 43; MPC S1 value 1.1, eq. 49)"),
+    par!(20, "qf_wind_tau", {settings.qf[0].1}, Some("s"), 0.02, [0.0, 10.0], "Q-filter time constant for the wind compensation (eq. 43)"),
+    par!(21, "qf_bank_gain", {settings.qf[1].0}, None, 0.0, [0.0, 10.0], "Q-filter pass-band gain for the bank compensation (eq. 43; S1: 0)"),
+    par!(22, "qf_bank_tau", {settings.qf[1].1}, Some("s"), 0.01, [0.0, 10.0], "Q-filter time constant for the bank compensation (eq. 43)"),
+    par!(23, "qf_pb_gain", {settings.qf[2].0}, None, 0.0, [0.0, 10.0], "Q-filter pass-band gain for the P_b compensation (eq. 43; S1: 0)"),
+    par!(24, "qf_pb_tau", {settings.qf[2].1}, Some("s"), 0.01, [0.0, 10.0], "Q-filter time constant for the P_b compensation (eq. 43)"),
+    par!(25, "pb_filter_tau", {settings.pb_tau}, Some("s"), 0.05, [1e-3, 10.0], "Time constant of the double filter that forms P_b = theta'' from the bank estimate: s^2/(tau s + 1)^2"),
+    par!(26, "mpc_weight_ltr", {settings.mpc_weight_ltr}, None, 4.5, [0.0, 1e6], "MPC output weight on LTR (S_q1, Table 2; LTR is dimensionless)"),
+    par!(27, "mpc_weight_roll", {settings.mpc_weight_roll}, Some("1/rad2"), 2.5, [0.0, 1e6], "MPC output weight on the roll angle (S_q2, Table 2; per rad^2)"),
+    par!(28, "mpc_weight_du", {settings.mpc_weight_du}, Some("1/rad2"), 0.1, [1e-9, 1e6], "MPC weight on the steer move per sample (S_r, Table 2; per rad^2)"),
+    par!(29, "ltr_limit", {settings.ltr_limit}, None, 0.7, [0.01, 10.0], "Soft MPC constraint |LTR| <= ltr_limit (Table 2: 1; default 0.7, because a wheel lifts before |LTR| = 1: the rear inner wheel at |LTR| 0.82-0.92 in S3 and steady cornering)"),
+    par!(30, "slack_weight_quadratic", {settings.slack_quadratic}, None, 1e4, [0.0, 1e12], "Quadratic weight of the LTR-constraint slack"),
+    par!(31, "slack_weight_linear", {settings.slack_linear}, None, 1e3, [0.0, 1e12], "Linear weight of the LTR-constraint slack"),
+    par!(32, "lqc_R", {settings.lqc_r}, Some("1/rad2"), 100.0, [1e-9, 1e6], "LQC input weight R_lq per rad^2 of steer (Table 2: 2; default 100: with 2 the LQ nearly inverts steer -> LTR, its fastest mode needs more than the 30 deg/s steer rate above 70 km/h and the truck lifts at a lower crosswind than without control)"),
+    par!(33, "lqc_Q1", {settings.lqc_q1}, None, 10.0, [0.0, 1e6], "LQC weight Q_lq1 on LTR (Table 2; dimensionless LTR)"),
+    par!(34, "lqc_Q2", {settings.lqc_q2}, Some("1/s2"), 5.0, [0.0, 1e6], "LQC weight Q_lq2 on the LTR integral (Table 2; per (LTR s)^2)"),
+    par!(35, "front_steer_max", {settings.steer_max}, Some("rad"), 20.0 * DEG, [0.0, 1.0], "Front steer command limit |delta_f| (Table 2: 20 deg), applies to the total command (the truck's own actuator limit is TruckPlant's steer_max)"),
+    par!(36, "front_steer_rate_max", {settings.steer_rate_max}, Some("rad/s"), 30.0 * DEG, [1e-3, 10.0], "Front steer command rate limit (default: TruckPlant's actuator rate limit steer_rate_max, 30 deg/s)"),
+    par!(37, "rear_steer_max", {settings.rear_steer_max}, Some("rad"), 30.0 * DEG, [0.0, 1.0], "Rear steer command limit (Table 3: 30 deg)"),
+    par!(38, "rear_steer_rate_max", {settings.rear_steer_rate_max}, Some("rad/s"), 20.0 * DEG, [1e-3, 10.0], "Rear steer command rate limit (Table 3: 20 deg/s)"),
+    par!(39, "brake_torque_max", {settings.brake_max}, Some("N.m"), 1500.0, [0.0, 1e5], "Limit of the signed rear brake-torque differential T_rl - T_rr (Table 3: 1500 N.m)"),
+    par!(40, "brake_torque_rate_max", {settings.brake_rate_max}, Some("N.m/s"), 1000.0, [1e-3, 1e7], "Rate limit of the brake-torque differential (Table 3: 1000 N.m/s)"),
+    par!(41, "ars_weight_y", {settings.ars_weight_y}, Some("1/m2"), 0.01, [0.0, 1e6], "ARS+DBC MPC weight on the lateral error Y - Y_ref (Table 3 S_q11: 0.00221; default 0.01, so that the MPC keeps the lane while its LTR limit guards the lift)"),
+    par!(42, "ars_weight_ltr", {settings.ars_weight_ltr}, None, 0.00951, [0.0, 1e6], "ARS+DBC MPC weight on LTR (Table 3 S_q22)"),
+    par!(43, "ars_weight_du_steer", {settings.ars_weight_du_steer}, Some("1/rad2"), 0.1, [1e-12, 1e6], "ARS+DBC MPC weight on the rear-steer move (Table 3 S_r1)"),
+    par!(44, "ars_weight_du_brake", {settings.ars_weight_du_brake}, Some("1/(N2.m2)"), 0.1, [1e-12, 1e6], "ARS+DBC MPC weight on the brake-differential move, per (kN.m)^2 (Table 3 S_r2)"),
+    par!(45, "ars_lqc_weight_y", {settings.ars_lqc_weight_y}, Some("1/m2"), 0.00521, [0.0, 1e6], "ARS+DBC LQC weight on the lateral error Y - Y_ref (Table 3 LQC S_q11)"),
+    par!(46, "ars_lqc_weight_ltr", {settings.ars_lqc_weight_ltr}, None, 5.0, [0.0, 1e6], "ARS+DBC LQC weight on LTR (Table 3 LQC S_q22: 0.01505; default 5: with Table 3's weight the LQ servo tracks the lane change exactly and lifts a wheel where the uncontrolled truck does not)"),
+    par!(47, "ars_lqc_r_steer", {settings.ars_lqc_r_steer}, Some("1/rad2"), 5.0, [1e-12, 1e6], "ARS+DBC LQC weight on the rear steer (Table 3 LQC S_r1)"),
+    par!(48, "ars_lqc_r_brake", {settings.ars_lqc_r_brake}, Some("1/(N2.m2)"), 5.0, [1e-12, 1e6], "ARS+DBC LQC weight on the brake differential, per (kN.m)^2 (Table 3 LQC S_r2)"),
+    par!(49, "ars_lqc_weight_int", {settings.ars_lqc_weight_int}, Some("1/(m2.s2)"), 0.001, [1e-12, 1e6], "ARS+DBC LQC weight on the integral of Y - Y_ref (our choice; the paper gives none)"),
+    par!(50, "obs_pole_re_1", {settings.poles[0].0}, Some("1/s"), -18.0, [-1e4, -1e-3], "Observer pole pair 1, real part (Table 1: -18)"),
+    par!(51, "obs_pole_im_1", {settings.poles[0].1}, Some("1/s"), 6.0, [0.0, 1e4], "Observer pole pair 1, imaginary part (Table 1: +-6)"),
+    par!(52, "obs_pole_re_2", {settings.poles[1].0}, Some("1/s"), -15.0, [-1e4, -1e-3], "Observer pole pair 2, real part (Table 1: -15)"),
+    par!(53, "obs_pole_im_2", {settings.poles[1].1}, Some("1/s"), 5.0, [0.0, 1e4], "Observer pole pair 2, imaginary part (Table 1: +-5)"),
+    par!(54, "obs_pole_re_3", {settings.poles[2].0}, Some("1/s"), -13.0, [-1e4, -1e-3], "Observer pole pair 3, real part (Table 1: -13)"),
+    par!(55, "obs_pole_im_3", {settings.poles[2].1}, Some("1/s"), 4.0, [0.0, 1e4], "Observer pole pair 3, imaginary part (Table 1: -4, its conjugate +4 completed)"),
+    par!(56, "obs_pole_bias", {settings.obs_pole_bias}, Some("1/s"), -10.0, [-1e4, -1e-3], "Observer pole of the roll-rate sensor bias state (extra, real; used when obs_roll_rate_bias is true)"),
+    par!(57, "vx_tolerance", {settings.vx_tolerance}, Some("m/s"), 0.5, [1e-6, 100.0], "Gain scheduling: the models are rebuilt when |vx - vx_design| exceeds this"),
+    par!(58, "vx_min", {settings.vx_min}, Some("m/s"), 2.0, [0.1, 100.0], "Lowest speed the linear models are built for (vx below it is clamped)"),
+    truck!(59, M_S, {settings.vehicle.m_s}),
+    truck!(60, M_UF, {settings.vehicle.m_uf}),
+    truck!(61, M_UR, {settings.vehicle.m_ur}),
+    truck!(62, I_XX, {settings.vehicle.i_xx}),
+    truck!(63, I_XZ, {settings.vehicle.i_xz}),
+    truck!(64, I_ZZ, {settings.vehicle.i_zz}),
+    truck!(65, H, {settings.vehicle.h}),
+    truck!(66, R, {settings.vehicle.r}),
+    truck!(67, H_U, {settings.vehicle.h_u}),
+    truck!(68, L_F, {settings.vehicle.l_f}),
+    truck!(69, L_R, {settings.vehicle.l_r}),
+    truck!(70, T_W, {settings.vehicle.t_w}),
+    truck!(71, C_F, {settings.vehicle.c_f}),
+    truck!(72, C_R, {settings.vehicle.c_r}),
+    truck!(73, K_F, {settings.vehicle.k_f}),
+    truck!(74, K_R, {settings.vehicle.k_r}),
+    truck!(75, B_F, {settings.vehicle.b_f}),
+    truck!(76, B_R, {settings.vehicle.b_r}),
+    truck!(80, R_W, {settings.vehicle.r_w}),
+    truck!(85, L_W, {settings.vehicle.l_w}),
+    truck!(86, H_W, {settings.vehicle.h_w}),
+    par!(87, "obs_bank_rate_tau", {settings.obs_bank_rate_tau}, Some("s"), 0.1, [0.0, 1e4], "obs_model 1: time constant 1/omega_b of the bank-rate model theta_d'' = -omega_b^2 theta_d - 2 omega_b theta_d' (theta_d = theta'; critically damped second-order Gauss-Markov; 0: theta''' = 0)"),
+    par!(88, "obs_pole_bank_rate", {settings.obs_pole_bank_rate}, Some("1/s"), -1.0, [-1e4, -1e-3], "obs_model 1: observer pole of the bank-rate state theta' (extra, real)"),
+    par!(89, "obs_pole_bank_accel", {settings.obs_pole_bank_accel}, Some("1/s"), -8.0, [-1e4, -1e-3], "obs_model 1: observer pole of the bank-acceleration state theta'' = P_b (extra, real)"),
+    par!(90, "driver_forecast_tau", {settings.driver_forecast_tau}, Some("s"), DEFAULT_DRIVER_FORECAST_TAU, [0.0, 100.0], "MPC: the measured driver front steer is forecast over the horizon as decaying with this time constant (delta(t + s) = delta(t) exp(-s / tau)); 0 holds it constant over the horizon (paper eq. 44)"),
+    par!(91, "kf_q_beta", {settings.kalman.q_beta}, Some("rad2/s"), 1e-4, [0.0, 1e6], "Kalman observer: process-noise intensity on the side-slip row (lateral-force model error)"),
+    par!(92, "kf_q_yaw", {settings.kalman.q_yaw}, Some("rad2/s3"), 1e-3, [0.0, 1e6], "Kalman observer: process-noise intensity on the yaw-rate row (yaw-moment model error)"),
+    par!(93, "kf_q_roll", {settings.kalman.q_roll}, Some("rad2/s3"), 1e-3, [0.0, 1e6], "Kalman observer: process-noise intensity on the absolute roll-rate row (roll-moment model error)"),
+    RealRow {
+        vr: 94,
+        name: "kf_q_wind",
+        description: "Kalman observer: intensity of the wind-force random walk (1e9 N^2/s: 32 kN of change per second)",
+        kind: RowKind::Parameter,
+        unit: Some("N2/s"),
+        display_unit: None,
+        start: 1e9,
+        min: Some(0.0),
+        max: Some(1e15),
+        get: |m| m.settings.kf_q_wind,
+        // the Kalman design takes the wind in kN (observer::FW_SCALE)
+        set: Some(|m, v| {
+            m.settings.kf_q_wind = v;
+            m.settings.kalman.q_wind = v / (FW_SCALE * FW_SCALE);
+        }),
+    },
+    par!(95, "kf_q_bank", {settings.kalman.q_bank}, Some("rad2/s5"), 1.0, [0.0, 1e9], "Kalman observer: intensity of the white noise driving the bank acceleration theta''"),
+    par!(96, "kf_sigma_roll_rate", {settings.kalman.sigma[0]}, Some("rad/s"), 0.1 * DEG, [1e-9, 10.0], "Kalman observer: standard deviation of the roll-rate sensor per communication step"),
+    par!(97, "kf_sigma_roll_angle", {settings.kalman.sigma[1]}, Some("rad"), 0.1 * DEG, [1e-9, 10.0], "Kalman observer: standard deviation of the roll-angle sensor per communication step"),
+    par!(98, "kf_sigma_yaw_rate", {settings.kalman.sigma[2]}, Some("rad/s"), 0.1 * DEG, [1e-9, 10.0], "Kalman observer: standard deviation of the yaw-rate sensor per communication step"),
+    par!(99, "kf_sigma_lat_acc", {settings.kalman.sigma[3]}, Some("m/s2"), 0.1, [1e-9, 100.0], "Kalman observer: standard deviation of the lateral-acceleration sensor per communication step"),
+    par!(100, "kf_q_gyro_bias", {settings.kalman.q_gyro_bias}, Some("rad2/s3"), 1e-6, [0.0, 1.0], "Kalman observer: intensity of the random walk of the roll-rate gyro's bias (obs_roll_rate_bias): 1e-6 lets a 0.1 deg/s bias be learnt within seconds"),
+    par!(101, "activation_speed_on", {settings.monitor_settings.v_on}, Some("m/s"), 8.0, [0.0, 100.0], "The controller acts above this speed (hysteresis with activation_speed_off); below, its command fades to zero and the observer restarts when the truck is fast again"),
+    par!(102, "activation_speed_off", {settings.monitor_settings.v_off}, Some("m/s"), 6.0, [0.0, 100.0], "The controller stops acting below this speed (< activation_speed_on)"),
+    par!(103, "activation_fade_time", {settings.monitor_settings.fade_time}, Some("s"), 0.5, [1e-3, 100.0], "Time for the command to fade in or out at activation and after a fall-back"),
+    par!(104, "fault_recovery_time", {settings.monitor_settings.recovery_time}, Some("s"), 2.0, [0.0, 1e4], "After a sensor fault the command stays at zero until every sensor has been plausible this long"),
+    par!(105, "lateral_error_max", {settings.lateral_error_max}, Some("m"), DEFAULT_LATERAL_ERROR_MAX, [1e-3, 1e6], "ARS+DBC MPC: the lateral error Y - Y_ref it acts on is saturated at +-this (a reference governor: a reference far ahead asks for no harsher manoeuvre than one this far, which leaves LTR margin for the driver's steer); 1e6 turns it off (the paper)"),
+];
+
+/// An integer parameter whose setter converts into the settings' type (the declared bounds are
+/// checked before it is called, so the conversion cannot fail on a value the FMI layer accepts).
+macro_rules! int_par {
+    ($vr:literal, $name:literal, $start:expr, [$min:expr, $max:expr], $get:expr, $set:expr, $desc:literal) => {
+        IntegerRow {
+            vr: $vr,
+            name: $name,
+            description: $desc,
+            kind: RowKind::Parameter,
+            start: $start,
+            min: Some($min),
+            max: Some($max),
+            get: $get,
+            set: Some($set),
+        }
+    };
+}
+
+macro_rules! int_out {
+    ($vr:literal, $name:literal, {$($f:tt)+}, $desc:literal) => {
+        IntegerRow {
+            vr: $vr,
+            name: $name,
+            description: $desc,
+            kind: RowKind::Output(output_dependencies),
+            start: 0,
+            min: None,
+            max: None,
+            get: |m: &RolloverController| m.$($f)+,
+            set: None,
+        }
+    };
+}
+
+fn horizon(v: i32) -> Result<usize, String> {
+    usize::try_from(v).map_err(|_| format!("a horizon of {v} samples"))
+}
+
+/// The Integer variables, in value-reference order.
+#[rustfmt::skip]
+pub static INTEGERS: &[IntegerRow<RolloverController>] = &[
+    int_par!(1000, "controller", 2, [0, 2],
+        |m| match m.settings.controller { ControllerKind::Off => 0, ControllerKind::Lqc => 1, ControllerKind::Mpc => 2 },
+        |m, v| {
+            m.settings.controller = match v {
+                0 => ControllerKind::Off,
+                1 => ControllerKind::Lqc,
+                2 => ControllerKind::Mpc,
+                c => return Err(format!("controller = {c}: use 0 (off), 1 (LQC) or 2 (MPC)")),
+            };
+            Ok(())
+        },
+        "Controller: 0 off (zero command), 1 LQC (eqs. 31-38), 2 MPC (eqs. 39-42)"),
+    int_par!(1001, "actuation", 1, [1, 2],
+        |m| match m.settings.actuation { Actuation::Afs => 1, Actuation::ArsDbc => 2 },
+        |m, v| {
+            m.settings.actuation = match v {
+                1 => Actuation::Afs,
+                2 => Actuation::ArsDbc,
+                a => return Err(format!("actuation = {a}: use 1 (AFS) or 2 (ARS_DBC)")),
+            };
+            Ok(())
+        },
+        "Actuators: 1 AFS (front steer), 2 ARS_DBC (rear steer + rear differential braking)"),
+    int_par!(1002, "mpc_disturbance", 1, [0, 1],
+        |m| i32::from(m.settings.mpc_offset_free),
+        |m, v| {
+            m.settings.mpc_offset_free = match v {
+                0 => false,
+                1 => true,
+                d => return Err(format!("mpc_disturbance = {d}: use 0 (paper form) or 1 (offset-free)")),
+            };
+            Ok(())
+        },
+        "MPC disturbance treatment: 0 paper form (w = 0 in the prediction + additive DRC, eq. 40), 1 offset-free (estimate in the prediction, no additive DRC)"),
+    int_par!(1003, "Hp", 20, [1, 200],
+        |m| m.settings.hp as i32,
+        |m, v| { m.settings.hp = horizon(v)?; Ok(()) },
+        "MPC prediction horizon in samples (Table 2)"),
+    int_par!(1004, "Hc", DEFAULT_HC, [1, 200],
+        |m| m.settings.hc as i32,
+        |m, v| { m.settings.hc = horizon(v)?; Ok(()) },
+        "MPC control horizon in samples, Hc <= Hp (Table 2)"),
+    int_out!(1005, "solver_status", {outputs.solver_status},
+        "MPC status of the last sample: 0 ok/not run, 1 solved, 2 almost solved, -1 failed (fallback used)"),
+    int_out!(1006, "solver_iterations", {outputs.solver_iterations},
+        "Interior-point iterations of the last MPC solve"),
+    int_par!(1007, "obs_model", DEFAULT_OBS_MODEL, [0, 2],
+        |m| m.settings.obs_model,
+        |m, v| { m.settings.obs_model = v; Ok(()) },
+        "Observer internal model and the sensors it assumes: 0 the paper's (roll relative to the road, constant wind and bank, P_b from the filtered second derivative of the bank estimate; road-relative roll rate and kinematic lateral acceleration), 1 the body's absolute roll with the bank rate and acceleration as states, for road-relative roll-rate and kinematic lateral-acceleration sensors, 2 (default) the same model for a truck's sensors: a body gyro (absolute roll rate), a lateral accelerometer (specific force, gravity's component on the rolled body included) and the suspension roll angle relative to the axles"),
+    int_par!(1008, "obs_gain", DEFAULT_OBS_GAIN, [0, 1],
+        |m| i32::from(m.settings.obs_kalman),
+        |m, v| { m.settings.obs_kalman = v == 1; Ok(()) },
+        "Observer gain of obs_model 1 and 2: 0 pole placement (Table 1's poles and obs_pole_bank_*), 1 steady-state Kalman gain from the noise intensities kf_* (obs_model 0 always uses its pole placement)"),
+    int_out!(1009, "sensor_fault", {outputs.sensor_fault},
+        "Faults latched by the safety monitor, a bitmask: 1 roll rate, 2 roll angle, 4 yaw rate, 8 lateral acceleration, 16 speed, 32 no response to steering (not a sensor); a cross-check that compares two sensors sets both bits; 0 = none"),
+];
+
+macro_rules! bool_par {
+    ($vr:literal, $name:literal, {$($f:tt)+}, $start:expr, $desc:literal) => {
+        BooleanRow {
+            vr: $vr,
+            name: $name,
+            description: $desc,
+            kind: RowKind::Parameter,
+            start: $start,
+            get: |m: &RolloverController| m.$($f)+,
+            set: Some(|m: &mut RolloverController, v: bool| m.$($f)+ = v),
+        }
+    };
+}
+
+/// The Boolean variables, in value-reference order.
+#[rustfmt::skip]
+pub static BOOLEANS: &[BooleanRow<RolloverController>] = &[
+    bool_par!(2000, "drc", {settings.drc}, true,
+        "Disturbance-rejection compensation (eqs. 38/40) on: adds the Q-filtered DC-inverse of the disturbance estimate to the command (not used by the offset-free MPC)"),
+    bool_par!(2001, "obs_roll_rate_bias", {settings.obs_roll_rate_bias}, DEFAULT_OBS_ROLL_RATE_BIAS,
+        "Observer also estimates the roll-rate sensor's bias (one more state: pole obs_pole_bias with pole placement, a random walk of intensity kf_q_gyro_bias with the Kalman gain); default on: a gyro's bias (the paper's 0.1 deg/s noise mean) otherwise reads as bank; off for the paper's 6-state observer"),
+    bool_par!(2002, "monitor", {settings.monitor}, true,
+        "Safety monitor on (src/monitor): the controller acts only above activation_speed_on, and a detected sensor fault (range, rate, exact zero, stuck, noise, cross-checks, observer innovations) or a truck that does not respond to steering fades the command to zero (the uncontrolled behaviour) until the sensors are plausible again"),
+    BooleanRow {
+        vr: 2003,
+        name: "active",
+        description: "The controller may act: the speed is above the activation threshold and no fault is latched (its command may still be fading in)",
+        kind: RowKind::Output(output_dependencies),
+        start: false,
+        get: |m| m.outputs.active,
+        set: None,
+    },
+];
+
+/// The whole table.
+pub static ROWS: Rows<RolloverController> = Rows {
+    reals: REALS,
+    integers: INTEGERS,
+    booleans: BOOLEANS,
+};
+
+/// A controller with every start value of the table: the FMU's fresh instance.
+pub fn with_starts() -> RolloverController {
+    let mut m = RolloverController::blank();
+    // The integer starts are within their bounds (the table's test), so this cannot fail.
+    if let Err(e) = ROWS.apply_starts(&mut m) {
+        debug_assert!(false, "{e}");
     }
-}
-impl I {
-    pub const fn vr(self) -> u32 {
-        INT_BASE + self as u32
-    }
-}
-impl Bo {
-    pub const fn vr(self) -> u32 {
-        BOOL_BASE + self as u32
-    }
+    m
 }
 
-struct RealSpec {
-    id: R,
-    name: &'static str,
-    description: &'static str,
-    causality: Causality,
-    unit: Option<&'static str>,
-    start: f64,
-    min: Option<f64>,
-    max: Option<f64>,
+/// The default settings: the table's start values.
+pub fn default_settings() -> Settings {
+    with_starts().settings
 }
 
-/// An input with its physically possible range: the FMI layer refuses values outside it
-/// (a 1e300 speed or roll rate is a broken signal, not a truck), so the observer and the
-/// model scheduling never see them.
-fn input(
-    id: R,
-    name: &'static str,
-    unit: &'static str,
-    start: f64,
-    (min, max): (f64, f64),
-    d: &'static str,
-) -> RealSpec {
-    RealSpec {
-        id,
-        name,
-        description: d,
-        causality: Causality::Input,
-        unit: Some(unit),
-        start,
-        min: Some(min),
-        max: Some(max),
-    }
-}
-fn output(id: R, name: &'static str, unit: Option<&'static str>, d: &'static str) -> RealSpec {
-    RealSpec {
-        id,
-        name,
-        description: d,
-        causality: Causality::Output,
-        unit,
-        start: 0.0,
-        min: None,
-        max: None,
-    }
-}
-#[allow(clippy::too_many_arguments)]
-fn param(
-    id: R,
-    name: &'static str,
-    unit: Option<&'static str>,
-    start: f64,
-    min: f64,
-    max: f64,
-    d: &'static str,
-) -> RealSpec {
-    RealSpec {
-        id,
-        name,
-        description: d,
-        causality: Causality::Parameter,
-        unit,
-        start,
-        min: Some(min),
-        max: Some(max),
-    }
-}
-
-fn real_specs() -> Vec<RealSpec> {
-    use R::*;
-    let kmh = 1.0 / 3.6;
-    vec![
-        input(RollRateMeas, "roll_rate_meas", "rad/s", 0.0, (-10.0, 10.0), "Measured roll rate p (sensor output of the truck)"),
-        input(RollAngleMeas, "roll_angle_meas", "rad", 0.0, (-1.5, 1.5), "Measured roll angle phi (phi > 0 moves the sprung CG to -y)"),
-        input(YawRateMeas, "yaw_rate_meas", "rad/s", 0.0, (-10.0, 10.0), "Measured yaw rate r"),
-        input(LatAccMeas, "lateral_acceleration_meas", "m/s2", 0.0, (-100.0, 100.0), "Measured lateral acceleration a_y = v_y' + v_x r"),
-        input(YMeas, "Y_meas", "m", 0.0, (-1e6, 1e6), "Measured lateral position Y (ARS+DBC lane tracking)"),
-        input(HeadingMeas, "heading_meas", "rad", 0.0, (-1e6, 1e6), "Measured heading psi (ARS+DBC lane tracking)"),
-        input(Vx, "vx", "m/s", 55.0 * kmh, (0.0, 100.0), "Measured longitudinal speed: the linear models are scheduled on it"),
-        input(DeltaFDriver, "delta_f_driver", "rad", 0.0, (-1.5, 1.5), "Driver front steer (ARS+DBC: measured disturbance)"),
-        input(YRef, "Y_ref", "m", 0.0, (-1e6, 1e6), "Lateral position reference (ARS+DBC)"),
-        output(DeltaFCmd, "delta_f_cmd", Some("rad"), "Front road-wheel steer command (AFS; controller + DRC, limited)"),
-        output(DeltaRCmd, "delta_r_cmd", Some("rad"), "Rear road-wheel steer command (ARS+DBC)"),
-        output(BrakeRlCmd, "brake_torque_rl_cmd", Some("N.m"), "Rear-left brake torque command (>= 0, ARS+DBC)"),
-        output(BrakeRrCmd, "brake_torque_rr_cmd", Some("N.m"), "Rear-right brake torque command (>= 0, ARS+DBC)"),
-        output(WindForceEst, "wind_force_est", Some("N"), "Disturbance-observer estimate of the lateral wind force F_w (> 0 pushes +y)"),
-        output(BankAngleEst, "bank_angle_est", Some("rad"), "Disturbance-observer estimate of the road bank angle theta"),
-        output(BankAccelEst, "bank_accel_est", Some("rad/s2"), "Estimate of P_b = theta'' (filtered second derivative of the bank estimate)"),
-        output(LtrEst, "LTR_est", None, "Estimated load transfer ratio (linear model, eq. 19 form, from the observer state)"),
-        output(SolveTime, "solve_time", Some("s"), "Wall-clock time of the last MPC solve (0 when the MPC did not run)"),
-        param(Ts, "Ts", Some("s"), 0.05, 1e-3, 1.0, "Controller (LQC/MPC) sample time, zero-order hold (Table 2)"),
-        param(QfWindGain, "qf_wind_gain", None, 1.1, 0.0, 10.0, "Q-filter pass-band gain for the wind compensation (eq. 43; MPC S1 value 1.1, eq. 49)"),
-        param(QfWindTau, "qf_wind_tau", Some("s"), 0.02, 0.0, 10.0, "Q-filter time constant for the wind compensation (eq. 43)"),
-        param(QfBankGain, "qf_bank_gain", None, 0.0, 0.0, 10.0, "Q-filter pass-band gain for the bank compensation (eq. 43; S1: 0)"),
-        param(QfBankTau, "qf_bank_tau", Some("s"), 0.01, 0.0, 10.0, "Q-filter time constant for the bank compensation (eq. 43)"),
-        param(QfPbGain, "qf_pb_gain", None, 0.0, 0.0, 10.0, "Q-filter pass-band gain for the P_b compensation (eq. 43; S1: 0)"),
-        param(QfPbTau, "qf_pb_tau", Some("s"), 0.01, 0.0, 10.0, "Q-filter time constant for the P_b compensation (eq. 43)"),
-        param(PbFilterTau, "pb_filter_tau", Some("s"), 0.05, 1e-3, 10.0, "Time constant of the double filter that forms P_b = theta'' from the bank estimate: s^2/(tau s + 1)^2"),
-        param(MpcWeightLtr, "mpc_weight_ltr", None, 4.5, 0.0, 1e6, "MPC output weight on LTR (S_q1, Table 2; LTR is dimensionless)"),
-        param(MpcWeightRoll, "mpc_weight_roll", Some("1/rad2"), 2.5, 0.0, 1e6, "MPC output weight on the roll angle (S_q2, Table 2; per rad^2)"),
-        param(MpcWeightDu, "mpc_weight_du", Some("1/rad2"), 0.1, 1e-9, 1e6, "MPC weight on the steer move per sample (S_r, Table 2; per rad^2)"),
-        param(LtrLimit, "ltr_limit", None, 0.7, 0.01, 10.0, "Soft MPC constraint |LTR| <= ltr_limit (Table 2: 1; default 0.7, because a wheel lifts before |LTR| = 1: the rear inner wheel at |LTR| 0.82-0.92 in S3 and steady cornering)"),
-        param(SlackWeightQuadratic, "slack_weight_quadratic", None, 1e4, 0.0, 1e12, "Quadratic weight of the LTR-constraint slack"),
-        param(SlackWeightLinear, "slack_weight_linear", None, 1e3, 0.0, 1e12, "Linear weight of the LTR-constraint slack"),
-        param(LqcR, "lqc_R", Some("1/rad2"), 100.0, 1e-9, 1e6, "LQC input weight R_lq per rad^2 of steer (Table 2: 2; default 100: with 2 the LQ nearly inverts steer -> LTR, its fastest mode needs more than the 30 deg/s steer rate above 70 km/h and the truck lifts at a lower crosswind than without control)"),
-        param(LqcQ1, "lqc_Q1", None, 10.0, 0.0, 1e6, "LQC weight Q_lq1 on LTR (Table 2; dimensionless LTR)"),
-        param(LqcQ2, "lqc_Q2", Some("1/s2"), 5.0, 0.0, 1e6, "LQC weight Q_lq2 on the LTR integral (Table 2; per (LTR s)^2)"),
-        param(SteerMax, "steer_max", Some("rad"), 20.0 * DEG, 0.0, 1.0, "Front steer command limit |delta_f| (Table 2: 20 deg), applies to the total command"),
-        param(SteerRateMax, "steer_rate_max", Some("rad/s"), 30.0 * DEG, 1e-3, 10.0, "Front steer command rate limit (the plant's actuator default, 30 deg/s)"),
-        param(RearSteerMax, "rear_steer_max", Some("rad"), 30.0 * DEG, 0.0, 1.0, "Rear steer command limit (Table 3: 30 deg)"),
-        param(RearSteerRateMax, "rear_steer_rate_max", Some("rad/s"), 20.0 * DEG, 1e-3, 10.0, "Rear steer command rate limit (Table 3: 20 deg/s)"),
-        param(BrakeTorqueMax, "brake_torque_max", Some("N.m"), 1500.0, 0.0, 1e5, "Limit of the signed rear brake-torque differential T_rl - T_rr (Table 3: 1500 N.m)"),
-        param(BrakeTorqueRateMax, "brake_torque_rate_max", Some("N.m/s"), 1000.0, 1e-3, 1e7, "Rate limit of the brake-torque differential (Table 3: 1000 N.m/s)"),
-        param(ArsWeightY, "ars_weight_y", Some("1/m2"), 0.01, 0.0, 1e6, "ARS+DBC MPC weight on the lateral error Y - Y_ref (Table 3 S_q11: 0.00221; default 0.01, so that the MPC keeps the lane while its LTR limit guards the lift)"),
-        param(ArsWeightLtr, "ars_weight_ltr", None, 0.00951, 0.0, 1e6, "ARS+DBC MPC weight on LTR (Table 3 S_q22)"),
-        param(ArsWeightDuSteer, "ars_weight_du_steer", Some("1/rad2"), 0.1, 1e-12, 1e6, "ARS+DBC MPC weight on the rear-steer move (Table 3 S_r1)"),
-        param(ArsWeightDuBrake, "ars_weight_du_brake", Some("1/(N2.m2)"), 0.1, 1e-12, 1e6, "ARS+DBC MPC weight on the brake-differential move, per (kN.m)^2 (Table 3 S_r2)"),
-        param(ArsLqcWeightY, "ars_lqc_weight_y", Some("1/m2"), 0.00521, 0.0, 1e6, "ARS+DBC LQC weight on the lateral error Y - Y_ref (Table 3 LQC S_q11)"),
-        param(ArsLqcWeightLtr, "ars_lqc_weight_ltr", None, 5.0, 0.0, 1e6, "ARS+DBC LQC weight on LTR (Table 3 LQC S_q22: 0.01505; default 5: with Table 3's weight the LQ servo tracks the lane change exactly and lifts a wheel where the uncontrolled truck does not)"),
-        param(ArsLqcRSteer, "ars_lqc_r_steer", Some("1/rad2"), 5.0, 1e-12, 1e6, "ARS+DBC LQC weight on the rear steer (Table 3 LQC S_r1)"),
-        param(ArsLqcRBrake, "ars_lqc_r_brake", Some("1/(N2.m2)"), 5.0, 1e-12, 1e6, "ARS+DBC LQC weight on the brake differential, per (kN.m)^2 (Table 3 LQC S_r2)"),
-        param(ArsLqcWeightInt, "ars_lqc_weight_int", Some("1/(m2.s2)"), 0.001, 1e-12, 1e6, "ARS+DBC LQC weight on the integral of Y - Y_ref (our choice; the paper gives none)"),
-        param(ObsPoleRe1, "obs_pole_re_1", Some("1/s"), -18.0, -1e4, -1e-3, "Observer pole pair 1, real part (Table 1: -18)"),
-        param(ObsPoleIm1, "obs_pole_im_1", Some("1/s"), 6.0, 0.0, 1e4, "Observer pole pair 1, imaginary part (Table 1: +-6)"),
-        param(ObsPoleRe2, "obs_pole_re_2", Some("1/s"), -15.0, -1e4, -1e-3, "Observer pole pair 2, real part (Table 1: -15)"),
-        param(ObsPoleIm2, "obs_pole_im_2", Some("1/s"), 5.0, 0.0, 1e4, "Observer pole pair 2, imaginary part (Table 1: +-5)"),
-        param(ObsPoleRe3, "obs_pole_re_3", Some("1/s"), -13.0, -1e4, -1e-3, "Observer pole pair 3, real part (Table 1: -13)"),
-        param(ObsPoleIm3, "obs_pole_im_3", Some("1/s"), 4.0, 0.0, 1e4, "Observer pole pair 3, imaginary part (Table 1: -4, its conjugate +4 completed)"),
-        param(ObsPoleBias, "obs_pole_bias", Some("1/s"), -10.0, -1e4, -1e-3, "Observer pole of the roll-rate sensor bias state (extra, real; used when obs_roll_rate_bias is true)"),
-        param(VxTolerance, "vx_tolerance", Some("m/s"), 0.5, 1e-6, 100.0, "Gain scheduling: the models are rebuilt when |vx - vx_design| exceeds this"),
-        param(VxMin, "vx_min", Some("m/s"), 2.0, 0.1, 100.0, "Lowest speed the linear models are built for (vx below it is clamped)"),
-        param(Ms, "m_s", Some("kg"), 12487.0, 1.0, 1e6, "Sprung mass (Gaspar et al. 2005)"),
-        param(Muf, "m_uf", Some("kg"), 706.0, 0.0, 1e5, "Front unsprung mass"),
-        param(Mur, "m_ur", Some("kg"), 1000.0, 0.0, 1e5, "Rear unsprung mass"),
-        param(Ixx, "I_xx", Some("kg.m2"), 24201.0, 1.0, 1e7, "Sprung-mass roll inertia about its CG"),
-        param(Ixz, "I_xz", Some("kg.m2"), 4200.0, -1e7, 1e7, "Sprung-mass roll-yaw product of inertia"),
-        param(Izz, "I_zz", Some("kg.m2"), 34917.0, 1.0, 1e7, "Yaw inertia"),
-        param(H, "h", Some("m"), 1.15, 0.0, 10.0, "Sprung-mass CG height above the roll axis"),
-        param(Rra, "r", Some("m"), 0.83, 0.0, 10.0, "Roll-axis height above ground"),
-        param(Hu, "h_u", Some("m"), 0.53, 0.0, 10.0, "Unsprung-mass CG height above ground"),
-        param(Lf, "l_f", Some("m"), 1.95, 0.01, 20.0, "CG to front axle"),
-        param(Lr, "l_r", Some("m"), 1.54, 0.01, 20.0, "CG to rear axle"),
-        param(Tw, "t_w", Some("m"), 1.86, 0.1, 10.0, "Track width"),
-        param(Cf, "C_f", Some("N/rad"), 582e3, 1.0, 1e8, "Front axle cornering stiffness"),
-        param(Cr, "C_r", Some("N/rad"), 783e3, 1.0, 1e8, "Rear axle cornering stiffness"),
-        param(Kf, "k_f", Some("N.m/rad"), 380e3, 0.0, 1e9, "Front suspension roll stiffness"),
-        param(Kr, "k_r", Some("N.m/rad"), 684e3, 0.0, 1e9, "Rear suspension roll stiffness"),
-        param(Bf, "b_f", Some("N.m.s/rad"), 100e3, 0.0, 1e9, "Front suspension roll damping"),
-        param(Br, "b_r", Some("N.m.s/rad"), 100e3, 0.0, 1e9, "Rear suspension roll damping"),
-        param(Ktf, "k_tf", Some("N.m/rad"), 2060e3, 1.0, 1e10, "Front tyre roll stiffness (not used by the linear model: rigid unsprung roll)"),
-        param(Ktr, "k_tr", Some("N.m/rad"), 3337e3, 1.0, 1e10, "Rear tyre roll stiffness (not used by the linear model)"),
-        param(Mu, "mu", None, 1.0, 0.01, 2.0, "Road friction (not used by the linear model)"),
-        param(Rw, "R_w", Some("m"), 0.5, 0.05, 5.0, "Wheel radius (brake torque -> longitudinal force)"),
-        param(Jw, "J_w", Some("kg.m2"), 12.0, 0.01, 1e4, "Wheel spin inertia (not used: the linear model neglects wheel spin)"),
-        param(Cy, "C_y", None, 4.4, 0.0, 10.0, "Side-force coefficient (not used: the observer estimates F_w)"),
-        param(Sw, "S_w", Some("m2"), 8.0, 0.0, 1000.0, "Wind reference area (not used: the observer estimates F_w)"),
-        param(RhoAir, "rho_air", Some("kg/m3"), 1.225, 0.0, 10.0, "Air density (not used: the observer estimates F_w)"),
-        param(Lw, "l_w", Some("m"), 0.5, -20.0, 20.0, "Wind pressure centre ahead of the CG (yaw moment l_w F_w)"),
-        param(Hw, "h_w", Some("m"), 2.2, 0.0, 20.0, "Wind pressure centre height above ground (roll moment -(h_w - r) F_w)"),
-        param(ObsBankRateTau, "obs_bank_rate_tau", Some("s"), 0.1, 0.0, 1e4, "obs_model 1: time constant 1/omega_b of the bank-rate model theta_d'' = -omega_b^2 theta_d - 2 omega_b theta_d' (theta_d = theta'; critically damped second-order Gauss-Markov; 0: theta''' = 0)"),
-        param(ObsPoleBankRate, "obs_pole_bank_rate", Some("1/s"), -1.0, -1e4, -1e-3, "obs_model 1: observer pole of the bank-rate state theta' (extra, real)"),
-        param(ObsPoleBankAccel, "obs_pole_bank_accel", Some("1/s"), -8.0, -1e4, -1e-3, "obs_model 1: observer pole of the bank-acceleration state theta'' = P_b (extra, real)"),
-        param(DriverForecastTau, "driver_forecast_tau", Some("s"), DEFAULT_DRIVER_FORECAST_TAU, 0.0, 100.0, "MPC: the measured driver front steer is forecast over the horizon as decaying with this time constant (delta(t + s) = delta(t) exp(-s / tau)); 0 holds it constant over the horizon (paper eq. 44)"),
-        param(KfQBeta, "kf_q_beta", Some("rad2/s"), 1e-4, 0.0, 1e6, "Kalman observer: process-noise intensity on the side-slip row (lateral-force model error)"),
-        param(KfQYaw, "kf_q_yaw", Some("rad2/s3"), 1e-3, 0.0, 1e6, "Kalman observer: process-noise intensity on the yaw-rate row (yaw-moment model error)"),
-        param(KfQRoll, "kf_q_roll", Some("rad2/s3"), 1e-3, 0.0, 1e6, "Kalman observer: process-noise intensity on the absolute roll-rate row (roll-moment model error)"),
-        param(KfQWind, "kf_q_wind", Some("N2/s"), 1e9, 0.0, 1e15, "Kalman observer: intensity of the wind-force random walk (1e9 N^2/s: 32 kN of change per second)"),
-        param(KfQBank, "kf_q_bank", Some("rad2/s5"), 1.0, 0.0, 1e9, "Kalman observer: intensity of the white noise driving the bank acceleration theta''"),
-        param(KfSigmaRollRate, "kf_sigma_roll_rate", Some("rad/s"), 0.1 * DEG, 1e-9, 10.0, "Kalman observer: standard deviation of the roll-rate sensor per communication step"),
-        param(KfSigmaRollAngle, "kf_sigma_roll_angle", Some("rad"), 0.1 * DEG, 1e-9, 10.0, "Kalman observer: standard deviation of the roll-angle sensor per communication step"),
-        param(KfSigmaYawRate, "kf_sigma_yaw_rate", Some("rad/s"), 0.1 * DEG, 1e-9, 10.0, "Kalman observer: standard deviation of the yaw-rate sensor per communication step"),
-        param(KfSigmaLatAcc, "kf_sigma_lat_acc", Some("m/s2"), 0.1, 1e-9, 100.0, "Kalman observer: standard deviation of the lateral-acceleration sensor per communication step"),
-        param(KfQGyroBias, "kf_q_gyro_bias", Some("rad2/s3"), 1e-6, 0.0, 1.0, "Kalman observer: intensity of the random walk of the roll-rate gyro's bias (obs_roll_rate_bias): 1e-6 lets a 0.1 deg/s bias be learnt within seconds"),
-        param(ActivationSpeedOn, "activation_speed_on", Some("m/s"), 8.0, 0.0, 100.0, "The controller acts above this speed (hysteresis with activation_speed_off); below, its command fades to zero and the observer restarts when the truck is fast again"),
-        param(ActivationSpeedOff, "activation_speed_off", Some("m/s"), 6.0, 0.0, 100.0, "The controller stops acting below this speed (< activation_speed_on)"),
-        param(ActivationFadeTime, "activation_fade_time", Some("s"), 0.5, 1e-3, 100.0, "Time for the command to fade in or out at activation and after a fall-back"),
-        param(FaultRecoveryTime, "fault_recovery_time", Some("s"), 2.0, 0.0, 1e4, "After a sensor fault the command stays at zero until every sensor has been plausible this long"),
-        param(LateralErrorMax, "lateral_error_max", Some("m"), DEFAULT_LATERAL_ERROR_MAX, 1e-3, 1e6, "ARS+DBC MPC: the lateral error Y - Y_ref it acts on is saturated at +-this (a reference governor: a reference far ahead asks for no harsher manoeuvre than one this far, which leaves LTR margin for the driver's steer); 1e6 turns it off (the paper)"),
-    ]
-}
-
-/// Start values of all Reals, in value-reference order.
-pub fn real_starts() -> Vec<f64> {
-    real_specs().iter().map(|s| s.start).collect()
-}
-
-/// Start values of all Integers.
-pub fn int_starts() -> Vec<i32> {
-    vec![
-        2,
-        1,
-        1,
-        20,
-        DEFAULT_HC,
-        0,
-        0,
-        DEFAULT_OBS_MODEL,
-        DEFAULT_OBS_GAIN,
-        0,
-    ]
-}
-
-/// Start values of all Booleans.
-pub fn bool_starts() -> Vec<bool> {
-    vec![true, DEFAULT_OBS_ROLL_RATE_BIAS, true, false]
+/// The value reference of a variable by name.
+pub fn value_reference(name: &str) -> Option<u32> {
+    ROWS.value_reference(name)
 }
 
 fn units() -> Vec<Unit> {
@@ -471,8 +475,6 @@ fn units() -> Vec<Unit> {
         u("N.m/s", 1, 2, -3, 0),
         u("kg", 1, 0, 0, 0),
         u("kg.m2", 1, 2, 0, 0),
-        u("m2", 0, 2, 0, 0),
-        u("kg/m3", 1, -3, 0, 0),
         u("N/rad", 1, 1, -2, -1),
         u("N.m/rad", 1, 2, -2, -1),
         u("N.m.s/rad", 1, 2, -1, -1),
@@ -488,161 +490,17 @@ fn display_of(unit: Option<&'static str>) -> Option<&'static str> {
     }
 }
 
-/// What every output of the controller depends on (`ModelStructure`): no input within a step
-/// (the outputs change only in `fmi2DoStep`: the command and the estimates are computed from
-/// the measurements at the step's start and published at its end; an input set afterwards acts
-/// in the next step), and no known in Initialization Mode (the controller starts with a zero
-/// command, zero estimates, solver status 0 and `active` true, whatever its parameters and
-/// inputs).
-fn output_dependencies() -> Dependencies {
-    Dependencies::declared(vec![], vec![])
-}
-
-/// The complete variable table of RolloverController.
+/// The complete model description of RolloverController.
 pub fn model_description() -> ModelDescription {
-    let mut variables = Vec::new();
-    for (i, s) in real_specs().into_iter().enumerate() {
-        debug_assert_eq!(s.id as usize, i);
-        let (variability, initial) = match s.causality {
-            Causality::Parameter => (Variability::Fixed, Some(Initial::Exact)),
-            Causality::Output => (Variability::Continuous, Some(Initial::Calculated)),
-            _ => (Variability::Continuous, None),
-        };
-        variables.push(Variable {
-            name: s.name,
-            value_reference: s.id.vr(),
-            description: s.description,
-            causality: s.causality,
-            variability,
-            initial,
-            var_type: VarType::Real {
-                start: if s.causality == Causality::Output {
-                    None
-                } else {
-                    Some(s.start)
-                },
-                min: s.min,
-                max: s.max,
-                unit: s.unit,
-                display_unit: display_of(s.unit),
-            },
-            dependencies: if s.causality == Causality::Output {
-                output_dependencies()
-            } else {
-                Dependencies::default()
-            },
-        });
+    let mut variables = ROWS.variables();
+    for v in &mut variables {
+        if let VarType::Real {
+            unit, display_unit, ..
+        } = &mut v.var_type
+        {
+            *display_unit = display_of(*unit);
+        }
     }
-    let int_param = |id: I, name, start, min, max, d| Variable {
-        name,
-        value_reference: id.vr(),
-        description: d,
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        initial: Some(Initial::Exact),
-        var_type: VarType::Integer {
-            start: Some(start),
-            min: Some(min),
-            max: Some(max),
-        },
-        dependencies: Dependencies::default(),
-    };
-    variables.push(int_param(
-        I::Controller,
-        "controller",
-        2,
-        0,
-        2,
-        "Controller: 0 off (zero command), 1 LQC (eqs. 31-38), 2 MPC (eqs. 39-42)",
-    ));
-    variables.push(int_param(
-        I::Actuation,
-        "actuation",
-        1,
-        1,
-        2,
-        "Actuators: 1 AFS (front steer), 2 ARS_DBC (rear steer + rear differential braking)",
-    ));
-    variables.push(int_param(I::MpcDisturbance, "mpc_disturbance", 1, 0, 1, "MPC disturbance treatment: 0 paper form (w = 0 in the prediction + additive DRC, eq. 40), 1 offset-free (estimate in the prediction, no additive DRC)"));
-    variables.push(int_param(I::ObsModel, "obs_model", DEFAULT_OBS_MODEL, 0, 2, "Observer internal model and the sensors it assumes: 0 the paper's (roll relative to the road, constant wind and bank, P_b from the filtered second derivative of the bank estimate; road-relative roll rate and kinematic lateral acceleration), 1 the body's absolute roll with the bank rate and acceleration as states, for road-relative roll-rate and kinematic lateral-acceleration sensors, 2 (default) the same model for a truck's sensors: a body gyro (absolute roll rate), a lateral accelerometer (specific force, gravity's component on the rolled body included) and the suspension roll angle relative to the axles"));
-    variables.push(int_param(I::ObsGain, "obs_gain", DEFAULT_OBS_GAIN, 0, 1, "Observer gain of obs_model 1 and 2: 0 pole placement (Table 1's poles and obs_pole_bank_*), 1 steady-state Kalman gain from the noise intensities kf_* (obs_model 0 always uses its pole placement)"));
-    variables.push(int_param(
-        I::Hp,
-        "Hp",
-        20,
-        1,
-        200,
-        "MPC prediction horizon in samples (Table 2)",
-    ));
-    variables.push(int_param(
-        I::Hc,
-        "Hc",
-        DEFAULT_HC,
-        1,
-        200,
-        "MPC control horizon in samples, Hc <= Hp (Table 2)",
-    ));
-    let int_out = |id: I, name, d| Variable {
-        name,
-        value_reference: id.vr(),
-        description: d,
-        causality: Causality::Output,
-        variability: Variability::Discrete,
-        initial: Some(Initial::Calculated),
-        var_type: VarType::Integer {
-            start: None,
-            min: None,
-            max: None,
-        },
-        dependencies: output_dependencies(),
-    };
-    variables.push(int_out(I::SolverStatus, "solver_status", "MPC status of the last sample: 0 ok/not run, 1 solved, 2 almost solved, -1 failed (fallback used)"));
-    variables.push(int_out(
-        I::SolverIterations,
-        "solver_iterations",
-        "Interior-point iterations of the last MPC solve",
-    ));
-    variables.push(Variable {
-        name: "drc",
-        value_reference: Bo::Drc.vr(),
-        description: "Disturbance-rejection compensation (eqs. 38/40) on: adds the Q-filtered DC-inverse of the disturbance estimate to the command (not used by the offset-free MPC)",
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        initial: Some(Initial::Exact),
-        var_type: VarType::Boolean { start: Some(true) },
-        dependencies: Dependencies::default(),
-    });
-    variables.push(Variable {
-        name: "obs_roll_rate_bias",
-        value_reference: Bo::ObsRollRateBias.vr(),
-        description: "Observer also estimates the roll-rate sensor's bias (one more state: pole obs_pole_bias with pole placement, a random walk of intensity kf_q_gyro_bias with the Kalman gain); default on: a gyro's bias (the paper's 0.1 deg/s noise mean) otherwise reads as bank; off for the paper's 6-state observer",
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        initial: Some(Initial::Exact),
-        var_type: VarType::Boolean { start: Some(DEFAULT_OBS_ROLL_RATE_BIAS) },
-        dependencies: Dependencies::default(),
-    });
-    variables.push(Variable {
-        name: "monitor",
-        value_reference: Bo::Monitor.vr(),
-        description: "Safety monitor on (src/monitor): the controller acts only above activation_speed_on, and a detected sensor fault (range, rate, exact zero, stuck, noise, cross-checks, observer innovations) or a truck that does not respond to steering fades the command to zero (the uncontrolled behaviour) until the sensors are plausible again",
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        initial: Some(Initial::Exact),
-        var_type: VarType::Boolean { start: Some(true) },
-        dependencies: Dependencies::default(),
-    });
-    variables.push(Variable {
-        name: "active",
-        value_reference: Bo::Active.vr(),
-        description: "The controller may act: the speed is above the activation threshold and no fault is latched (its command may still be fading in)",
-        causality: Causality::Output,
-        variability: Variability::Discrete,
-        initial: Some(Initial::Calculated),
-        var_type: VarType::Boolean { start: None },
-        dependencies: output_dependencies(),
-    });
-    variables.push(int_out(I::SensorFault, "sensor_fault", "Faults latched by the safety monitor, a bitmask: 1 roll rate, 2 roll angle, 4 yaw rate, 8 lateral acceleration, 16 speed, 32 no response to steering (not a sensor); a cross-check that compares two sensors sets both bits; 0 = none"));
     ModelDescription {
         model_name: "RolloverController",
         model_identifier: "RolloverController",
@@ -669,22 +527,10 @@ mod tests {
     use super::*;
 
     #[test]
-    fn table_order_matches_enums_and_vrs_are_unique() {
-        for (i, s) in real_specs().iter().enumerate() {
-            assert_eq!(s.id as usize, i, "{}", s.name);
-        }
-        assert_eq!(real_specs().len(), N_REAL);
-        assert_eq!(int_starts().len(), N_INT);
-        assert_eq!(bool_starts().len(), N_BOOL);
+    fn the_table_is_consistent() {
+        let errors = ROWS.check(&mut with_starts());
+        assert!(errors.is_empty(), "{}", errors.join("\n"));
         let md = model_description();
-        let mut vrs: Vec<u32> = md.variables.iter().map(|v| v.value_reference).collect();
-        vrs.sort();
-        vrs.dedup();
-        assert_eq!(vrs.len(), md.variables.len());
-        let mut names: Vec<&str> = md.variables.iter().map(|v| v.name).collect();
-        names.sort();
-        names.dedup();
-        assert_eq!(names.len(), md.variables.len());
         for v in &md.variables {
             if let VarType::Real { unit: Some(u), .. } = v.var_type {
                 assert!(
@@ -694,90 +540,25 @@ mod tests {
                 );
             }
         }
+        assert!(model_description::validate(&md).is_ok());
     }
 
     #[test]
-    fn contract_names_present() {
-        let md = model_description();
-        for n in [
-            "roll_rate_meas",
-            "roll_angle_meas",
-            "yaw_rate_meas",
-            "lateral_acceleration_meas",
-            "Y_meas",
-            "heading_meas",
-            "vx",
-            "delta_f_driver",
-            "Y_ref",
-            "delta_f_cmd",
-            "delta_r_cmd",
-            "brake_torque_rl_cmd",
-            "brake_torque_rr_cmd",
-            "wind_force_est",
-            "bank_angle_est",
-            "bank_accel_est",
-            "LTR_est",
-            "solver_status",
-            "solve_time",
-            "solver_iterations",
-            "controller",
-            "actuation",
-            "drc",
-            "mpc_disturbance",
-            "Ts",
-            "Hp",
-            "Hc",
-            "qf_wind_gain",
-            "qf_wind_tau",
-            "qf_bank_gain",
-            "qf_bank_tau",
-            "qf_pb_gain",
-            "qf_pb_tau",
-            "mpc_weight_ltr",
-            "mpc_weight_roll",
-            "mpc_weight_du",
-            "ltr_limit",
-            "lqc_R",
-            "lqc_Q1",
-            "lqc_Q2",
-            "steer_max",
-            "steer_rate_max",
-            "rear_steer_max",
-            "rear_steer_rate_max",
-            "brake_torque_max",
-            "brake_torque_rate_max",
-            "obs_pole_re_1",
-            "obs_pole_im_3",
-            "m_s",
-            "m_uf",
-            "m_ur",
-            "I_xx",
-            "I_xz",
-            "I_zz",
-            "h",
-            "r",
-            "h_u",
-            "l_f",
-            "l_r",
-            "t_w",
-            "C_f",
-            "C_r",
-            "k_f",
-            "k_r",
-            "b_f",
-            "b_r",
-            "k_tf",
-            "k_tr",
-            "mu",
-            "R_w",
-            "J_w",
-            "C_y",
-            "S_w",
-            "rho_air",
-            "l_w",
-            "h_w",
-        ] {
-            assert!(md.by_name(n).is_some(), "missing {n}");
+    fn the_default_settings_are_valid_and_shared_with_the_truck() {
+        let s = default_settings();
+        assert!(s.validate().is_ok());
+        assert_eq!(s.vehicle, crate::vehicle::Vehicle::default_truck());
+        assert_eq!(s.kalman.q_wind * FW_SCALE * FW_SCALE, s.kf_q_wind);
+        for t in truck::ALL {
+            if let Some(vr) = value_reference(t.name) {
+                let r = ROWS.real(vr).map(|r| (r.start, r.min, r.max, r.unit));
+                assert_eq!(
+                    r,
+                    Some((t.default, Some(t.min), Some(t.max), t.unit)),
+                    "{}",
+                    t.name
+                );
+            }
         }
     }
 }

@@ -1,14 +1,14 @@
-//! The internal model's vehicle parameters (same names, meanings and defaults as TruckPlant's:
-//! the single-unit truck of Gaspar, Szaszi and Bokor 2005, the default truck).
+//! The internal model's vehicle parameters: the subset of the shared truck ([`truck_params`]:
+//! names, units, defaults, bounds and sources, the same as TruckPlant's) the linear model uses.
 
-use crate::variables::R;
 use serde::{Deserialize, Serialize};
 
-/// Standard gravity [m/s^2].
-pub const G: f64 = 9.81;
+/// Standard gravity [m/s^2] (the truck's, [`truck_params::G`]).
+pub const G: f64 = truck_params::G;
 
-/// Vehicle parameters used by the linear model (SI units).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// Vehicle parameters used by the linear model (SI units). `Default` is the blank set (zeros);
+/// the default truck is [`Vehicle::default_truck`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Vehicle {
     /// Sprung mass [kg].
     pub m_s: f64,
@@ -46,37 +46,32 @@ pub struct Vehicle {
 }
 
 impl Vehicle {
-    /// Read the vehicle parameters out of the FMU's Real storage.
-    pub fn from_reals(x: &[f64]) -> Vehicle {
-        let g = |id: R| x[id as usize];
-        Vehicle {
-            m_s: g(R::Ms),
-            m_uf: g(R::Muf),
-            m_ur: g(R::Mur),
-            i_xx: g(R::Ixx),
-            i_xz: g(R::Ixz),
-            i_zz: g(R::Izz),
-            h: g(R::H),
-            r: g(R::Rra),
-            h_u: g(R::Hu),
-            l_f: g(R::Lf),
-            l_r: g(R::Lr),
-            t_w: g(R::Tw),
-            c_f: g(R::Cf),
-            c_r: g(R::Cr),
-            k_f: g(R::Kf),
-            k_r: g(R::Kr),
-            b_f: g(R::Bf),
-            b_r: g(R::Br),
-            r_w: g(R::Rw),
-            l_w: g(R::Lw),
-            h_w: g(R::Hw),
-        }
-    }
-
-    /// The default truck.
+    /// The default truck ([`truck_params`], the same definition as TruckPlant's).
     pub fn default_truck() -> Vehicle {
-        Vehicle::from_reals(&crate::variables::real_starts())
+        use truck_params as t;
+        Vehicle {
+            m_s: t::M_S.default,
+            m_uf: t::M_UF.default,
+            m_ur: t::M_UR.default,
+            i_xx: t::I_XX.default,
+            i_xz: t::I_XZ.default,
+            i_zz: t::I_ZZ.default,
+            h: t::H.default,
+            r: t::R.default,
+            h_u: t::H_U.default,
+            l_f: t::L_F.default,
+            l_r: t::L_R.default,
+            t_w: t::T_W.default,
+            c_f: t::C_F.default,
+            c_r: t::C_R.default,
+            k_f: t::K_F.default,
+            k_r: t::K_R.default,
+            b_f: t::B_F.default,
+            b_r: t::B_R.default,
+            r_w: t::R_W.default,
+            l_w: t::L_W.default,
+            h_w: t::H_W.default,
+        }
     }
 
     /// Unsprung mass m_u = m_uf + m_ur [kg].

@@ -33,7 +33,7 @@ struct Limits {
 impl Limits {
     fn declared() -> Limits {
         Limits {
-            steer: (start("steer_max"), start("steer_rate_max")),
+            steer: (start("front_steer_max"), start("front_steer_rate_max")),
             rear: (start("rear_steer_max"), start("rear_steer_rate_max")),
             brake: (start("brake_torque_max"), start("brake_torque_rate_max")),
         }
@@ -48,8 +48,8 @@ impl Limits {
     }
     fn params(&self) -> Vec<(&'static str, Value)> {
         vec![
-            ("steer_max", Value::Real(self.steer.0)),
-            ("steer_rate_max", Value::Real(self.steer.1)),
+            ("front_steer_max", Value::Real(self.steer.0)),
+            ("front_steer_rate_max", Value::Real(self.steer.1)),
             ("rear_steer_max", Value::Real(self.rear.0)),
             ("rear_steer_rate_max", Value::Real(self.rear.1)),
             ("brake_torque_max", Value::Real(self.brake.0)),

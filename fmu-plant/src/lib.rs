@@ -307,65 +307,27 @@ impl Model for TruckPlant {
     }
 
     fn get_real(&self, vr: u32) -> Option<f64> {
-        variables::real(vr).map(|v| (v.get)(self))
+        variables::ROWS.get_real(self, vr)
     }
 
     fn set_real(&mut self, vr: u32, value: f64) -> ModelResult {
-        match variables::real(vr) {
-            Some(v) => match v.set {
-                Some(set) => {
-                    set(self, value);
-                    Ok(())
-                }
-                None => Err(format!(
-                    "variable {} (vr {vr}) is an output and cannot be set",
-                    v.name
-                )),
-            },
-            None => Err(format!("value reference {vr} is not a Real of TruckPlant")),
-        }
+        variables::ROWS.set_real(self, vr, value)
     }
 
     fn get_integer(&self, vr: u32) -> Option<i32> {
-        variables::integer(vr).map(|v| (v.get)(self))
+        variables::ROWS.get_integer(self, vr)
     }
 
     fn set_integer(&mut self, vr: u32, value: i32) -> ModelResult {
-        match variables::integer(vr) {
-            Some(v) if value < v.min || value > v.max => Err(format!(
-                "{} = {value} is outside [{}, {}]",
-                v.name, v.min, v.max
-            )),
-            Some(v) => {
-                (v.set)(self, value);
-                Ok(())
-            }
-            None => Err(format!(
-                "value reference {vr} is not an Integer of TruckPlant"
-            )),
-        }
+        variables::ROWS.set_integer(self, vr, value)
     }
 
     fn get_boolean(&self, vr: u32) -> Option<bool> {
-        variables::boolean(vr).map(|v| (v.get)(self))
+        variables::ROWS.get_boolean(self, vr)
     }
 
     fn set_boolean(&mut self, vr: u32, value: bool) -> ModelResult {
-        match variables::boolean(vr) {
-            Some(v) => match v.set {
-                Some(set) => {
-                    set(self, value);
-                    Ok(())
-                }
-                None => Err(format!(
-                    "variable {} (vr {vr}) is an output and cannot be set",
-                    v.name
-                )),
-            },
-            None => Err(format!(
-                "value reference {vr} is not a Boolean of TruckPlant"
-            )),
-        }
+        variables::ROWS.set_boolean(self, vr, value)
     }
 
     fn exit_initialization(&mut self, start_time: f64, _log: &mut dyn Logger) -> ModelResult {

@@ -1,14 +1,16 @@
 //! Parameters of the TruckPlant: vehicle, tyres, aerodynamics, actuators, built-in
 //! disturbance profiles and sensors. All SI (rad, m, s, N, kg).
 //!
-//! Vehicle numbers: the single-unit truck of Gaspar, Szaszi and Bokor (2005), as tabulated
-//! by Vu, Sename, Dugard and Gaspar (IFAC AAC 2016, Table 2) — the default truck. Values
-//! that neither source gives are marked **assumption** with the reasoning.
+//! Vehicle and aerodynamic numbers (the fields `m_s` to `h_w` below): the default truck of the
+//! shared crate `truck_params` (truck-params/src/lib.rs), which holds each one's default, bounds,
+//! description and source once for both FMUs. The plant's own values that no source gives are
+//! marked **assumption** with the reasoning.
 
 use serde::{Deserialize, Serialize};
+use truck_params as truck;
 
-/// Standard gravity [m/s^2].
-pub const G: f64 = 9.81;
+/// Standard gravity [m/s^2] (the truck's, [`truck_params::G`]).
+pub const G: f64 = truck::G;
 
 /// Degrees to radians.
 pub const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -19,59 +21,58 @@ pub const KMH: f64 = 1.0 / 3.6;
 /// Every parameter of the plant (the FMI parameters map one-to-one onto these fields).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Params {
-    // ---- vehicle (Gaspar et al. 2005 via Vu et al. 2016, Table 2) ----
-    /// Sprung mass m_s [kg] (Table 2: 12487).
+    // ---- vehicle (the default truck of `truck_params`) ----
+    /// Sprung mass m_s [kg] ([`truck::M_S`]: its default, bounds and source; so for every field
+    /// from here to `h_w`).
     pub m_s: f64,
-    /// Front unsprung mass m_uf [kg] (Table 2: 706).
+    /// Front unsprung mass m_uf [kg] ([`truck::M_UF`]).
     pub m_uf: f64,
-    /// Rear unsprung mass m_ur [kg] (Table 2: 1000).
+    /// Rear unsprung mass m_ur [kg] ([`truck::M_UR`]).
     pub m_ur: f64,
-    /// Sprung-mass roll inertia about its CG, I_xx [kg m^2] (Table 2: 24201).
+    /// Sprung-mass roll inertia about its CG, I_xx [kg m^2] ([`truck::I_XX`]).
     pub i_xx: f64,
-    /// Sprung-mass roll-yaw product of inertia I_xz [kg m^2] (Table 2: 4200).
+    /// Sprung-mass roll-yaw product of inertia I_xz [kg m^2] ([`truck::I_XZ`]).
     pub i_xz: f64,
-    /// Yaw inertia I_zz [kg m^2] (Table 2: 34917).
+    /// Yaw inertia I_zz [kg m^2] ([`truck::I_ZZ`]).
     pub i_zz: f64,
-    /// Sprung-mass CG height above the roll axis h [m] (Table 2: 1.15).
+    /// Sprung-mass CG height above the roll axis h [m] ([`truck::H`]).
     pub h: f64,
-    /// Roll-axis height above ground r [m] (Table 2: 0.83).
+    /// Roll-axis height above ground r [m] ([`truck::R`]).
     pub r: f64,
-    /// Unsprung-mass CG height above ground h_u [m] (Table 2: 0.53).
+    /// Unsprung-mass CG height above ground h_u [m] ([`truck::H_U`]).
     pub h_u: f64,
-    /// CG to front axle l_f [m] (Table 2: 1.95).
+    /// CG to front axle l_f [m] ([`truck::L_F`]).
     pub l_f: f64,
-    /// CG to rear axle l_r [m] (Table 2: 1.54).
+    /// CG to rear axle l_r [m] ([`truck::L_R`]).
     pub l_r: f64,
-    /// Track width t_w [m] (Table 2: 1.86).
+    /// Track width t_w [m] ([`truck::T_W`]).
     pub t_w: f64,
-    /// Front-axle cornering stiffness C_f [N/rad] (Table 2: 582 kN/rad), at static load.
+    /// Front-axle cornering stiffness C_f [N/rad], at static load ([`truck::C_F`]).
     pub c_f: f64,
-    /// Rear-axle cornering stiffness C_r [N/rad] (Table 2: 783 kN/rad), at static load.
+    /// Rear-axle cornering stiffness C_r [N/rad], at static load ([`truck::C_R`]).
     pub c_r: f64,
-    /// Front suspension roll stiffness k_f [N m/rad] (Table 2: 380 kN m/rad).
+    /// Front suspension roll stiffness k_f [N m/rad] ([`truck::K_F`]).
     pub k_f: f64,
-    /// Rear suspension roll stiffness k_r [N m/rad] (Table 2: 684 kN m/rad).
+    /// Rear suspension roll stiffness k_r [N m/rad] ([`truck::K_R`]).
     pub k_r: f64,
-    /// Front suspension roll damping b_f [N m s/rad] (Table 2: 100 kN m s/rad).
+    /// Front suspension roll damping b_f [N m s/rad] ([`truck::B_F`]).
     pub b_f: f64,
-    /// Rear suspension roll damping b_r [N m s/rad] (Table 2: 100 kN m s/rad).
+    /// Rear suspension roll damping b_r [N m s/rad] ([`truck::B_R`]).
     pub b_r: f64,
-    /// Front tyre roll stiffness k_tf [N m/rad] (Table 2: 2060 kN m/rad): the axle's roll on
+    /// Front tyre roll stiffness k_tf [N m/rad] ([`truck::K_TF`]): the axle's roll on
     /// its tyres, (t_w/2)(Fz_fr - Fz_fl) = k_tf phi_af, with `tyre_roll_compliance` (loads.rs).
     /// Measured (tests/road_axles.rs): with the compliance on, the steady-cornering LTR at
     /// 2 deg steer is 5.2 % higher (0.4987 vs 0.4739 rigid; the quasi-static statics give
     /// 5.3 %), the 220 km/h wind step's peak |LTR| 15 % higher (1.380 vs 1.196; the
     /// uncontrolled truck then stays on two wheels, final LTR -1.01 vs -0.96).
     pub k_tf: f64,
-    /// Rear tyre roll stiffness k_tr [N m/rad] (Table 2: 3337 kN m/rad). See `k_tf`.
+    /// Rear tyre roll stiffness k_tr [N m/rad] ([`truck::K_TR`]). See `k_tf`.
     pub k_tr: f64,
-    /// Road friction coefficient mu [-] (Table 2: 1.0).
+    /// Road friction coefficient mu [-] ([`truck::MU`]).
     pub mu: f64,
-    /// Wheel rolling radius R_w [m] (0.5 m; a 335/65R22.5 truck tyre has 0.499 m).
+    /// Wheel rolling radius R_w [m] ([`truck::R_W`]).
     pub r_w: f64,
-    /// Wheel spin inertia J_w [kg m^2] per wheel. **Assumption**: 12 kg m^2, a 22.5 in
-    /// truck wheel with tyre (about 100 kg, radius of gyration about 0.35 m) plus hub and
-    /// brake drum; no source in the paper.
+    /// Wheel spin inertia J_w [kg m^2] per wheel ([`truck::J_W`]).
     pub j_w: f64,
     /// Normalised longitudinal slip stiffness C_x / F_z [1/unit slip] per wheel.
     /// **Assumption**: 10, i.e. of the order of the normalised cornering stiffness of
@@ -83,21 +84,15 @@ pub struct Params {
     pub f_roll: f64,
 
     // ---- aerodynamics (eqs. 12-14) ----
-    /// Side-force coefficient C_y [-] at the plateau (|beta_w| >= `wind_beta_sat`), referred
-    /// to `s_w`. **Assumption**: 4.4 on the frontal area, the order of published high-sided
-    /// lorry/box-van data at large yaw angles (Baker 1991, J. Fluids Struct. 5, 69-90,
-    /// side-force coefficients of about 4-6 on frontal area beyond 40-60 deg), chosen so
-    /// C_y*S = 35 m^2, with which the uncontrolled truck lifts a wheel in S1 as in the paper.
+    /// Side-force coefficient C_y [-] at the plateau (|beta_w| >= `wind_beta_sat`), referred to `s_w` ([`truck::C_Y`]).
     pub c_y: f64,
-    /// Aerodynamic reference (frontal) area S_w [m^2]. **Assumption**: 8.0 (2.5 m x 3.2 m).
+    /// Aerodynamic reference (frontal) area S_w [m^2] ([`truck::S_W`]).
     pub s_w: f64,
-    /// Air density rho [kg/m^3] (ISA sea level 1.225).
+    /// Air density rho [kg/m^3] ([`truck::RHO_AIR`]).
     pub rho_air: f64,
-    /// Side-pressure centre ahead of the CG l_w [m]. **Assumption**: 0.5 m (box body centred
-    /// slightly ahead of the CG).
+    /// Side-pressure centre ahead of the CG l_w [m] ([`truck::L_W`]).
     pub l_w: f64,
-    /// Side-pressure centre height above ground h_w [m]. **Assumption**: 2.2 m, the centre
-    /// of a side area from about 0.8 m to 3.6 m.
+    /// Side-pressure centre height above ground h_w [m] ([`truck::H_W`]).
     pub h_w: f64,
     /// Attack angle beyond which the side-force coefficient is flat [rad]. **Assumption**:
     /// 60 deg; box bodies show a side force rising with yaw angle and levelling off at large
@@ -210,36 +205,36 @@ pub const NOISE_POWER_SI: f64 = 3.5e-5 * DEG * DEG;
 impl Params {
     /// The default parameter set (the default truck; profiles off).
     pub const DEFAULT: Params = Params {
-        m_s: 12487.0,
-        m_uf: 706.0,
-        m_ur: 1000.0,
-        i_xx: 24201.0,
-        i_xz: 4200.0,
-        i_zz: 34917.0,
-        h: 1.15,
-        r: 0.83,
-        h_u: 0.53,
-        l_f: 1.95,
-        l_r: 1.54,
-        t_w: 1.86,
-        c_f: 582e3,
-        c_r: 783e3,
-        k_f: 380e3,
-        k_r: 684e3,
-        b_f: 100e3,
-        b_r: 100e3,
-        k_tf: 2060e3,
-        k_tr: 3337e3,
-        mu: 1.0,
-        r_w: 0.5,
-        j_w: 12.0,
+        m_s: truck::M_S.default,
+        m_uf: truck::M_UF.default,
+        m_ur: truck::M_UR.default,
+        i_xx: truck::I_XX.default,
+        i_xz: truck::I_XZ.default,
+        i_zz: truck::I_ZZ.default,
+        h: truck::H.default,
+        r: truck::R.default,
+        h_u: truck::H_U.default,
+        l_f: truck::L_F.default,
+        l_r: truck::L_R.default,
+        t_w: truck::T_W.default,
+        c_f: truck::C_F.default,
+        c_r: truck::C_R.default,
+        k_f: truck::K_F.default,
+        k_r: truck::K_R.default,
+        b_f: truck::B_F.default,
+        b_r: truck::B_R.default,
+        k_tf: truck::K_TF.default,
+        k_tr: truck::K_TR.default,
+        mu: truck::MU.default,
+        r_w: truck::R_W.default,
+        j_w: truck::J_W.default,
         cx_norm: 10.0,
         f_roll: 0.006,
-        c_y: 4.4,
-        s_w: 8.0,
-        rho_air: 1.225,
-        l_w: 0.5,
-        h_w: 2.2,
+        c_y: truck::C_Y.default,
+        s_w: truck::S_W.default,
+        rho_air: truck::RHO_AIR.default,
+        l_w: truck::L_W.default,
+        h_w: truck::H_W.default,
         wind_beta_sat: 60.0 * DEG,
         vx0: 55.0 * KMH,
         speed_hold: true,

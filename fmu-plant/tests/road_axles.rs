@@ -7,7 +7,7 @@ mod common;
 
 use common::*;
 use fmu_plant::params::{Params, DEG, G, KMH};
-use fmu_plant::variables::{value_reference, REALS};
+use fmu_plant::variables::{value_reference, ROWS};
 use fmu_plant::TruckPlant;
 use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::PI;
@@ -69,7 +69,7 @@ fn fingerprint(p: Params, t_end: f64, drive: fn(f64, &mut TruckPlant)) -> u64 {
     m.initialize(0.0).unwrap();
     for k in 0..=n {
         for &vr in &vrs {
-            mix((REALS[vr as usize - 1].get)(&m).to_bits());
+            mix(ROWS.get_real(&m, vr).unwrap_or(f64::NAN).to_bits());
         }
         mix(m.y.wheel_lift as u64);
         for v in &m.x[..15] {

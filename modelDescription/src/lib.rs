@@ -10,6 +10,8 @@
 //! - [`check_schema`]: an independent check of a document against the FMI 2.0 XSD
 //!   structure and fmpy's validation rules.
 //! - [`to_html`]: the `documentation/index.html` page.
+//! - [`rows`]: a model's variable table as rows with accessors (the model description, get/set
+//!   dispatch and start values from one declaration).
 //! - [`check_vr_list`]: a table against a committed list of value references (stable by
 //!   declaration).
 pub mod capabilities;
@@ -21,6 +23,7 @@ mod html;
 mod matches;
 pub mod number;
 mod read;
+pub mod rows;
 pub mod rules;
 mod schema;
 pub mod table;

@@ -89,8 +89,14 @@ fn the_licence_list_is_the_dependency_graph() {
         assert!(crates.iter().any(|c| c.proc_macro), "serde_derive at least");
         // The workspace crates are marked; every other crate ships its texts.
         for c in &crates {
-            let member = ["fmi2", "model-description", "fmu-plant", "fmu-controller"]
-                .contains(&c.name.as_str());
+            let member = [
+                "fmi2",
+                "model-description",
+                "truck-params",
+                "fmu-plant",
+                "fmu-controller",
+            ]
+            .contains(&c.name.as_str());
             assert_eq!(c.workspace, member, "{}", c.name);
             assert!(c.license.is_some(), "{} has no licence expression", c.name);
             if !c.workspace {

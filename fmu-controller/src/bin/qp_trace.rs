@@ -39,7 +39,6 @@ use fmu_controller::mpc::qp::Qp;
 use fmu_controller::mpc::solver::to_csc;
 use fmu_controller::mpc::{Mpc, MpcInput, SolverTuning};
 use fmu_controller::settings::{Actuation, ControllerKind, Settings};
-use fmu_controller::variables::{bool_starts, int_starts, real_starts};
 use fmu_plant::params::Params;
 use fmu_plant::TruckPlant;
 use nalgebra::{DMatrix, DVector};
@@ -213,7 +212,7 @@ fn parse_args() -> Result<Args, String> {
 
 /// Runs one case, writing the problem line and one line per QP.
 fn run_case(c: &Case, args: &Args, out: &mut dyn Write) -> Result<usize, String> {
-    let mut s = Settings::from_storage(&real_starts(), &int_starts(), &bool_starts())?;
+    let mut s = Settings::defaults()?;
     s.controller = ControllerKind::Mpc;
     s.actuation = c.actuation;
     let mut plant = TruckPlant::with_params(c.plant);

@@ -31,8 +31,8 @@ use nalgebra::{DMatrix, DVector, RowDVector};
 
 use super::{MpcSettings, PredictionModel};
 
-/// Truck data (the default truck; the fixture's own aero values, not the plant's: `C_y S = 25 m^2`,
-/// pressure centre 2.2 m above ground, 0.5 m ahead of the CG).
+/// Truck data: the default truck of [`truck_params`] with its front and rear masses, roll
+/// stiffnesses and dampings summed, and its side-force area `C_y S_w` (35.2 m^2, the plant's).
 #[derive(Clone, Debug)]
 pub struct TruckParams {
     pub m_s: f64,
@@ -60,30 +60,32 @@ pub struct TruckParams {
 }
 
 impl Default for TruckParams {
+    /// The default truck ([`truck_params`], the plant's and the controller's definition), at 55 km/h.
     fn default() -> Self {
+        use truck_params as t;
         TruckParams {
-            m_s: 12487.0,
-            m_u: 1706.0,
-            i_xx: 24201.0,
-            i_xz: 4200.0,
-            i_zz: 34917.0,
-            h: 1.15,
-            r_a: 0.83,
-            h_u: 0.53,
-            l_f: 1.95,
-            l_r: 1.54,
-            t_w: 1.86,
-            c_f: 582e3,
-            c_r: 783e3,
-            k: 1064e3,
-            b: 200e3,
-            r_w: 0.5,
+            m_s: t::M_S.default,
+            m_u: t::M_UF.default + t::M_UR.default,
+            i_xx: t::I_XX.default,
+            i_xz: t::I_XZ.default,
+            i_zz: t::I_ZZ.default,
+            h: t::H.default,
+            r_a: t::R.default,
+            h_u: t::H_U.default,
+            l_f: t::L_F.default,
+            l_r: t::L_R.default,
+            t_w: t::T_W.default,
+            c_f: t::C_F.default,
+            c_r: t::C_R.default,
+            k: t::K_F.default + t::K_R.default,
+            b: t::B_F.default + t::B_R.default,
+            r_w: t::R_W.default,
             v: 55.0 / 3.6,
-            g: 9.81,
-            rho_air: 1.225,
-            cy_s: 25.0,
-            h_w: 2.2,
-            l_w: 0.5,
+            g: t::G,
+            rho_air: t::RHO_AIR.default,
+            cy_s: t::C_Y.default * t::S_W.default,
+            h_w: t::H_W.default,
+            l_w: t::L_W.default,
         }
     }
 }
