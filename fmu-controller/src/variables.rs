@@ -528,6 +528,7 @@ mod tests {
 
     #[test]
     fn the_table_is_consistent() {
+        assert_eq!(ROWS.apply_starts(&mut RolloverController::blank()), Ok(()));
         let errors = ROWS.check(&mut with_starts());
         assert!(errors.is_empty(), "{}", errors.join("\n"));
         let md = model_description();

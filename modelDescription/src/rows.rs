@@ -418,3 +418,108 @@ impl<M: 'static> Rows<M> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Default)]
+    struct M {
+        a: f64,
+        b: f64,
+        n: i32,
+        y: f64,
+    }
+
+    fn real(vr: u32, name: &'static str, get: fn(&M) -> f64, set: fn(&mut M, f64)) -> RealRow<M> {
+        RealRow {
+            vr,
+            name,
+            description: "",
+            kind: RowKind::Parameter,
+            unit: None,
+            display_unit: None,
+            start: 1.0,
+            min: Some(0.0),
+            max: Some(10.0),
+            get,
+            set: Some(set),
+        }
+    }
+
+    #[test]
+    fn a_sound_table_dispatches_by_value_reference() {
+        let reals: &'static [RealRow<M>] = Box::leak(Box::new([
+            real(3, "a", |m| m.a, |m, v| m.a = v),
+            real(7, "b", |m| m.b, |m, v| m.b = v),
+            RealRow {
+                kind: RowKind::Output(Dependencies::default),
+                set: None,
+                ..real(9, "y", |m| m.y, |_, _| {})
+            },
+        ]));
+        let integers: &'static [IntegerRow<M>] = Box::leak(Box::new([IntegerRow {
+            vr: 3,
+            name: "n",
+            description: "",
+            kind: RowKind::Parameter,
+            start: 2,
+            min: Some(0),
+            max: Some(5),
+            get: |m: &M| m.n,
+            set: Some(|m: &mut M, v| {
+                m.n = v;
+                Ok(())
+            }),
+        }]));
+        let rows = Rows {
+            reals,
+            integers,
+            booleans: &[],
+        };
+        let mut m = M::default();
+        assert_eq!(rows.apply_starts(&mut m), Ok(()));
+        assert_eq!((m.a, m.b, m.n), (1.0, 1.0, 2));
+        // value references are unique across the types of one model (the table's rule):
+        // check() refuses Integer 3 next to Real 3
+        assert!(rows.check(&mut m).iter().any(|e| e.contains("used twice")));
+        assert_eq!(rows.set_real(&mut m, 7, 4.0), Ok(()));
+        assert_eq!(rows.get_real(&m, 7), Some(4.0));
+        assert!(rows.set_real(&mut m, 9, 1.0).is_err(), "an output");
+        assert!(rows.set_real(&mut m, 4, 1.0).is_err(), "no such vr");
+        assert!(rows.set_integer(&mut m, 3, 6).is_err(), "outside [0, 5]");
+        assert_eq!(rows.value_reference("b"), Some(7));
+        let vars = rows.variables();
+        assert_eq!(vars.len(), 4);
+        assert!(matches!(
+            vars[2].var_type,
+            VarType::Real { start: None, .. }
+        ));
+    }
+
+    #[test]
+    fn check_finds_two_rows_writing_one_field_and_rows_out_of_order() {
+        let reals: &'static [RealRow<M>] = Box::leak(Box::new([
+            real(1, "a", |m| m.a, |m, v| m.a = v),
+            real(2, "b", |m| m.b, |m, v| m.a = v), // writes a's field
+        ]));
+        let rows = Rows {
+            reals,
+            integers: &[],
+            booleans: &[],
+        };
+        let errors = rows.check(&mut M::default());
+        assert!(errors.iter().any(|e| e.starts_with("b:")), "{errors:?}");
+        let reals: &'static [RealRow<M>] = Box::leak(Box::new([
+            real(2, "a", |m| m.a, |m, v| m.a = v),
+            real(1, "b", |m| m.b, |m, v| m.b = v),
+        ]));
+        let rows = Rows {
+            reals,
+            integers: &[],
+            booleans: &[],
+        };
+        let errors = rows.check(&mut M::default());
+        assert!(errors.iter().any(|e| e.contains("order")), "{errors:?}");
+    }
+}

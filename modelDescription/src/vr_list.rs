@@ -106,3 +106,43 @@ pub fn check_vr_list(md: &ModelDescription, list: &str) -> Vec<String> {
     }
     errors
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::example::example;
+
+    #[test]
+    fn the_list_of_a_table_passes_and_every_kind_of_drift_fails() {
+        let md = example();
+        let type_of = |v: &crate::Variable| type_name(&v.var_type);
+        let rows: Vec<String> = (md.variables.iter())
+            .map(|v| format!("{},{},{}", v.name, type_of(v), v.value_reference))
+            .collect();
+        let list = format!("# comment\nname,type,vr\n{}\n", rows.join("\n"));
+        assert_eq!(check_vr_list(&md, &list), Vec::<String>::new());
+        // a moved value reference
+        let mut moved = md.clone();
+        moved.variables[0].value_reference += 1000;
+        assert!(!check_vr_list(&moved, &list).is_empty());
+        // a variable removed without retiring its row, then retired
+        let mut removed = md.clone();
+        let gone = removed.variables.remove(0);
+        assert!(!check_vr_list(&removed, &list).is_empty());
+        let retired = list.replacen(&rows[0], &format!("{},retired", rows[0]), 1);
+        assert_eq!(check_vr_list(&removed, &retired), Vec::<String>::new());
+        // the retired number given to a new variable
+        let mut reused = removed.clone();
+        let mut new = gone.clone();
+        new.name = "brand_new";
+        reused.variables.push(new);
+        let appended = format!(
+            "{retired}brand_new,{},{}\n",
+            type_of(&gone),
+            gone.value_reference
+        );
+        assert!(check_vr_list(&reused, &appended)
+            .iter()
+            .any(|e| e.contains("twice")));
+    }
+}
