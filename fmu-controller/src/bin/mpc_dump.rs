@@ -128,6 +128,9 @@ fn run() -> Result<Value, String> {
     let p = TruckParams::default();
     let fw220 = p.wind_force(220.0 / 3.6);
     let fw36 = p.wind_force(36.0 / 3.6);
+    // The fast-steer cases: a 180 km/h step (59 kN on the fixture's C_y S = 35.2 m^2), which the
+    // fast steer holds at |LTR| 0.03 with zero slack (the soft limit binds) but not at 0.02.
+    let fw180 = p.wind_force(180.0 / 3.6);
     let deg = 1f64.to_radians();
     let afs = afs_real(0.05)?;
     let s = afs_settings();
@@ -173,7 +176,7 @@ fn run() -> Result<Value, String> {
     let step_case = || Case {
         name: "wind_step_fast_steer",
         x0: vec![0.0; 4],
-        w: vec![fw220, 0.0, 0.0],
+        w: vec![fw180, 0.0, 0.0],
         u_prev: vec![0.0],
         y_ref: vec![0.0, 0.0],
         u_offset: vec![0.0],
