@@ -3,8 +3,9 @@
 //! FMU `RolloverController` by `fmi2::export_fmu!`.
 //!
 //! Module map:
-//! - [`variables`]: the variable table (the README's interface), [`settings`]: the parameters read at init,
-//!   [`vehicle`]: the internal model's vehicle parameters;
+//! - [`variables`]: the variable table (the README's interface, one row per variable),
+//!   [`settings`]: the parameters its rows write, checked at init, [`vehicle`]: the internal
+//!   model's vehicle parameters (the shared truck's, `truck_params`);
 //! - [`linear_model`]: lateral-yaw-roll single-track model with the eq. 19 LTR output
 //!   (paper eqs. 20-24, re-derived), [`c2d`]: zero-order-hold discretization;
 //! - [`place`]: multi-output pole placement (KNV), [`observer`]: the DOB (eqs. 25-30) and the
