@@ -30,13 +30,15 @@ all: fmus
 help:
 	@sed -n '2,7p' Makefile
 
-## Python virtual environment with the pinned requirements (idempotent: a stamp file).
+## Python virtual environment with the pinned requirements and the truckroll package (python/,
+## installed editable: its code is used in place), idempotent (a stamp file).
 venv: $(STAMP)
 
-$(STAMP): requirements.txt
-	@echo "== venv: $(VENV) from requirements.txt"
+$(STAMP): requirements.txt python/pyproject.toml
+	@echo "== venv: $(VENV) from requirements.txt, and the truckroll package (python/) editable"
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet -r requirements.txt
+	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e python
 	touch $@
 
 ## Every crate of the workspace, release profile.
@@ -107,29 +109,29 @@ test:
 ## The main job: build the FMUs, write the SSP of the S1 loop, run the paper's scenarios, write
 ## results/ and print the table.
 reproduce: venv fmus
-	$(PY) tests/make_ssp.py --out $(FMU_DIR)/ClosedLoop.ssp
-	$(PY) tests/reproduce.py --out results
-	$(PY) tests/robustness_table.py --out results
-	$(PY) tests/gen_docs.py --metrics results/metrics.json --robustness results/robustness.json
-	@$(PY) tests/pin.py --metrics results/metrics.json || echo "== the figures moved from the pinned ones (above); if intended: make pin"
+	$(PY) -m truckroll.make_ssp --out $(FMU_DIR)/ClosedLoop.ssp
+	$(PY) -m truckroll.reproduce --out results
+	$(PY) -m truckroll.robustness --out results
+	$(PY) -m truckroll.gen_docs --metrics results/metrics.json --robustness results/robustness.json
+	@$(PY) -m truckroll.pin --metrics results/metrics.json || echo "== the figures moved from the pinned ones (above); if intended: make pin"
 
 ## Re-pin the reported figures after an intended change: a fresh `make reproduce`, then
 ## tests/baseline/metrics.json rewritten (the diff of what moved is printed) and the generated
 ## parts of docs/results.md and README.md rewritten from it. Commit the baseline and the docs.
 pin: reproduce
-	$(PY) tests/pin.py --metrics results/metrics.json --write
+	$(PY) -m truckroll.pin --metrics results/metrics.json --write
 	$(PY) -c 'import json; d = json.load(open("results/robustness.json")); json.dump({"summary": d["summary"]}, open("tests/baseline/robustness.json", "w"), indent=1)'
-	$(PY) tests/gen_docs.py --metrics tests/baseline/metrics.json
+	$(PY) -m truckroll.gen_docs --metrics tests/baseline/metrics.json
 
 ## Re-pin the crosswind study the docs quote (runs `make study` first).
 pin-study: study
-	$(PY) tests/pin.py --study results/crosswind_study.json
-	$(PY) tests/gen_docs.py --metrics tests/baseline/metrics.json
+	$(PY) -m truckroll.pin --study results/crosswind_study.json
+	$(PY) -m truckroll.gen_docs --metrics tests/baseline/metrics.json
 
 ## The critical-crosswind study (40-90 km/h, OFF/LQC/MPC) on a local Dask cluster;
 ## SCHEDULER=tcp://host:8786 uses an existing scheduler instead.
 study: venv fmus
-	$(PY) tests/crosswind_study.py --out-dir results $(if $(SCHEDULER),--scheduler $(SCHEDULER),)
+	$(PY) -m truckroll.study --out-dir results $(if $(SCHEDULER),--scheduler $(SCHEDULER),)
 
 ## Mutation testing (opt-in, not part of `make test`: slow on 2 cores): cargo-mutants on the
 ## physics, control and FMI-state files, one mutant at a time, niced; report in target/mutants/
@@ -159,7 +161,7 @@ bench:
 
 clean:
 	$(CARGO) clean
-	rm -rf results tests/rust-import/target .pytest_cache tests/__pycache__
+	rm -rf results tests/rust-import/target .pytest_cache tests/__pycache__ python/truckroll/__pycache__ python/truckroll/fit/__pycache__ python/build python/*.egg-info
 
 distclean: clean
 	rm -rf $(VENV)
@@ -169,4 +171,4 @@ distclean: clean
 FIT_OUT ?= results/fit
 fit: venv fmus
 	@test -n "$(PLANT)" || { echo "usage: make fit PLANT=path/to/truck.fmu [PLANT_PARAMS=truck.ssv]"; exit 2; }
-	$(PY) tests/fit_truck.py --plant $(PLANT) --out $(FIT_OUT) $(if $(PLANT_PARAMS),--plant-params $(PLANT_PARAMS),)
+	$(PY) -m truckroll.fit --plant $(PLANT) --out $(FIT_OUT) $(if $(PLANT_PARAMS),--plant-params $(PLANT_PARAMS),)

@@ -84,7 +84,8 @@ def any_fmu(request, fmu_paths) -> Path:
 
 @pytest.fixture(scope="session")
 def child_env() -> dict[str, str]:
-    """Environment for a child Python that imports the test modules (tests/ on the path)."""
+    """Environment for a child Python that imports the test modules (tests/ on the path; truckroll is
+    installed in the venv)."""
     env = dict(os.environ)
     tests = str(REPO_ROOT / "tests")
     env["PYTHONPATH"] = tests + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
@@ -94,17 +95,17 @@ def child_env() -> dict[str, str]:
 
 @pytest.fixture(scope="session")
 def reproduction(tmp_path_factory, plant_fmu, controller_fmu, child_env) -> Path:
-    """`tests/reproduce.py` as `make reproduce` runs it (full horizon, every row), once per
+    """`python -m truckroll.reproduce` as `make reproduce` runs it (full horizon, every row), once per
     session into a temporary folder; returns the folder (metrics.json, one CSV per run)."""
     import subprocess
     import sys
 
     out = tmp_path_factory.mktemp("reproduce")
-    cmd = [sys.executable, str(REPO_ROOT / "tests" / "reproduce.py"), "--out", str(out),
+    cmd = [sys.executable, "-m", "truckroll.reproduce", "--out", str(out),
            "--plant", str(plant_fmu), "--controller", str(controller_fmu)]
-    proc = subprocess.run(cmd, capture_output=True, text=True, env=child_env, timeout=1800)
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=child_env, timeout=1800, cwd=REPO_ROOT)
     if proc.returncode != 0 or not (out / "metrics.json").is_file():
-        pytest.fail(f"reproduce.py failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}",
+        pytest.fail(f"truckroll.reproduce failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}",
                     pytrace=False)
     return out
 

@@ -21,9 +21,9 @@ import math
 import numpy as np
 import pytest
 
-from harness import runs
-from harness.cosim import fmu_defaults
-from harness.scenarios import SCENARIOS, controllers_for
+from truckroll import runs
+from truckroll.cosim import fmu_defaults
+from truckroll.scenarios import SCENARIOS, controllers_for
 
 pytestmark = pytest.mark.slow
 

@@ -2,10 +2,10 @@
 a small dump. They check that the scripts run end to end and that their own checks hold, and that the
 solver comparison's agreement check does fail on a wrong solution.
 
-- soak.py --sim-seconds 60: outputs finite, solve_time < Ts at every sample, no fallback, RSS growth
-  after the warm-up within the script's bound (see soak.py for the bound).
+- python -m truckroll.soak --sim-seconds 60: outputs finite, solve_time < Ts at every sample, no fallback, RSS growth
+  after the warm-up within the script's bound (see truckroll/soak.py for the bound).
 - qp_trace (4 s of each closed loop: the S1 wind step at 2 s, the S3 lane change) then
-  bench_qp_solvers.py: our rebuilt QP reproduces Mpc::solve exactly; quadprog (active set, exact) and
+  python -m truckroll.bench_qp_solvers: our rebuilt QP reproduces Mpc::solve exactly; quadprog (active set, exact) and
   Clarabel's Python package agree with our first move within 1e-4 of the input range (the script's
   bound, justified there); Clarabel Python runs the same algorithm and version as ours, so it agrees
   far tighter (1e-9 of the range, rounding level).
@@ -27,7 +27,7 @@ ROOT = TESTS.parent
 def test_soak_short(fmu_paths, tmp_path):
     out = tmp_path / "soak.json"
     p = subprocess.run(
-        [sys.executable, str(TESTS / "soak.py"), "--sim-seconds", "60", "--quiet", "--json", str(out),
+        [sys.executable, "-m", "truckroll.soak", "--sim-seconds", "60", "--quiet", "--json", str(out),
          "--fmu-dir", str(fmu_paths["TruckPlant"].parent)],
         capture_output=True,
         text=True,
@@ -57,7 +57,7 @@ def small_dump(tmp_path_factory):
 
 def _run_bench(dump: Path, out: Path):
     return subprocess.run(
-        [sys.executable, str(TESTS / "bench_qp_solvers.py"), str(dump), "--repeat", "1", "--json", str(out)],
+        [sys.executable, "-m", "truckroll.bench_qp_solvers", str(dump), "--repeat", "1", "--json", str(out)],
         capture_output=True,
         text=True,
         timeout=600,

@@ -26,9 +26,9 @@ import math
 import numpy as np
 import pytest
 
-from harness import metrics, runs
-from harness.cosim import fmu_defaults
-from harness.scenarios import CONTROLLERS, SCENARIOS
+from truckroll import metrics, runs
+from truckroll.cosim import fmu_defaults
+from truckroll.scenarios import CONTROLLERS, SCENARIOS
 
 pytestmark = pytest.mark.slow
 
@@ -344,7 +344,7 @@ def test_s3_actuator_commands_within_limits_and_rates(get, controller_fmu, plant
 
 def test_results_table(get):
     """Every scenario x configuration runs to the end with finite metrics; prints the table."""
-    from reproduce import format_table
+    from truckroll.reproduce import format_table
 
     rows, failed = [], []
     for s in SCENARIOS:

@@ -1,4 +1,4 @@
-"""The crosswind study (tests/study/crosswind.py, tests/crosswind_study.py) on a tiny grid.
+"""The crosswind study (truckroll.crosswind, python -m truckroll.study) on a tiny grid.
 
 - A LocalCluster (2 worker processes) gives exactly the serial numbers, and each worker unzips the
   FMUs once.
@@ -27,9 +27,9 @@ from dataclasses import asdict
 import numpy as np
 import pytest
 
-from harness import cosim
-from harness.scenarios import CONTROLLER_BY_NAME, KMH, SCENARIOS
-from study import crosswind as cw
+from truckroll import cosim
+from truckroll.scenarios import CONTROLLER_BY_NAME, KMH, SCENARIOS
+from truckroll import crosswind as cw
 
 SPEEDS = (40.0, 90.0)
 CONTROLLERS = ("OFF", "MPC")
@@ -148,7 +148,7 @@ def test_downwind_turn_grows_with_speed(fmus):
 def test_cli_writes_outputs(tmp_path, fmus, repo_root, serial):
     """The script, serially, on one point of the grid: the same number as in-process, and the
     CSV, JSON and PNG written."""
-    cmd = [sys.executable, str(repo_root / "tests" / "crosswind_study.py"), "--serial", "--speeds", "40"]
+    cmd = [sys.executable, "-m", "truckroll.study", "--serial", "--speeds", "40"]
     cmd += ["--controllers", "OFF", "--criterion", "lift", "--plant", str(fmus[0]), "--controller-fmu", str(fmus[1])]
     cmd += ["--lo", "0", "--hi", "300", "--tol", "20", "--t-end", "6", "--out-dir", str(tmp_path)]
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=repo_root)

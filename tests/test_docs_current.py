@@ -1,14 +1,14 @@
 """The generated parts of docs/results.md and README.md (between `<!-- generated:NAME -->` markers)
-are what tests/gen_docs.py makes from the committed baselines (tests/baseline/metrics.json and
+are what truckroll.gen_docs makes from the committed baselines (tests/baseline/metrics.json and
 tests/baseline/crosswind_study.json), so a quoted figure cannot drift from the pinned ones. Fix:
-`python tests/gen_docs.py --metrics tests/baseline/metrics.json` (or `make pin`)."""
+`python -m truckroll.gen_docs --metrics tests/baseline/metrics.json` (or `make pin`)."""
 
 from __future__ import annotations
 
 import difflib
 
-import gen_docs
-import pin
+from truckroll import gen_docs
+from truckroll import pin
 
 
 def test_committed_docs_are_generated_from_the_baseline():

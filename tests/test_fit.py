@@ -21,10 +21,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fit import experiments, lsq, model, params, ssv, truck_model
-from fit.experiments import FitInputError
-from fit.run import fit_truck
-from harness import cosim
+from truckroll.fit import experiments, lsq, model, params, ssv, truck_model
+from truckroll.fit.experiments import FitInputError
+from truckroll.fit.run import fit_truck
+from truckroll import cosim
 
 REPO = Path(__file__).resolve().parents[1]
 TEST_FMU_DIR = REPO / "target" / "fmu-test"
@@ -143,7 +143,7 @@ def test_fit_recovers_a_truck_with_tyre_relaxation(linear_truck, controller_fmu,
 
 def test_fitted_loop_ssp_runs_with_fmpy(linear_truck, controller_fmu, tmp_path):
     """The SSP of the fitted loop runs in fmpy with the fitted parameters bound (1 s)."""
-    from study import ssp as study_ssp
+    from truckroll import ssp as study_ssp
 
     out = tmp_path / "out"
     fit_truck(linear_truck, controller_fmu, out, _ssv(tmp_path, RIGID), workers=0, seeds=(1,), speeds_kmh=(55.0,),
@@ -196,7 +196,7 @@ def test_changed_truck_plant_campaign(plant_fmu, controller_fmu, tmp_path):
     +25 % (tests/data/truck_changed.ssv): the steer- and brake-identified quantities within 10 % of the
     plant's values, and S1-S3 with the fitted parameters within 10 % of the true-parameter loop's peak
     |LTR|, no wheel lift."""
-    from fit_truck import truth_of
+    from truckroll.fit.__main__ import truth_of
 
     pp_file = REPO / "tests" / "data" / "truck_changed.ssv"
     truth = truth_of(plant_fmu, ssv.read_ssv(pp_file))
@@ -219,7 +219,7 @@ def test_changed_truck_plant_campaign(plant_fmu, controller_fmu, tmp_path):
 def test_linear_truck_s1_offset_removed(linear_truck, controller_fmu, tmp_path):
     """Must-show (b): on LinearTruck the default parameters leave a steady LTR in S1 (last 3 s) that the
     fitted ones remove: |steady LTR| fitted <= 0.01, default >= 0.05, for LQC and MPC."""
-    from fit_truck import truth_of
+    from truckroll.fit.__main__ import truth_of
 
     s = fit_truck(linear_truck, controller_fmu, tmp_path / "out", None, truth=truth_of(linear_truck, {}),
                   workers=2, log=lambda *_: None)

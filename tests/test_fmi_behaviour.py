@@ -78,7 +78,7 @@ def plant_inputs(k: int) -> dict[str, float]:
 INPUTS = {"TruckPlant": plant_inputs, "RolloverController": controller_inputs}
 
 
-from harness.callbacks import make_callbacks  # noqa: E402  (no fmpy logger proxy: see there)
+from truckroll.callbacks import make_callbacks  # noqa: E402  (no fmpy logger proxy: see there)
 
 
 class Messages(list):

@@ -17,7 +17,7 @@ import sys
 
 import ast
 
-from harness.cosim import run_closed_loop
+from truckroll.cosim import run_closed_loop
 
 H, N = 0.01, 500  # the README loop's step and number of steps (checked in its text below)
 
@@ -51,7 +51,7 @@ def readme_setup(code: str) -> dict:
 def _readme_setup_through_the_harness(plant_fmu, controller_fmu, setup: dict) -> float:
     from types import SimpleNamespace
 
-    from harness.cosim import CTRL_TO_PLANT, plant_to_ctrl_for
+    from truckroll.cosim import CTRL_TO_PLANT, plant_to_ctrl_for
 
     # the example couples what the harness couples (else the comparison would not be one)
     assert setup["plant_to_ctrl"] == plant_to_ctrl_for(setup["ctrl"]), setup["plant_to_ctrl"]

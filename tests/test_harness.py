@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from harness import cosim, metrics
-from harness.scenarios import CONTROLLER_BY_NAME, SCENARIOS, min_jerk
+from truckroll import cosim, metrics
+from truckroll.scenarios import CONTROLLER_BY_NAME, SCENARIOS, min_jerk
 
 DT = 0.01
 

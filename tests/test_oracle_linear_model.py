@@ -17,8 +17,8 @@ import pytest
 scipy = pytest.importorskip("scipy")
 from scipy.linalg import solve_discrete_are  # noqa: E402
 
-from fit.model import discrete, newton_euler  # noqa: E402
-from harness.cosim import fmu_defaults  # noqa: E402
+from truckroll.fit.model import discrete, newton_euler
+from truckroll.cosim import fmu_defaults
 
 VX = 55.0 / 3.6
 TS, Q1, Q2, R = 0.05, 10.0, 5.0, 2.0  # what lqc_dump designs with

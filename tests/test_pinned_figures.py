@@ -1,5 +1,5 @@
 """Pinned figures: a fresh `make reproduce` (every row of metrics.json, the full 15 s) against the
-committed baseline tests/baseline/metrics.json, within the tolerances of tests/pin.py (2 % with an
+committed baseline tests/baseline/metrics.json, within the tolerances of truckroll/pin.py (2 % with an
 absolute floor per kind of figure; lift_s to 0.02 s; booleans and counts exactly). A row or a
 figure added or removed fails too. After an intended change: `make pin` (re-runs, rewrites the
 baseline and the generated docs, prints what moved), then commit the baseline with the change.
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import pytest
 
-import pin
+from truckroll import pin
 
 pytestmark = pytest.mark.slow
 

@@ -21,8 +21,8 @@ from elftools.elf.elffile import ELFFile
 from elftools.elf.gnuversions import GNUVerNeedSection
 
 from conftest import REPO_ROOT
-from harness.cosim import run_closed_loop
-from harness.scenarios import CONTROLLER_BY_NAME, SCENARIOS
+from truckroll.cosim import run_closed_loop
+from truckroll.scenarios import CONTROLLER_BY_NAME, SCENARIOS
 
 MAX_GLIBC = (2, 17)
 MAX_BYTES = 3 * 1024 * 1024

@@ -20,7 +20,7 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.util import read_csv
 
-from harness.cosim import CTRL_TO_PLANT, PLANT_TO_CTRL
+from truckroll.cosim import CTRL_TO_PLANT, PLANT_TO_CTRL
 
 REF_DIR = "extra/org.fmi-standard.fmi-ls-ref"
 NOT_REPRODUCIBLE = {"solve_time"}

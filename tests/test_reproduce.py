@@ -11,10 +11,9 @@ from pathlib import Path
 
 import pytest
 
-from harness.metrics import REQUIRED_KEYS, all_finite
-from harness.scenarios import CONTROLLERS, SCENARIOS
+from truckroll.metrics import REQUIRED_KEYS, all_finite
+from truckroll.scenarios import CONTROLLERS, SCENARIOS
 
-SCRIPT = Path(__file__).resolve().parent / "reproduce.py"
 T_END = 3.0
 
 
@@ -23,7 +22,8 @@ def test_reproduce_short_horizon(tmp_path, plant_fmu, controller_fmu, child_env)
     out = tmp_path / "results"
     cmd = [
         sys.executable,
-        str(SCRIPT),
+        "-m",
+        "truckroll.reproduce",
         "--out",
         str(out),
         "--t-end",

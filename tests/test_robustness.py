@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from harness import cosim, runs
-from harness.scenarios import CONTROLLER_BY_NAME, SCENARIOS
+from truckroll import cosim, runs
+from truckroll.scenarios import CONTROLLER_BY_NAME, SCENARIOS
 
 SCALE = {
     "m_s": 1.2,

@@ -25,9 +25,9 @@ from pathlib import Path
 
 import pytest
 
-from harness import cosim, metrics
-from harness.scenarios import CONTROLLER_BY_NAME, KMH, SCENARIOS
-from robustness_table import OTHER_TRUCK, fast_lane_change
+from truckroll import cosim, metrics
+from truckroll.scenarios import CONTROLLER_BY_NAME, KMH, SCENARIOS
+from truckroll.robustness import OTHER_TRUCK, fast_lane_change
 
 pytestmark = pytest.mark.slow
 

@@ -20,8 +20,8 @@ import math
 import numpy as np
 import pytest
 
-from harness import cosim, faults, metrics
-from harness.scenarios import CONTROLLER_BY_NAME, KMH, SCENARIOS
+from truckroll import cosim, faults, metrics
+from truckroll.scenarios import CONTROLLER_BY_NAME, KMH, SCENARIOS
 
 pytestmark = pytest.mark.slow
 

@@ -1,4 +1,4 @@
-"""The SSP 1.0 package of the S1 closed loop (tests/make_ssp.py, tests/study/ssp.py) against the
+"""The SSP 1.0 package of the S1 closed loop (python -m truckroll.make_ssp, truckroll.ssp) against the
 scripted closed loop (harness.cosim.run_closed_loop).
 
 fmpy 0.3.32's SSP master is Jacobi at a fixed step, like the harness, with four differences listed
@@ -23,9 +23,9 @@ import pytest
 from fmpy.ssp.ssd import read_ssd, validate_tree
 from lxml import etree
 
-from harness import cosim
-from harness.scenarios import CONTROLLER_BY_NAME, SCENARIOS
-from study import ssp
+from truckroll import cosim
+from truckroll.scenarios import CONTROLLER_BY_NAME, SCENARIOS
+from truckroll import ssp
 
 T_END = 15.0
 
@@ -189,7 +189,7 @@ def test_fmpy_applies_only_the_parameter_set_argument(package):
 def test_make_ssp_cli(tmp_path, snapshot, repo_root):
     plant_fmu, controller_fmu = snapshot
     out = tmp_path / "x" / "ClosedLoop.ssp"
-    cmd = [sys.executable, str(repo_root / "tests" / "make_ssp.py"), "--out", str(out)]
+    cmd = [sys.executable, "-m", "truckroll.make_ssp", "--out", str(out)]
     cmd += ["--plant", str(plant_fmu), "--controller", str(controller_fmu)]
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=repo_root)
     assert proc.returncode == 0, proc.stderr

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from harness import cosim
+from truckroll import cosim
 
 from . import model
 

@@ -2,7 +2,7 @@
 """The main job: couple the packaged FMUs with fmpy, run the paper's scenarios for every controller
 configuration, write results/metrics.json, one CSV per run, one PNG per scenario, and print the table.
 
-    python tests/reproduce.py --out results [--t-end 15] [--scenarios S1,S2,S3] [--controllers OFF,MPC]
+    python -m truckroll.reproduce --out results [--t-end 15] [--scenarios S1,S2,S3] [--controllers OFF,MPC]
 
 The FMUs default to target/fmu/{TruckPlant,RolloverController}.fmu of this repository
 (`cargo run --release -p packaging` writes them).
@@ -17,10 +17,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from harness import cosim, metrics, plots
-from harness.scenarios import CONTROLLER_BY_NAME, CONTROLLERS, SCENARIOS
+from truckroll import cosim, metrics, plots
+from truckroll.scenarios import CONTROLLER_BY_NAME, CONTROLLERS, SCENARIOS
 
 COLUMNS = [
     # (header, key, format, width): LTR figures

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from harness import cosim, metrics
-from harness.scenarios import CONTROLLER_BY_NAME, KMH, SCENARIOS
+from truckroll import cosim, metrics
+from truckroll.scenarios import CONTROLLER_BY_NAME, KMH, SCENARIOS
 
 ROWS = ("LQC", "MPC")
 SETS = ("default", "true", "fitted")

@@ -1,6 +1,7 @@
 """Dask tasks of the fit (one identification run, one closed-loop run), shipped through a trampoline
-as tests/study/crosswind.py does: a function compiled outside any importable module, so cloudpickle
-sends it by value, which puts tests/ on the worker's path and calls a function of this package."""
+as truckroll.crosswind does: a function compiled outside any importable module, so cloudpickle
+sends it by value; on the worker it puts the package's parent directory on the path if truckroll is
+not installed there, and calls a function of this package."""
 
 from __future__ import annotations
 
@@ -9,16 +10,16 @@ import time
 from pathlib import Path
 
 _SRC = """
-def call_in_fit(tests_dir, module, func, args, kwargs):
-    import importlib, sys
-    if tests_dir not in sys.path:
-        sys.path.insert(0, tests_dir)
+def call_in_fit(package_parent, module, func, args, kwargs):
+    import importlib, importlib.util, sys
+    if importlib.util.find_spec("truckroll") is None and package_parent not in sys.path:
+        sys.path.insert(0, package_parent)
     return getattr(importlib.import_module(module), func)(*args, **kwargs)
 """
 _ns: dict = {"__name__": "fit_trampoline"}
 exec(compile(_SRC, "<fit_trampoline>", "exec"), _ns)
 call_in_fit = _ns["call_in_fit"]
-TESTS_DIR = str(Path(__file__).resolve().parents[1])
+PACKAGE_PARENT = str(Path(__file__).resolve().parents[2])
 
 
 def run_all(client, jobs, label: str, log=print) -> list:
@@ -29,12 +30,12 @@ def run_all(client, jobs, label: str, log=print) -> list:
     if client is None:
         out = []
         for i, (mod, func, a, kw, name) in enumerate(jobs):
-            out.append(call_in_fit(TESTS_DIR, mod, func, a, kw))
+            out.append(call_in_fit(PACKAGE_PARENT, mod, func, a, kw))
             log(f"[{label} {i + 1}/{n}] {name} done ({time.perf_counter() - t0:.1f} s)")
         return out
     from distributed import as_completed
 
-    futs = [client.submit(call_in_fit, TESTS_DIR, mod, func, a, kw, key=f"fit-{label}-{i}-{name}", pure=False)
+    futs = [client.submit(call_in_fit, PACKAGE_PARENT, mod, func, a, kw, key=f"fit-{label}-{i}-{name}", pure=False)
             for i, (mod, func, a, kw, name) in enumerate(jobs)]
     index = {f.key: i for i, f in enumerate(futs)}
     done = 0

@@ -1,12 +1,16 @@
-"""Critical crosswind speed against vehicle speed, for OFF, LQC, MPC and the paper rows (tests/study/crosswind.py).
+"""Critical crosswind speed against vehicle speed, for OFF, LQC, MPC and the paper rows (truckroll.crosswind).
 
-    python tests/crosswind_study.py                      # 40..90 km/h every 10, LocalCluster, 2 workers
-    python tests/crosswind_study.py --scheduler tcp://host:8786
-    python tests/crosswind_study.py --serial --speeds 50 80 --controllers OFF MPC --tol 10 --t-end 5
+    python -m truckroll.study                      # 40..90 km/h every 10, LocalCluster, 2 workers
+    python -m truckroll.study --scheduler tcp://host:8786
+    python -m truckroll.study --serial --speeds 50 80 --controllers OFF MPC --tol 10 --t-end 5
 
-Per (vehicle speed, controller, criterion) one bisection on the step-wind speed (one Dask task).
-Writes <out-dir>/crosswind_study.csv, .json and .png and prints the table. Runs are deterministic
-(fixed noise seed), so a rerun gives the same numbers, serially or on any cluster.
+Per (vehicle speed, controller, criterion) one bisection on the step-wind speed; one Dask task per
+(vehicle speed, controller), whose criteria share their runs (truckroll.crosswind). Writes
+<out-dir>/crosswind_study.csv, .json and .png and prints the table, and the throughput: bisection
+runs per second per core (and the runs actually simulated). Progress: the Dask dashboard's address
+(with bokeh installed, or the scheduler's own) and a progress bar on stderr. An unreachable
+--scheduler is one line on stderr and exit status 2 within --connect-timeout (5 s). Runs are
+deterministic (fixed noise seed), so a rerun gives the same numbers, serially or on any cluster.
 """
 
 from __future__ import annotations
@@ -19,12 +23,9 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
-TESTS = Path(__file__).resolve().parent
-sys.path.insert(0, str(TESTS))
-
-from harness.cosim import default_fmu_dir  # noqa: E402
-from harness.scenarios import CONTROLLER_BY_NAME  # noqa: E402
-from study import crosswind as cw  # noqa: E402
+from truckroll.paths import REPO_ROOT, default_fmu_dir
+from truckroll.scenarios import CONTROLLER_BY_NAME
+from truckroll import crosswind as cw
 
 
 def parse(argv=None):
@@ -32,7 +33,7 @@ def parse(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--plant", type=Path, default=fmu_dir / "TruckPlant.fmu")
     ap.add_argument("--controller-fmu", type=Path, default=fmu_dir / "RolloverController.fmu")
-    ap.add_argument("--out-dir", type=Path, default=TESTS.parent / "results")
+    ap.add_argument("--out-dir", type=Path, default=REPO_ROOT / "results")
     ap.add_argument("--speeds", type=float, nargs="+", help="vehicle speeds [km/h] (overrides --vx-*)")
     ap.add_argument("--vx-min", type=float, default=40.0, help="[km/h]")
     ap.add_argument("--vx-max", type=float, default=90.0, help="[km/h]")
@@ -49,6 +50,8 @@ def parse(argv=None):
     g.add_argument("--scheduler", help="address of an existing Dask scheduler (default: a LocalCluster)")
     g.add_argument("--serial", action="store_true", help="no Dask: every point in this process")
     ap.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes")
+    ap.add_argument("--connect-timeout", type=float, default=5.0, help="seconds to reach --scheduler")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar, no Dask line")
     ap.add_argument("--no-plot", action="store_true")
     args = ap.parse_args(argv)
     if args.speeds is None:
@@ -62,33 +65,97 @@ def parse(argv=None):
         ap.error("--t-end must be past the wind step at 2 s")
     for p in (args.plant, args.controller_fmu):
         if not p.is_file():
-            ap.error(f"FMU not found: {p} (build with `cargo run --release -p packaging`)")
+            ap.error(f"FMU not found: {p} (build with `make fmus`)")
     return args
 
 
-def compute(args) -> tuple[list, dict]:
+class StudyInputError(Exception):
+    """A bad input (unreachable scheduler, ...): one line on stderr, exit status 2."""
+
+
+def _bokeh() -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec("bokeh") is not None
+
+
+class ProgressBar:
+    """One status line on stderr, rewritten as the points come in: a bar, points done, runs done,
+    elapsed time and an estimate of the remaining time (on a terminal; otherwise a line every 10 %)."""
+
+    def __init__(self, total: int, stream=None, width: int = 30):
+        self.total, self.width = total, width
+        self.stream = stream or sys.stderr
+        self.tty = self.stream.isatty()
+        self.t0 = time.perf_counter()
+        self.runs = 0
+        self._last_decile = -1
+
+    def __call__(self, done: int, total: int, point) -> None:
+        self.runs += point.n_runs
+        el = time.perf_counter() - self.t0
+        frac = done / max(1, total)
+        bar = "#" * int(round(frac * self.width))
+        eta = f", about {el / frac - el:.0f} s left" if 0 < frac < 1 else ""
+        line = f"[{bar:<{self.width}}] {done}/{total} points, {self.runs} runs, {el:.0f} s{eta}"
+        if self.tty:
+            self.stream.write("\r" + line + ("\n" if done == total else ""))
+            self.stream.flush()
+        elif int(frac * 10) > self._last_decile or done == total:
+            self._last_decile = int(frac * 10)
+            print(line, file=self.stream, flush=True)
+
+
+def connect(address: str, timeout: float):
+    """A Client of the scheduler at `address`; StudyInputError within `timeout` if it cannot be reached."""
+    import logging
+
+    from distributed import Client
+
+    # distributed logs every failed connection attempt; the one line below says what happened
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
+    try:
+        client = Client(address, timeout=timeout)
+    except (OSError, TimeoutError, ValueError, TypeError) as e:
+        why = str(e).splitlines()[0] if str(e) else type(e).__name__
+        raise StudyInputError(f"cannot reach the Dask scheduler at {address} within {timeout:g} s ({why})") from None
+    finally:
+        logging.getLogger("distributed").setLevel(logging.WARNING)
+    return client
+
+
+def compute(args, log=print) -> tuple[list, dict]:
     """All points, serially or through Dask; (results, run information)."""
     base = dict(lo_kmh=args.lo, hi_kmh=args.hi, tol_kmh=args.tol, t_end=args.t_end, dt=args.dt)
     pts = cw.grid(args.speeds, args.controllers, args.criterion)
     wall0 = time.perf_counter()
-    info = {"mode": "serial"}
+    info: dict = {"mode": "serial", "workers": 1}
+    stats: dict = {}
+    bar = None if args.quiet else ProgressBar(len(pts))
     if args.serial:
-        results = cw.run_serial(args.plant, args.controller_fmu, pts, **base)
+        results = cw.run_serial(args.plant, args.controller_fmu, pts, stats=stats, **base)
     else:
-        from dask.distributed import Client, LocalCluster
+        from distributed import Client, LocalCluster
 
         cluster = None
         if args.scheduler:
-            client = Client(args.scheduler)
-            info = {"mode": "scheduler", "address": args.scheduler}
+            client = connect(args.scheduler, args.connect_timeout)
+            workers = client.scheduler_info().get("workers", {})
+            info = {"mode": "scheduler", "address": args.scheduler,
+                    "workers": sum(w.get("nthreads", 1) for w in workers.values())}
         else:
             cluster = LocalCluster(
-                n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None
+                n_workers=args.workers, threads_per_worker=1, processes=True,
+                dashboard_address=":0" if _bokeh() else None,
             )
             client = Client(cluster)
             info = {"mode": "LocalCluster", "workers": args.workers}
         try:
-            results = cw.run_dask(client, args.plant, args.controller_fmu, pts, **base)
+            if not args.quiet:
+                dash = client.dashboard_link if (args.scheduler or _bokeh()) else None
+                log(f"Dask: {info['mode']} {args.scheduler or ''}, {info['workers']} worker(s); dashboard: "
+                    + (dash or "none (install bokeh for the Dask dashboard)"), flush=True)
+            results = cw.run_dask(client, args.plant, args.controller_fmu, pts, progress=bar, stats=stats, **base)
             info["extracted_fmus_per_worker"] = cw.extracted_per_worker(client)
             if cluster is not None:  # our own workers: remove their unzipped FMUs
                 cw.release_worker_fmus(client)
@@ -97,6 +164,10 @@ def compute(args) -> tuple[list, dict]:
             if cluster is not None:
                 cluster.close()
     info["wall_s"] = time.perf_counter() - wall0
+    info.update(stats)
+    cores = max(1, int(info.get("workers") or 1))
+    info["runs_per_s_per_core"] = stats["evaluations"] / info["wall_s"] / cores
+    info["simulations_per_s_per_core"] = stats["simulations"] / info["wall_s"] / cores
     return results, info
 
 
@@ -133,7 +204,7 @@ def write(results, info, args) -> dict[str, Path]:
         for r in results:
             w.writerow(r.row())
     doc = {
-        "description": "critical crosswind speed (step wind at 2 s) vs vehicle speed; see tests/study/crosswind.py",
+        "description": "critical crosswind speed (step wind at 2 s) vs vehicle speed; see truckroll/crosswind.py",
         "config": {
             "speeds_kmh": args.speeds,
             "controllers": args.controllers,
@@ -204,10 +275,18 @@ def plot(results, path: Path) -> Path:
 
 def main(argv=None) -> int:
     args = parse(argv)
-    results, info = compute(args)
+    try:
+        results, info = compute(args)
+    except StudyInputError as e:
+        print(f"study: {e}", file=sys.stderr)
+        return 2
     paths = write(results, info, args)
     print(table(results))
-    print(f"{len(results)} points, {sum(r.n_runs for r in results)} runs, {info['wall_s']:.1f} s wall ({info['mode']})")
+    print(
+        f"{len(results)} points, {info['evaluations']} runs ({info['simulations']} simulated: the criteria share "
+        f"runs), {info['wall_s']:.1f} s wall ({info['mode']}, {info['workers']} worker(s)): "
+        f"{info['runs_per_s_per_core']:.2f} runs/s/core ({info['simulations_per_s_per_core']:.2f} simulated)"
+    )
     for p in paths.values():
         print(f"wrote {p}")
     return 0

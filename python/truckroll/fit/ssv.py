@@ -4,7 +4,7 @@ and the closed-loop SSP of the user's truck with the controller that applies it.
 An .ssv is `ssv:ParameterSet` (namespace http://ssp-standard.org/SSP1/SystemStructureParameterValues)
 with `ssv:Parameters/ssv:Parameter name=...` holding one typed value element (`ssv:Real`,
 `ssv:Integer`, `ssv:Boolean`, `ssv:String`, `ssv:Enumeration`) with its `value` attribute (SSP 1.0,
-SystemStructureParameterValues.xsd). The closed-loop SSP is tests/study/ssp.py's package (its
+SystemStructureParameterValues.xsd). The closed-loop SSP is truckroll/ssp.py's package (its
 `build_ssd`, imported, not changed) with the user's truck as the plant component.
 """
 
@@ -15,7 +15,7 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-from study import ssp as study_ssp
+from truckroll import ssp as study_ssp
 
 from .experiments import FitInputError
 
@@ -77,7 +77,7 @@ def ssv_bytes(params: dict[str, float], name: str, units: dict[str, str] | None 
 def write_closed_loop_ssp(out: Path, truck_fmu, controller_fmu, plant_params: dict, controller_params: dict,
                           t_end: float = study_ssp.T_END, dt: float = study_ssp.DT) -> Path:
     """The closed loop (the README's coupling) of the user's truck and the controller with
-    controller_params bound, as tests/study/ssp.py builds it; the truck goes in as
+    controller_params bound, as truckroll/ssp.py builds it; the truck goes in as
     resources/<its file name>."""
     ssd = study_ssp.build_ssd(truck_fmu, controller_fmu, plant_params=plant_params,
                               controller_params=controller_params, t_end=t_end, dt=dt, name="FittedLoop")

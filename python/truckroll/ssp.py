@@ -63,8 +63,8 @@ from xml.etree import ElementTree as ET
 
 from fmpy import read_model_description
 
-from harness.cosim import CTRL_TO_PLANT, PLANT_TO_CTRL
-from harness.scenarios import CONTROLLER_BY_NAME, SCENARIOS
+from truckroll.cosim import CTRL_TO_PLANT, PLANT_TO_CTRL
+from truckroll.scenarios import CONTROLLER_BY_NAME, SCENARIOS
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",

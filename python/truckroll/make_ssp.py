@@ -1,11 +1,11 @@
 """Write the S1 closed loop (TruckPlant + RolloverController with MPC) as an SSP 1.0 package.
 
-    python tests/make_ssp.py --out target/fmu/ClosedLoop.ssp
+    python -m truckroll.make_ssp --out target/fmu/ClosedLoop.ssp
 
 The package holds SystemStructure.ssd and both FMUs under resources/. fmpy 0.3.32 runs it with
-its bindings applied as (see tests/study/ssp.py for what fmpy does and does not read):
+its bindings applied as (see truckroll/ssp.py for what fmpy does and does not read):
 
-    from study import ssp
+    from truckroll import ssp
     result = ssp.simulate("target/fmu/ClosedLoop.ssp")      # 15 s, step 0.01 s
 
 or, by hand:
@@ -22,10 +22,8 @@ import argparse
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from harness.cosim import default_fmu_dir  # noqa: E402
-from study import ssp  # noqa: E402
+from truckroll.cosim import default_fmu_dir
+from truckroll import ssp
 
 
 def main(argv=None) -> int:
@@ -39,7 +37,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     for p in (args.plant, args.controller):
         if not p.is_file():
-            ap.error(f"FMU not found: {p} (build with `cargo run --release -p packaging`)")
+            ap.error(f"FMU not found: {p} (build with `make fmus`)")
     out = ssp.write_ssp(args.out, args.plant, args.controller, t_end=args.t_end, dt=args.dt)
     print(f"wrote {out}")
     return 0

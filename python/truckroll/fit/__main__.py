@@ -1,6 +1,6 @@
 """Fit the RolloverController's internal model to a truck FMU (docs/fit.md).
 
-    python tests/fit_truck.py --plant path/to/truck.fmu [--plant-params truck.ssv] [--out results/fit]
+    python -m truckroll.fit --plant path/to/truck.fmu [--plant-params truck.ssv] [--out results/fit]
 
 (`make fit PLANT=... [PLANT_PARAMS=...]`). Writes the fitted controller parameters as an SSP 1.0
 .ssv, the closed-loop SSP, fit.json, fit.md and check.png into --out, all or nothing; a bad input
@@ -13,13 +13,11 @@ import argparse
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from fit import params  # noqa: E402
-from fit.experiments import FitInputError  # noqa: E402
-from fit.run import SEEDS, SPEEDS_KMH, fit_truck  # noqa: E402
-from harness import cosim  # noqa: E402
-from harness.cosim import default_fmu_dir  # noqa: E402
+from truckroll.fit import params
+from truckroll.fit.experiments import FitInputError
+from truckroll.fit.run import SEEDS, SPEEDS_KMH, fit_truck
+from truckroll import cosim
+from truckroll.cosim import default_fmu_dir
 
 
 def truth_of(truck_fmu, plant_params: dict) -> dict | None:
@@ -36,7 +34,7 @@ def truth_of(truck_fmu, plant_params: dict) -> dict | None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m truckroll.fit", description=__doc__.split("\n\n")[0])
     ap.add_argument("--plant", type=Path, required=True, help="the truck FMU (FMI 2.0 co-simulation)")
     ap.add_argument("--plant-params", type=Path, help="SSP 1.0 .ssv with the truck's parameters")
     ap.add_argument("--controller", type=Path, default=default_fmu_dir() / "RolloverController.fmu")
@@ -50,7 +48,7 @@ def main(argv=None) -> int:
     ap.add_argument("--no-truth", action="store_true", help="do not compare with the truck's own parameters")
     a = ap.parse_args(argv)
     try:
-        from fit.ssv import read_ssv
+        from truckroll.fit.ssv import read_ssv
 
         pp = read_ssv(a.plant_params) if a.plant_params else {}
         truth = None if a.no_truth or not a.plant.is_file() else truth_of(a.plant, pp)

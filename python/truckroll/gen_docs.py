@@ -6,13 +6,13 @@ study's JSON, between marker comments:
     ...
     <!-- /generated -->
 
-    python tests/gen_docs.py                                  # from results/metrics.json
-    python tests/gen_docs.py --metrics tests/baseline/metrics.json
-    python tests/gen_docs.py --check --metrics tests/baseline/metrics.json   # exit 1 and a diff if stale
+    python -m truckroll.gen_docs                                  # from results/metrics.json
+    python -m truckroll.gen_docs --metrics tests/baseline/metrics.json
+    python -m truckroll.gen_docs --check --metrics tests/baseline/metrics.json   # exit 1 and a diff if stale
 
 Blocks: in docs/results.md `metrics-table` (every row of metrics.json, in its order), `claims` (the
-claims table, from tests/docs_templates.py CLAIMS), `study-table` and `study-claims` (the critical
-crosswind study), `robustness-table` (tests/robustness_table.py's summary, from --robustness, default
+claims table, from truckroll/docs_templates.py CLAIMS), `study-table` and `study-claims` (the critical
+crosswind study), `robustness-table` (truckroll.robustness's summary, from --robustness, default
 the committed tests/baseline/robustness.json that `make pin` writes); in README.md `headline`. The study's figures come from --study (default
 tests/baseline/crosswind_study.json, the committed copy that `make pin-study` writes from
 `make study`'s results/crosswind_study.json). Text outside the markers is never touched; a marker
@@ -31,17 +31,16 @@ import sys
 import textwrap
 from pathlib import Path
 
-TESTS = Path(__file__).resolve().parent
-REPO = TESTS.parent
-sys.path.insert(0, str(TESTS))
+from truckroll import docs_templates as T
+from truckroll.paths import BASELINE_DIR, REPO_ROOT
 
-import docs_templates as T  # noqa: E402
+REPO = REPO_ROOT
 
 RESULTS_MD = REPO / "docs" / "results.md"
 README_MD = REPO / "README.md"
 METRICS = REPO / "results" / "metrics.json"
-STUDY = TESTS / "baseline" / "crosswind_study.json"
-ROBUSTNESS = TESTS / "baseline" / "robustness.json"
+STUDY = BASELINE_DIR / "crosswind_study.json"
+ROBUSTNESS = BASELINE_DIR / "robustness.json"
 
 #: a block: the markers each on a line of their own (a marker quoted inside a line is prose)
 BLOCK = re.compile(r"^(<!-- generated:(?P<name>[\w-]+)[^>\n]*-->\n)(?P<body>.*?)^(<!-- /generated -->)$", re.S | re.M)
@@ -72,7 +71,7 @@ class _Scenario:
         if c.startswith("_"):
             raise AttributeError(c)
         if c == "y_ref_end":  # the scenario's final lateral reference (harness definition)
-            from harness.scenarios import SCENARIOS
+            from truckroll.scenarios import SCENARIOS
 
             return float(SCENARIOS[self._name].y_ref(1e9))
         if c not in self._rows:
@@ -104,7 +103,7 @@ class _Derived:
         if k.startswith("_"):
             raise AttributeError(k)
         if k not in self._table:
-            raise TemplateError(f"no derived figure {self._what}.{k} (tests/docs_templates.py)")
+            raise TemplateError(f"no derived figure {self._what}.{k} (truckroll/docs_templates.py)")
         return self._table[k](self._arg)
 
 
@@ -224,7 +223,7 @@ def headline(fields: _Fields) -> str:
 
 # ------------------------------------------------------------------------------------ documents
 def robustness_table(rob: dict | None) -> str:
-    """The summary of tests/robustness_table.py (its JSON's "summary"), one row per set x controller."""
+    """The summary of truckroll.robustness (its JSON's "summary"), one row per set x controller."""
     if rob is None:
         return "(no robustness JSON: run `make pin`)"
     head = ["set", "controller", "runs", "lifted", "max peak \\|LTR\\|", "max lift [s]", "max bank err [deg]",
@@ -299,7 +298,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--metrics", type=Path, default=METRICS)
     ap.add_argument("--study", type=Path, default=STUDY)
-    ap.add_argument("--robustness", type=Path, default=ROBUSTNESS, help="robustness JSON (tests/robustness_table.py)")
+    ap.add_argument("--robustness", type=Path, default=ROBUSTNESS, help="robustness JSON (truckroll.robustness)")
     ap.add_argument("--check", action="store_true", help="do not write; exit 1 with a diff if a document is stale")
     args = ap.parse_args(argv)
     if not args.metrics.is_file():

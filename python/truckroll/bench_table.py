@@ -9,18 +9,18 @@ Rows, in order:
      Q-filters + MPC/LQC) in a Rust closed loop with the plant, MPC (AFS) and LQC, and the MPC solve;
    - `fmu-controller bench_mpc`: the tuned Clarabel QP solve at the AFS and the controller's ARS+DBC size
      on its fixture loop.
-2. Through fmpy, the packaged FMUs in one process (tests/soak.py `run_coupled`: the harness coupling
+2. Through fmpy, the packaged FMUs in one process (truckroll.soak `run_coupled`: the harness coupling
    with each fmi2DoStep timed): controller doStep on the sample steps for MPC front steer (S1), MPC
    ARS+DBC (S3) and LQC (S1); the reported MPC solve_time; plant doStep and its real-time factor.
 3. Closed-loop real-time factor through fmpy: `harness.cosim.run_closed_loop` (S1, MPC and LQC), the
    way the tests and a user run it, `--runs` times. For real-time factors the three columns are the
    median, worst and best run (labelled in the metric).
 4. The same MPC QPs solved by OSQP, quadprog and Clarabel's Python package against our Rust Clarabel
-   path (`qp_trace` dump + tests/bench_qp_solvers.py), as ratios (solver time / ours: > 1 means ours
+   path (`qp_trace` dump + truckroll.bench_qp_solvers), as ratios (solver time / ours: > 1 means ours
    is faster) and their agreement with our first move.
 
 The machine is shared (2 cores, other builds): p99 and max carry preemption; medians are the figures to
-compare. Run: python tests/bench_table.py [--skip-rust] [--skip-fmpy] [--skip-qp] [--runs 3] [--json OUT]
+compare. Run: python -m truckroll.bench_table [--skip-rust] [--skip-fmpy] [--skip-qp] [--runs 3] [--json OUT]
 """
 
 from __future__ import annotations
@@ -36,9 +36,9 @@ from pathlib import Path
 
 import numpy as np
 
-HERE = Path(__file__).resolve().parent
-ROOT = HERE.parent
-sys.path.insert(0, str(HERE))
+from truckroll.paths import REPO_ROOT
+
+ROOT = REPO_ROOT
 
 NAN = math.nan
 Row = tuple  # (component, metric, median, p99, max, unit)
@@ -132,7 +132,7 @@ def rust_rows(steps_mpc: int) -> list[Row]:
 
 def fmpy_rows(t_end: float) -> list[Row]:
     """Controller/plant doStep through fmpy, timed per call (soak.run_coupled)."""
-    import soak
+    from truckroll import soak
 
     rows: list[Row] = []
     cases = (("MPC front steer (AFS)", "S1", "MPC"), ("MPC ARS+DBC", "S3", "MPC"), ("LQC (AFS)", "S1", "LQC"))
@@ -168,8 +168,8 @@ def fmpy_rows(t_end: float) -> list[Row]:
 def closed_loop_rows(t_end: float, runs: int) -> list[Row]:
     """Closed-loop real-time factor through harness.cosim.run_closed_loop (S1, MPC)."""
     try:
-        from harness.cosim import default_fmu_dir, run_closed_loop
-        from harness.scenarios import CONTROLLER_BY_NAME, SCENARIOS
+        from truckroll.cosim import default_fmu_dir, run_closed_loop
+        from truckroll.scenarios import CONTROLLER_BY_NAME, SCENARIOS
     except ImportError as e:
         return [("closed loop (fmpy, harness)", f"harness not importable: {e}", NAN, NAN, NAN, "-")]
     d = default_fmu_dir()
@@ -184,7 +184,7 @@ def closed_loop_rows(t_end: float, runs: int) -> list[Row]:
 
 
 def qp_rows(t_end: float, repeat: int) -> tuple[list[Row], dict]:
-    import bench_qp_solvers as bq
+    from truckroll import bench_qp_solvers as bq
 
     with tempfile.TemporaryDirectory() as td:
         dump = Path(td) / "qp.jsonl"

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Soak run: one hour of simulated time, closed loop through fmpy with the two packaged FMUs
 (target/fmu/TruckPlant.fmu, RolloverController.fmu), S2 disturbances (sine wind on a random bank,
-tests/harness/scenarios.py), the default controller (MPC, offset-free, AFS), dt = 0.01 s.
+truckroll/scenarios.py), the default controller (MPC, offset-free, AFS), dt = 0.01 s.
 
 Checks, every communication step:
 - every plant and controller output is finite;
@@ -21,11 +21,11 @@ allocator's page-granular noise is tens of kB (measured: +8 kB over the hour). A
 are numpy arrays allocated and written before the loop, so the soak's own bookkeeping does not grow
 the RSS, and the FMUs are instantiated with logging off (a logged message would be kept in a list).
 
-The loop is the harness's coupling (the README's "Coupling", Jacobi, commands one step late; the same
-peak |LTR| as harness.cosim.run_closed_loop to the last digit), written out here to time each FMU's
-fmi2DoStep on its own; `run_coupled` is also used by tests/bench_table.py.
+The loop is the package's one coupling loop (truckroll.cosim.run_closed_loop: the README's
+"Coupling", Jacobi, commands one step late), with its per-step timing of each FMU's fmi2DoStep
+(`step_times`) and a per-step observer; `run_coupled` is also used by truckroll.bench_table.
 
-Run: python tests/soak.py [--sim-seconds 3600] [--json OUT] [--strict-wall]   (exit 1 if a check fails)
+Run: python -m truckroll.soak [--sim-seconds 3600] [--json OUT] [--strict-wall]   (exit 1 if a check fails)
 """
 
 from __future__ import annotations
@@ -40,10 +40,8 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from harness.cosim import CTRL_TO_PLANT, PLANT_TO_CTRL, Instance, default_fmu_dir  # noqa: E402
-from harness.scenarios import CONTROLLER_BY_NAME, SCENARIOS  # noqa: E402
+from truckroll.cosim import NonFiniteOutput, StepTimes, default_fmu_dir, fmu_defaults, run_closed_loop
+from truckroll.scenarios import CONTROLLER_BY_NAME, SCENARIOS
 
 
 def rss_kb() -> int:
@@ -103,111 +101,67 @@ def run_coupled(
     controller_params=None,
     progress: bool = False,
 ) -> LoopResult:
-    """The closed loop of the harness (same coupling, parameters set by name before initialization)
-    with each FMU's doStep timed, outputs checked for finiteness and the RSS sampled."""
+    """The package's closed loop (truckroll.cosim.run_closed_loop, logging every hour only) with each
+    FMU's doStep timed (its `step_times`), and per communication step (its `observe`): the
+    controller's solve_time, solver_status and sensor_fault after each step, the peak |LTR|, and the
+    RSS every `rss_every` simulated seconds."""
     fmu_dir = Path(fmu_dir) if fmu_dir else default_fmu_dir()
     sc = SCENARIOS[scenario_name]
     cfg = CONTROLLER_BY_NAME[controller]
     n = int(round(t_end / dt))
     if n <= 0 or abs(n * dt - t_end) > 1e-9 * max(1.0, t_end):
         raise ValueError(f"t_end {t_end} is not a positive multiple of dt {dt}")
+    plant_fmu, ctrl_fmu = fmu_dir / "TruckPlant.fmu", fmu_dir / "RolloverController.fmu"
+    c_params = {**cfg.params, **sc.controller_params(cfg), **(controller_params or {})}
+    ts = float(c_params.get("Ts", fmu_defaults(ctrl_fmu)["Ts"]))  # type: ignore[arg-type]
+    per = int(round(ts / dt))
     # every per-step record is allocated and written now (np.full touches the pages), so that the RSS
     # does not grow while the arrays fill
-    plant_step = np.full(n, np.nan)
-    ctrl_step = np.full(n, np.nan)
-    ctrl_cpu = np.full(n, np.nan)
+    times = StepTimes.allocate(n)
     solve_time = np.full(n, np.nan)
     status = np.full(n, 0, dtype=np.int32)
-    sample = np.full(n, False)
+    k_all = np.arange(n)
+    # the controller samples at t0 and in every step that ends on a multiple of Ts
+    sample = (k_all == 0) | ((k_all + 1) % per == 0)
+    res = LoopResult(t_end, dt, ts, 0.0, times.plant_s, times.ctrl_s, times.ctrl_cpu_s, sample, solve_time, status)
+    rss_per = max(1, int(round(rss_every / dt)))
+    pf = time.perf_counter
+    peak = [0.0]
+    wall0 = pf()
 
-    plant = Instance(fmu_dir / "TruckPlant.fmu", "plant", logging_on=False)
-    ctrl = Instance(fmu_dir / "RolloverController.fmu", "controller", logging_on=False)
+    def observe(k: int, t: float, value) -> bool:
+        a = abs(value("LTR"))
+        if a > peak[0]:
+            peak[0] = a
+        if k == 0:
+            return False
+        # the values at t_k are the controller's after step k-1
+        solve_time[k - 1] = value("solve_time")
+        status[k - 1] = int(value("solver_status"))
+        sf = int(value("sensor_fault"))
+        if sf and len(res.faults) < 100:
+            res.faults.append(((k - 1) * dt, sf))
+        if k % rss_per == 0:
+            res.rss.append((k * dt, rss_kb()))
+            if progress and k % (rss_per * 10) == 0:
+                print(f"  t = {k * dt:7.0f} s  wall {pf() - wall0:7.1f} s  RSS {res.rss[-1][1] / 1024:.2f} MB", flush=True)
+        return False
+
+    res.rss.append((0.0, rss_kb()))
+    res.ctx0 = ctx_switches()
+    wall0 = pf()
     try:
-        c_params = dict(cfg.params)
-        c_params.update(sc.controller_params(cfg))
-        c_params.update(controller_params or {})
-        ts = float(c_params.get("Ts", ctrl.start_value("Ts")))
-        per = int(round(ts / dt))
-        for inst, params in ((plant, sc.plant_params), (ctrl, c_params)):
-            inst.fmu.setupExperiment(startTime=0.0, stopTime=t_end)
-            inst.set(params, allowed=("parameter",))
-        plant_in = plant.names("input")
-        plant_out = plant.names("output")
-        ctrl_out = ctrl.names("output")
-        ctrl_in = list(PLANT_TO_CTRL.values()) + ["Y_ref"]
-        get_p, get_c = plant.getter(plant_out), ctrl.getter(ctrl_out)
-        set_p, set_c = plant.setter(plant_in), ctrl.setter(ctrl_in)
-        p_idx = [plant_out.index(o) for o in PLANT_TO_CTRL]
-        c_idx = {i: ctrl_out.index(o) for o, i in CTRL_TO_PLANT.items()}
-        cmd_src = [c_idx.get(name) for name in plant_in]  # None: wind_speed / road_bank, left at 0
-        i_ltr = plant_out.index("LTR")
-        vr_st = [ctrl.vars["solve_time"].vr]
-        vr_ss = [ctrl.vars["solver_status"].vr]
-        vr_sf = [ctrl.vars["sensor_fault"].vr] if "sensor_fault" in ctrl.vars else None
-        plant.fmu.enterInitializationMode()
-        ctrl.fmu.enterInitializationMode()
-        plant.set({name: 0.0 for name in plant_in}, allowed=("input",))
-        plant.fmu.exitInitializationMode()
-        ctrl.set({"Y_ref": sc.y_ref(0.0)}, allowed=("input",))
-        ctrl.fmu.exitInitializationMode()
-        res = LoopResult(t_end, dt, ts, 0.0, plant_step, ctrl_step, ctrl_cpu, sample, solve_time, status)
-        rss_per = max(1, int(round(rss_every / dt)))
-        isfinite = math.isfinite
-        pf = time.perf_counter
-        cpu = time.thread_time
-        p_step, c_step = plant.fmu.doStep, ctrl.fmu.doStep
-        get_real, get_int = ctrl.fmu.getReal, ctrl.fmu.getInteger
-        y_ref = sc.y_ref
-        peak = 0.0
-        res.rss.append((0.0, rss_kb()))
-        res.ctx0 = ctx_switches()
-        wall0 = pf()
-        for k in range(n):
-            t = k * dt
-            yp = get_p()
-            yc = get_c()
-            if not all(map(isfinite, yp)) or not all(map(isfinite, yc)):
-                bad = [m for m, v in zip(plant_out + ctrl_out, yp + yc) if not isfinite(v)]
-                res.nonfinite.append((t, bad))
-                break
-            a = abs(yp[i_ltr])
-            if a > peak:
-                peak = a
-            set_p([0.0 if j is None else yc[j] for j in cmd_src])
-            set_c([yp[j] for j in p_idx] + [y_ref(t)])
-            h = (k + 1) * dt - t
-            t0 = pf()
-            p_step(currentCommunicationPoint=t, communicationStepSize=h)
-            c1 = cpu()
-            t1 = pf()
-            c_step(currentCommunicationPoint=t, communicationStepSize=h)
-            t2 = pf()
-            c2 = cpu()
-            plant_step[k] = t1 - t0
-            ctrl_step[k] = t2 - t1
-            ctrl_cpu[k] = c2 - c1
-            # the controller samples at t0 and in every step that ends on a multiple of Ts
-            sample[k] = k == 0 or (k + 1) % per == 0
-            solve_time[k] = get_real(vr_st)[0]
-            status[k] = get_int(vr_ss)[0]
-            if vr_sf is not None:
-                sf = get_int(vr_sf)[0]
-                if sf and len(res.faults) < 100:
-                    res.faults.append((t, sf))
-            if (k + 1) % rss_per == 0:
-                res.rss.append(((k + 1) * dt, rss_kb()))
-                if progress and (k + 1) % (rss_per * 10) == 0:
-                    print(f"  t = {(k + 1) * dt:7.0f} s  wall {pf() - wall0:7.1f} s  RSS {res.rss[-1][1] / 1024:.2f} MB", flush=True)
-        res.wall_s = pf() - wall0
-        res.ctx1 = ctx_switches()
-        with open("/proc/loadavg") as fh:
-            res.loadavg = fh.read().split()[:3]
-        res.peak_abs_ltr = peak
-        res.messages = len(plant.messages) + len(ctrl.messages)
-        return res
-    finally:
-        plant.free()
-        ctrl.free()
+        run = run_closed_loop(plant_fmu, ctrl_fmu, sc, cfg, t_end=t_end, dt=dt, controller_params=controller_params,
+                              log_every=n, logging_on=False, observe=observe, step_times=times)
+        res.messages = len(run.meta["plant_messages"]) + len(run.meta["controller_messages"])
+    except NonFiniteOutput as e:
+        res.nonfinite.append(str(e))
+    res.wall_s = pf() - wall0
+    res.ctx1 = ctx_switches()
+    with open("/proc/loadavg") as fh:
+        res.loadavg = fh.read().split()[:3]
+    res.peak_abs_ltr = peak[0]
+    return res
 
 
 def stats(v) -> tuple[float, float, float]:
@@ -285,7 +239,7 @@ def main(argv=None) -> int:
     ap.add_argument("--dt", type=float, default=0.01)
     ap.add_argument("--rss-every", type=float, default=60.0, help="simulated seconds between RSS samples")
     ap.add_argument("--rss-bound-mb", type=float, default=2.0)
-    ap.add_argument("--controller", default="MPC", help="a tests/harness/scenarios.py configuration name")
+    ap.add_argument("--controller", default="MPC", help="a truckroll/scenarios.py configuration name")
     ap.add_argument("--strict-wall", action="store_true", help="also fail on wall-clock solve_time >= Ts")
     ap.add_argument("--fmu-dir", default=None)
     ap.add_argument("--json", default=None)

@@ -35,7 +35,7 @@ move within 1.5e-5 rad of a 1e-10 reference) and never fail, else the script exi
 first-order method stopped at eps 1e-6: its disagreement and its failures (status other than
 "solved", e.g. the iteration limit) are reported, not asserted.
 
-Run: python tests/bench_qp_solvers.py DUMP [--repeat 3] [--limit N] [--json OUT]
+Run: python -m truckroll.bench_qp_solvers DUMP [--repeat 3] [--limit N] [--json OUT]
 """
 
 from __future__ import annotations

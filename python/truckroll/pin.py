@@ -2,13 +2,13 @@
 """Pinned figures: the committed baseline of what we report (tests/baseline/metrics.json) and the
 tolerance each figure may move by before the pinned-figure test (tests/test_pinned_figures.py) fails.
 
-    python tests/pin.py                       # compare results/metrics.json with the baseline
-    python tests/pin.py --write               # re-pin: rewrite the baseline, print what moved
-    python tests/pin.py --metrics DIR/metrics.json [--baseline FILE]
-    python tests/pin.py --study results/crosswind_study.json   # re-pin the study the docs quote
+    python -m truckroll.pin                       # compare results/metrics.json with the baseline
+    python -m truckroll.pin --write               # re-pin: rewrite the baseline, print what moved
+    python -m truckroll.pin --metrics DIR/metrics.json [--baseline FILE]
+    python -m truckroll.pin --study results/crosswind_study.json   # re-pin the study the docs quote
 
 `make pin` runs `make reproduce` and then `--write` (and regenerates the docs from the new
-baseline, tests/gen_docs.py). Nothing here knows today's rows, scenarios or numbers: every row of
+baseline, truckroll.gen_docs). Nothing here knows today's rows, scenarios or numbers: every row of
 metrics.json (scenario x controller) and every figure in it is pinned, except the wall-clock ones
 (UNPINNED). A row or figure that appears or disappears is a difference, as is a figure that moves
 beyond its tolerance.
@@ -42,8 +42,10 @@ import subprocess
 import sys
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parent.parent
-BASELINE = REPO / "tests" / "baseline" / "metrics.json"
+from truckroll.paths import BASELINE_DIR, REPO_ROOT
+
+REPO = REPO_ROOT
+BASELINE = BASELINE_DIR / "metrics.json"
 RESULTS = REPO / "results" / "metrics.json"
 
 REL = 0.02
@@ -169,7 +171,7 @@ def _git_head() -> str:
 def write_baseline(rows: list[dict], path: Path = BASELINE, source: str = "", commit: str | None = None) -> None:
     doc = {
         "about": "pinned figures of `make reproduce` (results/metrics.json without wall-clock figures); "
-        "re-pin with `make pin`; tolerances in tests/pin.py",
+        "re-pin with `make pin`; tolerances in truckroll/pin.py",
         "pinned_from": source,
         "commit": commit or _git_head(),
         "date": _dt.date.today().isoformat(),

@@ -1,5 +1,5 @@
 """The fit tool: identification runs on a truck FMU, the least-squares fit, the closed-loop check and
-the output files, all or nothing (docs/fit.md). `fit_truck(...)` from Python, tests/fit_truck.py
+the output files, all or nothing (docs/fit.md). `fit_truck(...)` from Python, python -m truckroll.fit
 (`make fit`) from the shell.
 
 Output directory (written in a temporary sibling directory, renamed into place when complete):
@@ -20,7 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from harness import cosim
+from truckroll import cosim
 
 from . import check, experiments, lsq, params, ssv, tasks
 from .experiments import FitInputError
@@ -93,7 +93,7 @@ def fit_truck(truck_fmu, controller_fmu, out_dir, plant_params_file=None, truth:
     client, cluster = _client(workers, scheduler)
     try:
         t_runs = time.perf_counter()
-        jobs = [("fit.experiments", "run", (str(truck_fmu.resolve()), e, plant_params, caps), {}, e.name) for e in exps]
+        jobs = [("truckroll.fit.experiments", "run", (str(truck_fmu.resolve()), e, plant_params, caps), {}, e.name) for e in exps]
         records = tasks.run_all(client, jobs, "identification", log)
         t_runs = time.perf_counter() - t_runs
         t_fit = time.perf_counter()
@@ -114,7 +114,7 @@ def fit_truck(truck_fmu, controller_fmu, out_dir, plant_params_file=None, truth:
             for sc in scen_names:
                 for row in check.ROWS:
                     for s, veh in sets.items():
-                        jobs.append(("fit.check", "run_one",
+                        jobs.append(("truckroll.fit.check", "run_one",
                                      (str(truck_fmu.resolve()), str(controller_fmu.resolve()), sc, row, veh,
                                       plant_params, own), {}, f"{sc}-{row}-{s}"))
                         keys.append((sc, row, s))

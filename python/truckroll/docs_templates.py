@@ -1,8 +1,8 @@
-"""Templates of the figures that docs/results.md and README.md quote (tests/gen_docs.py fills them).
+"""Templates of the figures that docs/results.md and README.md quote (truckroll.gen_docs fills them).
 
 Edit the wording here; the numbers come from metrics.json (and the crosswind study's JSON) and are
 written between `<!-- generated:NAME -->` and `<!-- /generated -->` markers by
-`python tests/gen_docs.py` (run by `make reproduce` and `make pin`). The prose that explains causes
+`python -m truckroll.gen_docs` (run by `make reproduce` and `make pin`). The prose that explains causes
 stays hand-written in the documents, outside the markers.
 
 A field `{S1.MPC.peak_abs_ltr:.3f}` is the figure `peak_abs_ltr` of the row scenario S1 x controller

@@ -16,7 +16,7 @@ For each set and row: how many runs lifted a wheel (plant `wheel_lift`), the lar
 lift time, and the worst observer errors. Writes results/robustness.json (one object per run, and the
 summary) and prints the summary table.
 
-    python tests/robustness_table.py --out results [--sets S2seeds,S1speeds,S3pulses,truck] [--rows OFF,MPC]
+    python truckroll.robustness --out results [--sets S2seeds,S1speeds,S3pulses,truck] [--rows OFF,MPC]
 """
 
 from __future__ import annotations
@@ -29,10 +29,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from harness import cosim, metrics
-from harness.scenarios import CONTROLLER_BY_NAME, CONTROLLERS, KMH, SCENARIOS
+from truckroll import cosim, metrics
+from truckroll.scenarios import CONTROLLER_BY_NAME, CONTROLLERS, KMH, SCENARIOS
 
 #: Plant parameters of the truck the controller was not tuned for (the controller keeps the defaults).
 PLANT_DEFAULTS = {"m_s": 12487.0, "h": 1.15, "C_f": 582e3, "C_r": 783e3}
