@@ -111,6 +111,24 @@ def reproduction(tmp_path_factory, plant_fmu, controller_fmu, child_env) -> Path
 
 
 @pytest.fixture(scope="session")
+def rust_importer() -> Path:
+    """tests/rust-import (the second importer, on the Rust `fmi` crate), built once per session."""
+    import shutil
+
+    if shutil.which("cargo") is None:
+        pytest.fail("cargo not found", pytrace=False)
+    manifest = REPO_ROOT / "tests" / "rust-import" / "Cargo.toml"
+    proc = subprocess.run(["cargo", "build", "--release", "--manifest-path", str(manifest)],
+                          capture_output=True, text=True, timeout=1800)
+    assert proc.returncode == 0, (
+        "building tests/rust-import failed (it needs libclang for bindgen: "
+        f"apt-get install libclang-dev)\n{proc.stderr[-6000:]}")
+    exe = REPO_ROOT / "tests" / "rust-import" / "target" / "release" / "rust-import"
+    assert exe.exists()
+    return exe
+
+
+@pytest.fixture(scope="session")
 def controller_dump():
     """`cargo run --release -p fmu-controller --bin NAME` (lqc_dump, dob_dump) parsed as JSON, run
     once per session and shared by the test modules that check the dumps against scipy/numpy."""

@@ -161,3 +161,58 @@ def test_cli_writes_outputs(tmp_path, fmus, repo_root, serial):
     assert doc["points"][0]["v_crit_kmh"] == want.v_crit_kmh and len(doc["points"][0]["runs"]) == want.n_runs
     assert (tmp_path / "crosswind_study.png").stat().st_size > 10_000
     assert f"{want.v_crit_kmh:.2f}" in proc.stdout
+
+
+def _record_from_full_run(run, criterion: str) -> cw.RunRecord:
+    """The oracle for one run: a full-horizon log (no early stop), cut where the criterion is first
+    met, as the study defines a run (module docstring of truckroll.crosswind)."""
+    ltr, lift, t = run["LTR"], run["wheel_lift"], run["time"]
+    met = (lift != 0) if criterion == "lift" else (np.abs(ltr) >= 1.0)
+    hit = np.nonzero(met)[0]
+    n = int(hit[0]) if hit.size else len(t) - 1
+    return cw.RunRecord(float(run.meta["plant_params"]["wind_v0"] / KMH), bool(hit.size),
+                        float(t[n]) if hit.size else None, float(np.max(np.abs(ltr[: n + 1]))),
+                        bool(np.any(lift[: n + 1] != 0)))
+
+
+@pytest.mark.parametrize("controller,v_w", [("OFF", 200.0), ("MPC", 262.5), ("MPC", 120.0)])
+def test_shared_run_records_equal_one_full_run_per_criterion(fmus, controller, v_w):
+    """critical_points shares runs between the criteria and stops them early; each RunRecord must be
+    what a full-horizon run without any stop gives, cut at that criterion (lifting and quiet runs)."""
+    plant, ctrl = fmus
+    vx = 60.0
+    full = cosim.run_closed_loop(
+        plant, ctrl, SCENARIOS["S1"], CONTROLLER_BY_NAME[controller], t_end=TINY["t_end"],
+        plant_params={"vx0": vx * KMH, "wind_profile": 1, "wind_t0": 2.0, "wind_v0": v_w * KMH}, logging_on=False,
+    )
+    both = cw.run_criteria(plant, ctrl, vx, v_w, controller, TINY["t_end"], criteria=("ltr", "lift"))
+    for k in ("lift", "ltr"):
+        want = _record_from_full_run(full, k)
+        want.v_w_kmh = v_w
+        assert both[k] == want, (k, both[k], want)
+        assert cw.run_once(plant, ctrl, vx, v_w, controller, TINY["t_end"], criterion=k) == want
+
+
+def test_shared_bisections_equal_separate_ones(fmus, serial):
+    """One task per (speed, controller) with both criteria gives each criterion's bisection exactly as
+    bisecting that criterion alone does (every run of it)."""
+    both, _ = cw.critical_points(*fmus, 40.0, "OFF", ("lift", "ltr"), **TINY)
+    for p in both:
+        alone = cw.critical_point(*fmus, 40.0, "OFF", criterion=p.criterion, **TINY)
+        assert _comparable(p) == _comparable(alone)
+
+
+def test_unreachable_scheduler_is_one_line(tmp_path, fmus):
+    """A scheduler address nobody listens on: exit status 2 and one line on stderr, no traceback."""
+    import socket
+
+    with socket.socket() as s:  # a free port, closed again: nothing listens there
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    cmd = [sys.executable, "-m", "truckroll.study", "--scheduler", f"tcp://127.0.0.1:{port}", "--speeds", "40",
+           "--controllers", "OFF", "--plant", str(fmus[0]), "--controller-fmu", str(fmus[1]), "--out-dir", str(tmp_path)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("study: cannot reach the Dask scheduler"), proc.stderr
+    assert not list(tmp_path.iterdir())

@@ -1,25 +1,23 @@
-"""The fmpy coupling example in README.md runs as written against the packaged FMUs, and prints the
-figure the harness's own coupling gives (an oracle, not just a finite number).
+"""The coupling example in README.md runs as written against the packaged FMUs (the truckroll
+package, as a user scripts it), and prints the figure an independent importer gives for the same
+loop (an oracle, not just a finite number).
 
-The oracle: `harness.cosim.run_closed_loop` (the loop behind `make reproduce` and docs/results.md:
-Jacobi, both FMUs read at t and then stepped, a command acting one step later) with the parameters
-the README's example sets (read from its code), 5 s at 0.01 s, and the peak |LTR| compared to the
-printed one to its three printed decimals (the runs are deterministic). The harness goes its own way
-to the same values: name-based value-reference lookup, typed vectorized setters and getters.
+The oracle: the second importer (tests/rust-import, on the Rust `fmi` crate, written without the
+Python package) runs the same closed loop, the README's "Coupling" with Jacobi steps, with the
+parameters the README's example sets (read from its code), over the example's horizon at its step;
+the peak |LTR| of its CSV after the first step must be what the example prints, to its three
+printed decimals (the runs are deterministic; tests/test_second_importer.py checks that both
+importers agree bit for bit on every output).
 """
 
 from __future__ import annotations
 
+import ast
+import csv
 import math
 import re
 import subprocess
 import sys
-
-import ast
-
-from truckroll.cosim import run_closed_loop
-
-H, N = 0.01, 500  # the README loop's step and number of steps (checked in its text below)
 
 
 def readme_python_blocks(text: str) -> list[str]:
@@ -27,42 +25,37 @@ def readme_python_blocks(text: str) -> list[str]:
 
 
 def readme_setup(code: str) -> dict:
-    """What the README's example sets, read from its code: the load(...) keyword parameters of
-    the plant and the controller and the two coupling dicts (so the oracle follows the example)."""
-    tree = ast.parse(code)
-    out = {}
-
-    def value(node):
-        return eval(compile(ast.Expression(node), "<README>", "eval"), {})  # README constants only
-
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Assign) and isinstance(node.value, ast.Dict):
-            for tgt in node.targets:
-                if isinstance(tgt, ast.Name) and tgt.id in ("plant_to_ctrl", "ctrl_to_plant"):
-                    out[tgt.id] = value(node.value)
-        if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "load" and len(node.args) >= 2:
-            name = value(node.args[1])
-            out[name] = {kw.arg: value(kw.value) for kw in node.keywords}
-    assert {"plant", "ctrl", "plant_to_ctrl", "ctrl_to_plant"} <= set(out), out
-    assert f"range({N})" in code and f"h, peak = {H}" in code, "the README loop's step or length changed"
-    return out
+    """The keyword arguments of the example's run_closed_loop(...) call, read from its code (README
+    constants only), so that the oracle follows the example."""
+    calls = [
+        n for n in ast.walk(ast.parse(code))
+        if isinstance(n, ast.Call) and getattr(n.func, "id", None) == "run_closed_loop"
+    ]
+    assert len(calls) == 1, "the README example should call run_closed_loop once"
+    kw = {k.arg: eval(compile(ast.Expression(k.value), "<README>", "eval"), {}) for k in calls[0].keywords}
+    assert {"t_end", "dt", "plant_params", "controller_params"} <= set(kw), kw
+    return kw
 
 
-def _readme_setup_through_the_harness(plant_fmu, controller_fmu, setup: dict) -> float:
-    from types import SimpleNamespace
+def _rust_peak(exe, plant_fmu, controller_fmu, setup: dict, out) -> float:
+    def sets(flag: str, params: dict) -> list[str]:
+        args = []
+        for k, v in params.items():
+            args += [flag, f"{k}={v!r}" if isinstance(v, float) else f"{k}={v}"]
+        return args
 
-    from truckroll.cosim import CTRL_TO_PLANT, plant_to_ctrl_for
+    cmd = [str(exe), "coupled", str(plant_fmu), str(controller_fmu), str(out), "--stop", repr(float(setup["t_end"])),
+           "--step", repr(float(setup["dt"])), *sets("--set-plant", setup["plant_params"]),
+           *sets("--set-ctrl", setup["controller_params"])]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    with open(out, newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == round(setup["t_end"] / setup["dt"]) + 1
+    return max(abs(float(r["LTR"])) for r in rows[1:])
 
-    # the example couples what the harness couples (else the comparison would not be one)
-    assert setup["plant_to_ctrl"] == plant_to_ctrl_for(setup["ctrl"]), setup["plant_to_ctrl"]
-    assert setup["ctrl_to_plant"] == dict(CTRL_TO_PLANT), setup["ctrl_to_plant"]
-    scenario = SimpleNamespace(name="README", plant_params=dict(setup["plant"]), y_ref=lambda t: 0.0)
-    cfg = SimpleNamespace(name="README", params=dict(setup["ctrl"]))
-    run = run_closed_loop(plant_fmu, controller_fmu, scenario, cfg, t_end=H * N, dt=H, logging_on=False)
-    return float(max(abs(x) for x in run["LTR"][1:]))
 
-
-def test_readme_coupling_example_runs(repo_root, fmu_paths, tmp_path):
+def test_readme_coupling_example_runs(repo_root, fmu_paths, rust_importer, tmp_path):
     blocks = readme_python_blocks((repo_root / "README.md").read_text())
     assert len(blocks) == 1, "README.md should hold exactly one python example"
     script = tmp_path / "readme_example.py"
@@ -76,6 +69,7 @@ def test_readme_coupling_example_runs(repo_root, fmu_paths, tmp_path):
     assert math.isfinite(printed)
 
     setup = readme_setup(blocks[0])
-    oracle = _readme_setup_through_the_harness(fmu_paths["TruckPlant"], fmu_paths["RolloverController"], setup)
-    print(f"README example prints {printed:.3f}; the same loop through the harness {oracle:.6f}")
-    assert f"{oracle:.3f}" == m.group(1), f"README example printed {m.group(1)}, the same loop gives {oracle:.6f}"
+    oracle = _rust_peak(rust_importer, fmu_paths["TruckPlant"], fmu_paths["RolloverController"], setup,
+                        tmp_path / "readme_rust.csv")
+    print(f"README example prints {printed:.3f}; the same loop through the Rust importer {oracle:.6f}")
+    assert f"{oracle:.3f}" == m.group(1), f"README example printed {m.group(1)}, the Rust importer gives {oracle:.6f}"

@@ -29,8 +29,9 @@ import math
 from dataclasses import dataclass
 
 import pytest
-from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
+
+from truckroll import cosim
 
 G = 9.81
 
@@ -61,27 +62,17 @@ CONTROLLER_CONFIGS = {"defaults": {}, "LQC, ARS+DBC": {"controller": 1, "actuati
 
 @dataclass
 class Fmu:
+    inst: cosim.Instance  # the package's instance: set by name (unknown names are an error), typed reads
     md: object
     slave: FMU2Slave
-    vars: dict
+    vars: dict  # fmpy's variables (start, min, max)
 
     def set(self, values: dict) -> None:
-        for name, value in values.items():
-            v = self.vars[name]
-            if v.type == "Real":
-                self.slave.setReal([v.valueReference], [float(value)])
-            elif v.type == "Integer":
-                self.slave.setInteger([v.valueReference], [int(value)])
-            else:
-                self.slave.setBoolean([v.valueReference], [bool(value)])
+        self.inst.set(values)
 
     def read(self, names) -> dict:
-        out = {}
-        for n in names:
-            v = self.vars[n]
-            get = {"Real": self.slave.getReal, "Integer": self.slave.getInteger, "Boolean": self.slave.getBoolean}[v.type]
-            out[n] = get([v.valueReference])[0]
-        return out
+        names = list(names)
+        return dict(zip(names, self.inst.getter(names)()))
 
     def fresh_init_mode(self, config: dict) -> None:
         self.slave.reset()
@@ -111,10 +102,8 @@ def perturbed(v, x):
 
 
 def open_fmu(path) -> Fmu:
-    md = read_model_description(str(path))
-    slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)), modelIdentifier=md.coSimulation.modelIdentifier, instanceName="structure")
-    slave.instantiate()
-    return Fmu(md, slave, {v.name: v for v in md.modelVariables})
+    inst = cosim.Instance(path, "structure")
+    return Fmu(inst, inst.md, inst.fmu, {v.name: v for v in inst.md.modelVariables})
 
 
 @pytest.fixture(scope="module", params=["TruckPlant", "RolloverController"])

@@ -109,16 +109,36 @@ class ProgressBar:
 def connect(address: str, timeout: float):
     """A Client of the scheduler at `address`; StudyInputError within `timeout` if it cannot be reached."""
     import logging
+    import socket
+    from urllib.parse import urlsplit
 
     from distributed import Client
+
+    # a plain TCP connect first: a refused or unresolvable address fails at once (Client retries
+    # until its timeout)
+    u = urlsplit(address if "://" in address else f"tcp://{address}")
+    if u.scheme in ("tcp", "tls"):
+        try:
+            host, port = u.hostname, u.port
+        except ValueError as e:
+            raise StudyInputError(f"bad Dask scheduler address {address!r} ({e})") from None
+        if not host or not port:
+            raise StudyInputError(f"bad Dask scheduler address {address!r} (want tcp://host:port)")
+        try:
+            socket.create_connection((host, port), timeout=timeout).close()
+        except OSError as e:
+            raise StudyInputError(f"cannot reach the Dask scheduler at {address} ({e.strerror or e})") from None
 
     # distributed logs every failed connection attempt; the one line below says what happened
     logging.getLogger("distributed").setLevel(logging.CRITICAL)
     try:
         client = Client(address, timeout=timeout)
-    except (OSError, TimeoutError, ValueError, TypeError) as e:
+    except (OSError, TimeoutError) as e:
         why = str(e).splitlines()[0] if str(e) else type(e).__name__
         raise StudyInputError(f"cannot reach the Dask scheduler at {address} within {timeout:g} s ({why})") from None
+    except Exception as e:  # something answered, but not as a Dask scheduler does
+        why = (str(e).splitlines() or [""])[0][:120] or type(e).__name__
+        raise StudyInputError(f"no Dask scheduler at {address} ({type(e).__name__}: {why})") from None
     finally:
         logging.getLogger("distributed").setLevel(logging.WARNING)
     return client

@@ -60,7 +60,12 @@ def _client(workers: int, scheduler: str | None):
     from distributed import Client, LocalCluster
 
     if scheduler:
-        return Client(scheduler), None
+        from truckroll.study import StudyInputError, connect
+
+        try:
+            return connect(scheduler, 5.0), None
+        except StudyInputError as e:
+            raise FitInputError(str(e)) from None
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
     return Client(cluster), cluster
 
