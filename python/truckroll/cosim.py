@@ -209,14 +209,22 @@ class Port:
     fmi2Get*/fmi2Set* (fmpy's loaded function, argument types declared by fmpy) and raises fmpy's
     FMICallException on a status above fmi2Warning, as fmpy's own wrappers do."""
 
-    def __init__(self, inst: Instance, names: Sequence[str], typ: str, write: bool):
+    def __init__(self, inst: Instance, names: Sequence[str], typ: str, write: bool, out: np.ndarray | None = None):
         ctype, suffix = _CTYPES[typ]
         n = len(names)
         self.names = list(names)
         self.type = typ
         self._vrs = (ctypes.c_uint * n)(*[inst.var(x).vr for x in names])
-        self._vals = (ctype * n)()
-        self.values: np.ndarray = np.ctypeslib.as_array(self._vals)
+        if out is not None:
+            # the values live in `out` (a contiguous float64 view, e.g. a slice of a log row): the FMU
+            # reads and writes them in place
+            if typ != "Real" or out.dtype != np.float64 or out.shape != (n,) or not out.flags.c_contiguous:
+                raise ValueError("out must be a contiguous float64 array of one value per Real variable")
+            self._vals = (ctype * n).from_address(out.ctypes.data)
+            self.values = out
+        else:
+            self._vals = (ctype * n)()
+            self.values = np.ctypeslib.as_array(self._vals)
         self._n = n
         self._comp = inst.fmu.component
         self._fname = f"fmi2{'Set' if write else 'Get'}{suffix}"
@@ -571,6 +579,19 @@ def _cols(offset: int, idx: np.ndarray) -> slice | np.ndarray:
     return offset + idx
 
 
+def _out_ports(inst: Instance, names: list[str], cur: np.ndarray, offset: int) -> list[tuple[Port, slice | np.ndarray | None]]:
+    """Output ports of `names` (columns offset.. of `cur`): (port, None) where the port reads straight
+    into `cur`, (port, columns) where its values are copied there after each read."""
+    out: list[tuple[Port, slice | np.ndarray | None]] = []
+    for port, idx in inst.ports(names):
+        cols = _cols(offset, idx)
+        if port.type == "Real" and isinstance(cols, slice):
+            out.append((Port(inst, port.names, "Real", False, out=cur[cols]), None))
+        else:
+            out.append((port, cols))
+    return out
+
+
 def _real_port(inst: Instance, names: list[str], what: str, write: bool) -> Port:
     """A single Real port for coupled signals (the coupling contract: every coupled signal is Real)."""
     bad = [n for n in names if inst.var(n).type != "Real"]
@@ -675,14 +696,18 @@ def _run(
     u_cur = cur[u0 : u0 + n_u]
 
     # one port per type and FMU for the outputs, with their columns in `cur`
-    p_get = [(port, _cols(p0, idx)) for port, idx in plant.ports(plant_out_names)]
-    c_get = [(port, _cols(c0, idx)) for port, idx in ctrl.ports(ctrl_out_names)] if ctrl is not None else []
+    # Real outputs whose columns are contiguous are read straight into `cur`; the others are copied
+    p_get = _out_ports(plant, plant_out_names, cur, p0)
+    c_get = _out_ports(ctrl, ctrl_out_names, cur, c0) if ctrl is not None else []
 
-    # the plant's inputs in one Real call where they are all Real (the coupled ones must be)
-    p_set = plant.ports(plant_in_names, write=True) if plant_in_names else []
+    # the plant's inputs in one Real call where they are all Real (the coupled ones must be): then
+    # they are sent straight from the cmd_ columns of `cur`
     for n in plant_in_names:
         plant._check_settable(n, ("input",))
+    p_set = plant.ports(plant_in_names, write=True) if plant_in_names else []
     single_p_set = len(p_set) == 1 and p_set[0][0].type == "Real"
+    if single_p_set:
+        p_set = [(Port(plant, plant_in_names, "Real", True, out=u_cur), p_set[0][1])]
 
     # coupled signals: controller outputs -> plant inputs, plant outputs -> controller inputs
     c2p_src = np.asarray([ctrl_out_names.index(o) for o in c2p], dtype=np.intp)
@@ -699,6 +724,8 @@ def _run(
         n_p2c = len(p2c)
     y_ref_f = getattr(scenario, "y_ref", None)
 
+    set_p = p_set[0][0].set if single_p_set else None
+    c2p_src_dst = c2p_dst
     step_p = plant.do_step()
     step_c = ctrl.do_step() if ctrl is not None else None
 
@@ -716,25 +743,29 @@ def _run(
     perf = _time.perf_counter
     cpu = _time.thread_time
 
+    gets = p_get + c_get
+    direct = [port.get for port, cols in gets if cols is None]
+    copied = [(port.get, cols) for port, cols in gets if cols is not None]
+    outs = cur[1:out_end]
     for k in range(n_steps + 1):
         t = k * dt
         cur[0] = t
-        for port, cols in p_get:
-            cur[cols] = port.get()
-        for port, cols in c_get:
-            cur[cols] = port.get()
-        if check_finite and not isfinite(cur[1:out_end]).all():
+        for get in direct:
+            get()
+        for get, cols in copied:
+            cur[cols] = get()
+        if check_finite and not isfinite(outs).all():
             for who, names, vals in (("plant", plant_out_names, p_cur), ("controller", ctrl_out_names, c_cur)):
                 bad = [n for n, v in zip(names, vals.tolist()) if not math.isfinite(v)]
                 if bad:
                     raise NonFiniteOutput(f"{who} output(s) {bad} not finite at t={t:.4f} s")
         # the plant's inputs for [t_k, t_k+1]: the controller's commands, the scenario's inputs, 0
-        u[:] = 0.0
-        if coupled:
-            u[c2p_dst] = c_cur[c2p_src]
         if has_inputs:
-            extra_inputs(t, u)
-        u_cur[:] = u
+            u_cur[:] = 0.0
+        if coupled:
+            u_cur[c2p_src_dst] = c_cur[c2p_src]
+        if has_inputs:
+            extra_inputs(t, u_cur)
         if coupled:
             yref = float(y_ref_f(t)) if y_ref_f is not None else 0.0
             cur[-1] = yref
@@ -749,12 +780,10 @@ def _run(
             stopped_at = t
             break
         if single_p_set:
-            port = p_set[0][0]
-            port.values[:] = u
-            port.set()
+            set_p()  # straight from u_cur
         else:
             for port, idx in p_set:
-                port.values[:] = (u[idx] != 0) if port.type == "Boolean" else u[idx]
+                port.values[:] = (u_cur[idx] != 0) if port.type == "Boolean" else u_cur[idx]
                 port.set()
         if coupled:
             c_in_vals[:n_p2c] = p_cur[p2c_src]
