@@ -50,10 +50,11 @@ def read_csv(path: Path) -> dict[str, list[float]]:
 
 def run_fmpy(plant_path: Path, ctrl_path: Path | None) -> dict[str, list[float]]:
     """The same run through fmpy: the package's coupling loop (truckroll.cosim.run_closed_loop, the
-    loop of every other Python run), its log in the Rust importer's columns: time, every plant
-    output, "ctrl." + every controller output (the applied commands and Y_ref are left out)."""
+    loop of every other Python run; doStep with the step H at every step, as the Rust importer),
+    its log in the Rust importer's columns: time, every plant output, "ctrl." + every controller
+    output (the applied commands and Y_ref are left out)."""
     scenario = SimpleNamespace(name="second importer", plant_params=dict(S1_PLANT))
-    run = run_closed_loop(plant_path, ctrl_path, scenario, None, t_end=STOP, dt=H)
+    run = run_closed_loop(plant_path, ctrl_path, scenario, None, t_end=STOP, dt=H, constant_step=True)
     plant_out = run.meta["plant_outputs"]
     cols = {"time": run["time"], **{n: run[n] for n in plant_out}}
     for n in run.meta["controller_outputs"]:

@@ -476,6 +476,7 @@ def run_closed_loop(
     step_times: StepTimes | None = None,
     plant_outputs: Sequence[str] | None = None,
     controller_outputs: Sequence[str] | None = None,
+    constant_step: bool = False,
 ) -> RunResult:
     """Run one scenario with one controller configuration and return the logged signals.
 
@@ -498,6 +499,8 @@ def run_closed_loop(
     step_times: StepTimes.allocate(n_steps) to have each fmi2DoStep timed.
     plant_outputs / controller_outputs: the outputs to read and log (None: every output); the
       coupled ones are always read and logged. Fewer outputs, fewer values per FMI call.
+    constant_step: fmi2DoStep's step size is dt at every step (as tests/rust-import steps); by
+      default it is t_k+1 - t_k on the grid t_k = k dt, which differs from dt in the last bits.
     """
     if not (dt > 0 and t_end > 0):
         raise CosimError(f"need dt > 0 and t_end > 0 (dt={dt}, t_end={t_end})")
@@ -543,6 +546,7 @@ def run_closed_loop(
             wall0,
             plant_outputs,
             controller_outputs,
+            constant_step,
         )
     except FMICallException as e:
         # name the FMU and quote its own error messages (fmpy's exception only has the status)
@@ -619,6 +623,7 @@ def _run(
     wall0: float,
     plant_outputs: Sequence[str] | None = None,
     controller_outputs: Sequence[str] | None = None,
+    constant_step: bool = False,
 ) -> RunResult:
     """The body of run_closed_loop on instantiated FMUs."""
     coupled = ctrl is not None
@@ -791,7 +796,7 @@ def _run(
             c_in.set()
         if hook is not None:
             hook(k, t, plant, ctrl)
-        h = (k + 1) * dt - t
+        h = dt if constant_step else (k + 1) * dt - t
         if step_times is None:
             step_p(t, h)
             if step_c is not None:
