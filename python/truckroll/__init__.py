@@ -15,7 +15,8 @@ Library (what a study is scripted with):
 
 Commands (`python -m truckroll.<name>`, behind the repository's make targets): `reproduce`
 (make reproduce), `robustness`, `make_ssp`, `gen_docs` and `pin` (make pin), `study` (make study),
-`fit` (make fit), and the benchmarks `soak`, `bench_table`, `bench_qp_solvers`.
+`fit` (make fit), and the benchmarks `soak`, `bench_table`, `bench_qp_solvers`, `bench_loop` (where
+the time of one closed-loop run goes).
 
 Installed editable by `make venv` (`pip install -e python`); the commands find the repository's
 FMUs, baseline and docs from the source tree (`truckroll.paths`).

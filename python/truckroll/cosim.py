@@ -430,17 +430,18 @@ class ScenarioLike(Protocol):
 
 @dataclass
 class StepTimes:
-    """Per communication step k (t_k -> t_k+1): wall time of each FMU's fmi2DoStep and the thread CPU
-    time of the controller's, filled by run_closed_loop(step_times=...) (arrays of n_steps)."""
+    """Per communication step k (t_k -> t_k+1): wall time and thread CPU time of each FMU's
+    fmi2DoStep, filled by run_closed_loop(step_times=...) (arrays of n_steps)."""
 
     plant_s: np.ndarray
     ctrl_s: np.ndarray
     ctrl_cpu_s: np.ndarray
+    plant_cpu_s: np.ndarray
 
     @classmethod
     def allocate(cls, n_steps: int) -> StepTimes:
         """Arrays of NaN, written now (the pages are touched before the run)."""
-        return cls(np.full(n_steps, np.nan), np.full(n_steps, np.nan), np.full(n_steps, np.nan))
+        return cls(*(np.full(n_steps, np.nan) for _ in range(4)))
 
 
 def _scenario_inputs(scenario: object, t: float) -> dict[str, float]:
@@ -802,6 +803,7 @@ def _run(
             if step_c is not None:
                 step_c(t, h)
         else:
+            c0 = cpu()
             t0 = perf()
             step_p(t, h)
             t1 = perf()
@@ -812,6 +814,7 @@ def _run(
             t2 = perf()
             step_times.plant_s[k] = t1 - t0
             step_times.ctrl_s[k] = t2 - t1
+            step_times.plant_cpu_s[k] = c1 - c0
             step_times.ctrl_cpu_s[k] = c2 - c1
         if progress is not None and t + h >= next_progress - 1e-9:
             progress(t + h, t_end)
