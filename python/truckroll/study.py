@@ -173,7 +173,8 @@ def compute(args, log=print) -> tuple[list, dict]:
         try:
             if not args.quiet:
                 dash = client.dashboard_link if (args.scheduler or _bokeh()) else None
-                log(f"Dask: {info['mode']} {args.scheduler or ''}, {info['workers']} worker(s); dashboard: "
+                where = f" at {args.scheduler}" if args.scheduler else ""
+                log(f"Dask: {info['mode']}{where}, {info['workers']} worker(s); dashboard: "
                     + (dash or "none (install bokeh for the Dask dashboard)"), flush=True)
             results = cw.run_dask(client, args.plant, args.controller_fmu, pts, progress=bar, stats=stats, **base)
             info["extracted_fmus_per_worker"] = cw.extracted_per_worker(client)
