@@ -129,7 +129,8 @@ pin-study: study
 	$(PY) -m truckroll.gen_docs --metrics tests/baseline/metrics.json
 
 ## The critical-crosswind study (40-90 km/h, OFF/LQC/MPC) on a local Dask cluster;
-## SCHEDULER=tcp://host:8786 uses an existing scheduler instead.
+## SCHEDULER=tcp://host:8786 uses an existing scheduler instead (unreachable: one line, exit 2).
+## Prints the Dask dashboard's address, a progress bar, and the runs per second per core.
 study: venv fmus
 	$(PY) -m truckroll.study --out-dir results $(if $(SCHEDULER),--scheduler $(SCHEDULER),)
 
