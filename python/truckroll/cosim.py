@@ -701,8 +701,8 @@ def _run(
     c_cur = cur[c0 : c0 + n_c]
     u_cur = cur[u0 : u0 + n_u]
 
-    # one port per type and FMU for the outputs, with their columns in `cur`
-    # Real outputs whose columns are contiguous are read straight into `cur`; the others are copied
+    # one port per type and FMU for the outputs, with their columns in `cur`: Real outputs whose
+    # columns are contiguous are read straight into `cur`, the others copied there
     p_get = _out_ports(plant, plant_out_names, cur, p0)
     c_get = _out_ports(ctrl, ctrl_out_names, cur, c0) if ctrl is not None else []
 
@@ -731,7 +731,6 @@ def _run(
     y_ref_f = getattr(scenario, "y_ref", None)
 
     set_p = p_set[0][0].set if single_p_set else None
-    c2p_src_dst = c2p_dst
     step_p = plant.do_step()
     step_c = ctrl.do_step() if ctrl is not None else None
 
@@ -769,7 +768,7 @@ def _run(
         if has_inputs:
             u_cur[:] = 0.0
         if coupled:
-            u_cur[c2p_src_dst] = c_cur[c2p_src]
+            u_cur[c2p_dst] = c_cur[c2p_src]
         if has_inputs:
             extra_inputs(t, u_cur)
         if coupled:
@@ -803,19 +802,19 @@ def _run(
             if step_c is not None:
                 step_c(t, h)
         else:
-            c0 = cpu()
+            cpu0 = cpu()
             t0 = perf()
             step_p(t, h)
             t1 = perf()
-            c1 = cpu()
+            cpu1 = cpu()
             if step_c is not None:
                 step_c(t, h)
-            c2 = cpu()
+            cpu2 = cpu()
             t2 = perf()
             step_times.plant_s[k] = t1 - t0
             step_times.ctrl_s[k] = t2 - t1
-            step_times.plant_cpu_s[k] = c1 - c0
-            step_times.ctrl_cpu_s[k] = c2 - c1
+            step_times.plant_cpu_s[k] = cpu1 - cpu0
+            step_times.ctrl_cpu_s[k] = cpu2 - cpu1
         if progress is not None and t + h >= next_progress - 1e-9:
             progress(t + h, t_end)
             next_progress += 1.0
