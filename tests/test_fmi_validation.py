@@ -143,7 +143,7 @@ CTRL_DEFAULTS = {
     "controller": 2, "actuation": 1, "drc": True, "mpc_disturbance": 1,
     # Table 2's numbers, except where the shipped defaults depart from them (docs/results.md, "How
     # the defaults were chosen": Hc 9 -> 4, ltr_limit 1 -> 0.7, lqc_R 2 -> 100; the paper's values
-    # are the rows LQC_paper / MPC_paper, tests/harness/scenarios.py PAPER_PARAMS)
+    # are the rows LQC_paper / MPC_paper, python/truckroll/scenarios.py PAPER_PARAMS)
     "Ts": 0.05, "Hp": 20, "Hc": 4, "mpc_weight_ltr": 4.5, "mpc_weight_roll": 2.5,
     "mpc_weight_du": 0.1, "ltr_limit": 0.7, "lqc_R": 100, "lqc_Q1": 10, "lqc_Q2": 5,
     "obs_model": 2, "obs_gain": 1, "obs_roll_rate_bias": True, "driver_forecast_tau": 0.25,

@@ -5,7 +5,7 @@ metadata attributes.
 
 The oracle for the reference result is an independent importer: fmpy's `simulate_fmu` replays
 `<id>_in.csv` on the packaged binary and must give `<id>_out.csv` bit for bit; the coupling the page
-documents must be the harness's own (tests/harness/cosim.py).
+documents must be the harness's own (python/truckroll/cosim.py).
 """
 
 from __future__ import annotations

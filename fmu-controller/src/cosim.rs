@@ -260,7 +260,7 @@ impl<P: Model> Coupled<P> {
 }
 
 /// The paper's sensor noise (sec. 3.5) read in degrees, in the plant's SI parameters: mean
-/// 0.1 deg (deg/s), power 3.5e-5 deg^2 s, sample time 0.01 s, seed 1 (as tests/harness/scenarios.py).
+/// 0.1 deg (deg/s), power 3.5e-5 deg^2 s, sample time 0.01 s, seed 1 (as python/truckroll/scenarios.py).
 pub fn paper_sensor_noise() -> Vec<(&'static str, Value)> {
     let deg = 1f64.to_radians();
     vec![
@@ -273,7 +273,7 @@ pub fn paper_sensor_noise() -> Vec<(&'static str, Value)> {
     ]
 }
 
-/// S1's disturbance as plant profile parameters (the scenarios of docs/results.md, as tests/harness/scenarios.py):
+/// S1's disturbance as plant profile parameters (the scenarios of docs/results.md, as python/truckroll/scenarios.py):
 /// a 220 km/h step crosswind from t = 2 s.
 pub fn s1_disturbances() -> Vec<(&'static str, Value)> {
     vec![
@@ -283,7 +283,7 @@ pub fn s1_disturbances() -> Vec<(&'static str, Value)> {
     ]
 }
 
-/// S3's disturbances and driver (the scenarios of docs/results.md, as tests/harness/scenarios.py): a 36 km/h step
+/// S3's disturbances and driver (the scenarios of docs/results.md, as python/truckroll/scenarios.py): a 36 km/h step
 /// wind and a 10 deg bank (the plant's quintic step over 1 s) from t = 0, the driver's 10 deg
 /// front-steer pulse of 0.5 s at t = 2 s. The controller runs ARS+DBC (`actuation` 2) and tracks
 /// [`s3_y_ref`].
@@ -304,7 +304,7 @@ pub fn s3_disturbances() -> Vec<(&'static str, Value)> {
 }
 
 /// S3's lateral reference: a minimum-jerk (quintic) transition 0 -> 10 m over 0.5-5.5 s
-/// (tests/harness/scenarios.py; peak lateral acceleration 2.3 m/s^2).
+/// (python/truckroll/scenarios.py; peak lateral acceleration 2.3 m/s^2).
 pub fn s3_y_ref(t: f64) -> f64 {
     let s = ((t - 0.5) / 5.0).clamp(0.0, 1.0);
     10.0 * s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
@@ -322,7 +322,7 @@ pub fn s3_y_ref_fast(t: f64) -> f64 {
     }
 }
 
-/// S2's disturbances as plant profile parameters (the scenarios of docs/results.md, as tests/harness/scenarios.py):
+/// S2's disturbances as plant profile parameters (the scenarios of docs/results.md, as python/truckroll/scenarios.py):
 /// sine wind 165 +- 55 km/h at 0.25 Hz and the random bank (mean 2 deg, variance 2 deg^2, 2 Hz),
 /// both from t = 2 s.
 pub fn s2_disturbances(bank_seed: i32) -> Vec<(&'static str, Value)> {
@@ -397,13 +397,13 @@ pub fn run<P: Model>(s: &Setup) -> Result<Trace, String> {
     Ok(tr)
 }
 
-/// The band and hold of the LTR settling time (tests/harness/metrics.py: LTR_BAND, SETTLE_HOLD_S).
+/// The band and hold of the LTR settling time (python/truckroll/metrics.py: LTR_BAND, SETTLE_HOLD_S).
 pub const LTR_BAND: f64 = 0.05;
 pub const SETTLE_HOLD_S: f64 = 1.0;
 /// Start of the observer's converged window after the onset [s] (the scenarios' `obs_settle`).
 pub const OBS_SETTLE_S: f64 = 2.0;
 
-/// Summary figures of a run with its disturbance from `t_on`, defined as tests/harness/metrics.py
+/// Summary figures of a run with its disturbance from `t_on`, defined as python/truckroll/metrics.py
 /// defines them for docs/results.md (one definition, two languages; the Trace holds the samples
 /// after each step, the harness also the one at t = 0, where LTR is 0).
 #[derive(Debug, Clone, Copy)]

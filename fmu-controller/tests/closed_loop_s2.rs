@@ -1,7 +1,7 @@
 //! Closed loop with the real nonlinear plant in scenario S2 (the scenarios of docs/results.md: sine crosswind
 //! 165 +- 55 km/h at 0.25 Hz and a random road bank, Gaussian mean 2 deg, std sqrt(2) deg, a new
 //! value at 2 Hz joined by a quintic, bank_seed 7, both from t = 2 s; Q-filters eqs. 50-51 as in
-//! tests/harness/scenarios.py; sensor noise of paper sec. 3.5 in SI).
+//! python/truckroll/scenarios.py; sensor noise of paper sec. 3.5 in SI).
 //!
 //! Rows: the controller's defaults (the truck-IMU Kalman observer, `obs_model` 2, no scenario
 //! tuning) and the paper's observer (`obs_model` 0 on road-relative sensors, no gyro-bias state,

@@ -1,7 +1,7 @@
 //! ARS+DBC closed loop with the real plant in scenario S3 (the scenarios of docs/results.md): 36 km/h step
 //! wind and a 10 deg bank from t = 0, the driver's 10 deg front-steer pulse at t = 2 s as a
 //! measured disturbance, lateral reference 0 -> 10 m from t = 0.5 s (smoothed as in
-//! tests/harness/scenarios.py: a minimum-jerk transition over 5 s, since a 10 m step is not
+//! python/truckroll/scenarios.py: a minimum-jerk transition over 5 s, since a 10 m step is not
 //! trackable by a truck; a raised cosine over 3 s, 5.5 m/s^2 at its peak, lifted a wheel of the
 //! default MPC for 0.36 s on this bank before its lateral error was saturated at
 //! `lateral_error_max`, see src/bin/robustness.rs `S3fast`). Outputs are finite, the

@@ -1,5 +1,5 @@
 //! Closed-loop comparison of the observer models (`obs_model` 0 and 1) with the real plant in
-//! S1, S2 and S3 (the scenarios of tests/harness/scenarios.py, sensor noise of paper sec. 3.5 in
+//! S1, S2 and S3 (the scenarios of python/truckroll/scenarios.py, sensor noise of paper sec. 3.5 in
 //! SI). Prints peak / mean |LTR| after the disturbance onset, LTR settling time and the mean
 //! |bank estimate error| and relative wind-force error after onset + 3 s.
 //! Run: cargo run --release -p fmu-controller --bin obs_model_compare [-- S2]
@@ -11,7 +11,7 @@ use fmu_plant::TruckPlant;
 
 const KMH: f64 = 1.0 / 3.6;
 
-/// S2's bank seed: 7 (tests/harness/scenarios.py) unless BANK_SEED says otherwise.
+/// S2's bank seed: 7 (python/truckroll/scenarios.py) unless BANK_SEED says otherwise.
 fn bank_seed() -> i32 {
     std::env::var("BANK_SEED")
         .ok()

@@ -1,5 +1,5 @@
 //! Dumps every MPC QP that Clarabel solves along closed loops with the nonlinear plant, as JSON lines,
-//! for the solver comparison `tests/bench_qp_solvers.py` (OSQP, quadprog, Clarabel's Python package).
+//! for the solver comparison `python/truckroll/bench_qp_solvers.py` (OSQP, quadprog, Clarabel's Python package).
 //!
 //! Closed loop: `fmu_plant::TruckPlant` (0.01 s communication step, default 1 ms internal step) and
 //! the controller's own MPC: prediction model [`prediction_model`] and settings [`mpc_settings`] of the
@@ -122,7 +122,7 @@ struct Case {
     y_ref: fn(f64) -> f64,
 }
 
-/// Minimum-jerk 0 -> 10 m over 0.5..5.5 s (the S3 lane change of tests/harness/scenarios.py).
+/// Minimum-jerk 0 -> 10 m over 0.5..5.5 s (the S3 lane change of python/truckroll/scenarios.py).
 fn s3_yref(t: f64) -> f64 {
     let s = ((t - 0.5) / 5.0).clamp(0.0, 1.0);
     10.0 * s.powi(3) * (10.0 - 15.0 * s + 6.0 * s * s)

@@ -1,6 +1,6 @@
 //! Robustness sweep of the closed loop with the real plant (`fmu_plant::TruckPlant`), in Rust
 //! (no FFI, the models through their `fmi2::Model` tables, Jacobi coupling at 0.01 s as the fmpy
-//! harness): the scenarios of tests/harness/scenarios.py over seeds, speeds, driver pulses and a
+//! harness): the scenarios of python/truckroll/scenarios.py over seeds, speeds, driver pulses and a
 //! truck the controller was not tuned for. One line per run: peak |LTR| after the onset, time
 //! with a wheel lifted, mean |LTR|, observer errors, S3's lane error at the end.
 //!
@@ -19,7 +19,7 @@ use std::sync::Mutex;
 
 const KMH: f64 = 1.0 / 3.6;
 
-/// S3's lateral reference: minimum-jerk 0 -> 10 m over 0.5-5.5 s (tests/harness/scenarios.py).
+/// S3's lateral reference: minimum-jerk 0 -> 10 m over 0.5-5.5 s (python/truckroll/scenarios.py).
 #[derive(Clone)]
 struct Job {
     set: &'static str,
@@ -193,7 +193,7 @@ fn lifts(setup: &Setup) -> Result<bool, String> {
     Ok(run::<TruckPlant>(setup)?.lift_points() > 0)
 }
 
-/// The critical crosswind study of tests/study/crosswind.py (S1's step wind at 2 s, sensor
+/// The critical crosswind study of python/truckroll/crosswind.py (S1's step wind at 2 s, sensor
 /// noise, bisection over 0-300 km/h to 1 km/h for the lowest wind that lifts a wheel within
 /// 15 s), at 40-90 km/h, every row; two threads.
 fn critical(

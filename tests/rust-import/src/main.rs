@@ -15,7 +15,7 @@
 //! instance must reset and run again. It is meant to run under valgrind's memcheck.
 //!
 //! `coupled` wires the two FMUs as the README's "Coupling" says and the harness couples them
-//! (tests/harness/cosim.py, Jacobi), in this order per communication step `t -> t + h` (the
+//! (python/truckroll/cosim.py, Jacobi), in this order per communication step `t -> t + h` (the
 //! Python side does exactly the same):
 //!   1. read the plant's and the controller's outputs (at t)
 //!   2. plant outputs -> controller inputs, `Y_ref` = 0; controller outputs -> plant inputs
