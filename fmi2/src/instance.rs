@@ -47,6 +47,11 @@ pub(crate) struct Inner<M> {
     pub instance_info: InstanceInfo,
     /// The model as initialized from the current values, for reads in Initialization Mode.
     pub preview: Preview<M>,
+    /// The model before the current `fmi2DoStep`, restored if the step fails: made at
+    /// `fmi2ExitInitializationMode` and refreshed before every step with `Clone::clone_from`,
+    /// which reuses its buffers (no heap allocation per step for a model whose `clone_from`
+    /// reuses them; see [`Model`]).
+    pub backup: Option<M>,
 }
 
 /// What `fmi2Component` points to.

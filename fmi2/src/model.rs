@@ -39,6 +39,13 @@ pub type ModelResult = Result<(), String>;
 /// bytes with a magic number, the GUID, a length and a checksum, so corrupted or foreign
 /// bytes are rejected before serde sees them). Caches that cannot be serialized (a solver
 /// object, say) are `#[serde(skip)]` and rebuilt lazily.
+///
+/// `Clone::clone_from` also makes the backup that `fmi2DoStep` restores when a step fails: the
+/// layer keeps one backup per instance (made at `fmi2ExitInitializationMode`) and refreshes it
+/// with `backup.clone_from(&model)` before every step, and `fmi2GetFMUstate` overwrites a
+/// previous state the same way. A model whose step must not allocate implements `Clone` by hand
+/// with a `clone_from` that copies into the backup's existing buffers (`Vec::clone_from`,
+/// nalgebra's `copy_from`); the derived `clone_from` is `*self = source.clone()`, which allocates.
 pub trait Model: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// The variable table (called once per process and cached by the layer).
     fn model_description() -> ModelDescription;

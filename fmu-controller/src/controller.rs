@@ -15,15 +15,17 @@
 
 use crate::c2d::c2d;
 use crate::drc::{drc_gains, Drc};
+use crate::inplace::{copy_vec, ensure_len};
 use crate::linear_model::{input, LinearModel, NU, NX};
 use crate::lqc::{Lqc, LqcDesign, Servo, ServoDesign};
-use crate::monitor::{Monitor, MonitorInput};
+use crate::monitor::{Events, Monitor, MonitorInput};
 use crate::mpc::{Mpc, MpcInput, MpcSettings, PredictionModel, SolveStatus};
 use crate::observer::{Dob, ObsOptions, ObserverDesign};
 use crate::qfilter::QFilter;
 use crate::settings::{Actuation, ControllerKind, Settings};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// The controller's inputs at one communication point (SI).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -56,19 +58,67 @@ pub struct Outputs {
     pub sensor_fault: i32,
 }
 
-/// Everything derived from the model at one speed (rebuilt by gain scheduling).
+/// Everything derived from the model at one speed (rebuilt by gain scheduling). Immutable once
+/// built and shared (`Arc`; the MPC shares its model and drops its solver cache on clone), so a
+/// copy allocates nothing.
 #[derive(Clone, Serialize, Deserialize)]
 struct Designs {
     vx: f64,
-    lm: LinearModel,
+    lm: Arc<LinearModel>,
     drc_gains: [f64; 3],
-    lqc: Option<LqcDesign>,
-    servo: Option<ServoDesign>,
+    lqc: Option<Arc<LqcDesign>>,
+    servo: Option<Arc<ServoDesign>>,
     mpc: Option<Mpc>,
 }
 
-/// The running controller.
-#[derive(Clone, Serialize, Deserialize)]
+/// Buffers of the MPC's per-sample data (not state: never serialized; a clone gets buffers of
+/// its own, `clone_from` keeps the destination's). Sized on use.
+#[derive(Default)]
+struct Scratch {
+    x0: DVector<f64>,
+    w: DVector<f64>,
+    u_prev: DVector<f64>,
+    y_ref: DVector<f64>,
+    u_off: DVector<f64>,
+    seq: Vec<f64>,
+}
+
+impl Scratch {
+    /// Buffers sized for the MPC of `d` (empty without one).
+    fn for_designs(d: &Designs, actuation: Actuation) -> Scratch {
+        let Some(mpc) = d.mpc.as_ref() else {
+            return Scratch::default();
+        };
+        let nu = nu_ctrl(actuation);
+        Scratch {
+            x0: DVector::zeros(mpc.model().a.nrows()),
+            w: DVector::zeros(3),
+            u_prev: DVector::zeros(nu),
+            y_ref: DVector::zeros(2),
+            u_off: DVector::zeros(nu),
+            seq: vec![0.0; mpc.settings().hc * mpc.model().b.ncols()],
+        }
+    }
+}
+
+impl Clone for Scratch {
+    fn clone(&self) -> Self {
+        Scratch {
+            x0: self.x0.clone(),
+            w: self.w.clone(),
+            u_prev: self.u_prev.clone(),
+            y_ref: self.y_ref.clone(),
+            u_off: self.u_off.clone(),
+            seq: self.seq.clone(),
+        }
+    }
+
+    fn clone_from(&mut self, _source: &Self) {}
+}
+
+/// The running controller. `Clone` by hand: `clone_from` (the FMI layer's per-step backup)
+/// copies into the destination's buffers and shares the designs, without heap allocation.
+#[derive(Serialize, Deserialize)]
 pub struct Controller {
     pub settings: Settings,
     designs: Designs,
@@ -81,8 +131,8 @@ pub struct Controller {
     /// Controller part of the command, held between samples ([delta_f] or [delta_r, dT]).
     u_ctrl: DVector<f64>,
     /// The four actuator values in effect over the current / previous communication step.
-    u_act: DVector<f64>,
-    u_act_prev: DVector<f64>,
+    u_act: [f64; NU],
+    u_act_prev: [f64; NU],
     /// Steering actuator model state: road-wheel steer [front, rear] at the current time.
     steer_act: [f64; 2],
     /// Last total command per controlled input (for the rate limit).
@@ -91,10 +141,72 @@ pub struct Controller {
     /// The safety monitor (None with `monitor` off) and the gain it gives the command.
     monitor: Option<Monitor>,
     gain: f64,
+    #[serde(skip)]
+    scratch: Scratch,
 }
 
-/// A message for the importer's log: (warning, text).
-pub type Event = (bool, String);
+impl Clone for Controller {
+    fn clone(&self) -> Self {
+        Controller {
+            settings: self.settings.clone(),
+            designs: self.designs.clone(),
+            dob: self.dob.clone(),
+            drc: self.drc.clone(),
+            lqc: self.lqc.clone(),
+            servo: self.servo.clone(),
+            t0: self.t0,
+            next_sample: self.next_sample,
+            u_ctrl: self.u_ctrl.clone(),
+            u_act: self.u_act,
+            u_act_prev: self.u_act_prev,
+            steer_act: self.steer_act,
+            cmd: self.cmd.clone(),
+            out: self.out,
+            monitor: self.monitor.clone(),
+            gain: self.gain,
+            scratch: self.scratch.clone(),
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        // every field named: a new one does not compile until it is copied here
+        let Controller {
+            settings,
+            designs,
+            dob,
+            drc,
+            lqc,
+            servo,
+            t0,
+            next_sample,
+            u_ctrl,
+            u_act,
+            u_act_prev,
+            steer_act,
+            cmd,
+            out,
+            monitor,
+            gain,
+            scratch: _, // buffers, not state
+        } = source;
+        self.settings.clone_from(settings);
+        self.designs.clone_from(designs);
+        self.dob.clone_from(dob);
+        self.drc.clone_from(drc);
+        self.lqc.clone_from(lqc);
+        self.servo.clone_from(servo);
+        self.t0 = *t0;
+        self.next_sample = *next_sample;
+        copy_vec(&mut self.u_ctrl, u_ctrl);
+        self.u_act = *u_act;
+        self.u_act_prev = *u_act_prev;
+        self.steer_act = *steer_act;
+        copy_vec(&mut self.cmd, cmd);
+        self.out = *out;
+        self.monitor.clone_from(monitor);
+        self.gain = *gain;
+    }
+}
 
 fn nu_ctrl(a: Actuation) -> usize {
     match a {
@@ -104,12 +216,13 @@ fn nu_ctrl(a: Actuation) -> usize {
 }
 
 impl Settings {
-    fn limits(&self) -> (Vec<f64>, Vec<f64>) {
+    /// (magnitude, rate) limit per controlled input (the first `nu_ctrl` entries).
+    fn limits(&self) -> ([f64; 2], [f64; 2]) {
         match self.actuation {
-            Actuation::Afs => (vec![self.steer_max], vec![self.steer_rate_max]),
+            Actuation::Afs => ([self.steer_max, 0.0], [self.steer_rate_max, 0.0]),
             Actuation::ArsDbc => (
-                vec![self.rear_steer_max, self.brake_max],
-                vec![self.rear_steer_rate_max, self.brake_rate_max],
+                [self.rear_steer_max, self.brake_max],
+                [self.rear_steer_rate_max, self.brake_rate_max],
             ),
         }
     }
@@ -255,7 +368,9 @@ pub fn prediction_model(
 /// moves per rad^2 (steer) and per (kN m)^2 (brake differential; the MPC's brake input is in
 /// kN m, [`MPC_BRAKE_UNIT`], so its bounds are converted here).
 pub fn mpc_settings(s: &Settings) -> MpcSettings {
-    let (mut umax, mut rate) = s.limits();
+    let nu = nu_ctrl(s.actuation);
+    let (umax, rate) = s.limits();
+    let (mut umax, mut rate) = (umax[..nu].to_vec(), rate[..nu].to_vec());
     if s.actuation == Actuation::ArsDbc {
         umax[1] /= MPC_BRAKE_UNIT;
         rate[1] /= MPC_BRAKE_UNIT;
@@ -333,10 +448,10 @@ impl Designs {
         Ok((
             Designs {
                 vx,
-                lm,
+                lm: Arc::new(lm),
                 drc_gains,
-                lqc,
-                servo,
+                lqc: lqc.map(Arc::new),
+                servo: servo.map(Arc::new),
                 mpc,
             },
             obs,
@@ -422,6 +537,7 @@ impl Controller {
         let servo = designs.servo.clone().map(Servo::new);
         let nuc = nu_ctrl(settings.actuation);
         let dob = Dob::new(obs, settings.pb_tau);
+        let scratch = Scratch::for_designs(&designs, settings.actuation);
         Ok(Controller {
             settings,
             designs,
@@ -432,8 +548,8 @@ impl Controller {
             t0,
             next_sample: 0,
             u_ctrl: DVector::zeros(nuc),
-            u_act: DVector::zeros(NU),
-            u_act_prev: DVector::zeros(NU),
+            u_act: [0.0; NU],
+            u_act_prev: [0.0; NU],
             steer_act: [0.0; 2],
             cmd: DVector::zeros(nuc),
             out: Outputs {
@@ -442,6 +558,7 @@ impl Controller {
             },
             monitor: None,
             gain: 1.0,
+            scratch,
         }
         .with_monitor())
     }
@@ -458,18 +575,18 @@ impl Controller {
     /// speed, sensor-fault detection and fall-back ([`crate::monitor`]). Sets the gain the
     /// command is multiplied with; when the monitor asks for it (the truck became fast again, or
     /// a fall-back ended, and the command is zero) the observer, the Q-filters, the integrators
-    /// and the held command restart from zero. Returns the monitor's transitions for the log.
-    pub fn supervise(&mut self, h: f64, m: &Measurements) -> Vec<Event> {
+    /// and the held command restart from zero. Returns the monitor's transitions for the log
+    /// (heap-free: the caller formats them).
+    pub fn supervise(&mut self, h: f64, m: &Measurements) -> Events {
         if self.monitor.is_none() {
-            return Vec::new();
+            return Events::default();
         }
         let u_y = self.input_at_measurement();
-        let y = DVector::from_column_slice(&[m.roll_rate, m.roll_angle, m.yaw_rate, m.lat_acc]);
-        let nu = self.dob.innovation(&y, &u_y);
-        let innovations = (nu.len() == 4 && nu.iter().all(|v| v.is_finite()))
-            .then(|| [nu[0], nu[1], nu[2], nu[3]]);
+        let y = [m.roll_rate, m.roll_angle, m.yaw_rate, m.lat_acc];
+        let nu = self.dob.innovation_of(&y, &u_y);
+        let innovations = nu.iter().all(|v| v.is_finite()).then_some(nu);
         let Some(mon) = self.monitor.as_mut() else {
-            return Vec::new();
+            return Events::default();
         };
         let out = mon.step(
             h,
@@ -485,11 +602,6 @@ impl Controller {
                 expected_yaw_rate: None,
             },
         );
-        let events = out
-            .events
-            .iter()
-            .map(|e| (e.is_warning(), e.to_string()))
-            .collect();
         if out.restart_observer {
             self.restart();
         }
@@ -500,26 +612,42 @@ impl Controller {
         };
         self.out.active = out.active;
         self.out.sensor_fault = out.sensor_fault;
-        events
+        out.events
     }
 
     /// The four actuator values in effect when the current measurements were taken (the previous
     /// step's brakes, the steering actuator model's road-wheel angles now): the `u_y` of the
     /// observer's measurement equation (a_y has a direct feedthrough from the steer).
-    fn input_at_measurement(&self) -> DVector<f64> {
-        let mut u_y = self.u_act_prev.clone();
+    fn input_at_measurement(&self) -> [f64; NU] {
+        let mut u_y = self.u_act_prev;
         u_y[input::DELTA_F] = self.steer_act[0];
         u_y[input::DELTA_R] = self.steer_act[1];
         u_y
     }
 
-    /// Restart the estimates and the controller's memories from zero (the designs are kept).
+    /// Restart the estimates and the controller's memories from zero (the designs are kept, the
+    /// observer's discrete gains too: a restart does not redesign or allocate).
     fn restart(&mut self) {
-        self.dob = Dob::new(self.dob.design.clone(), self.settings.pb_tau);
+        self.dob.restart(self.settings.pb_tau);
         self.drc = new_drc(self.designs.drc_gains, self.settings.qf);
         self.lqc = self.designs.lqc.clone().map(Lqc::new);
-        self.servo = self.designs.servo.clone().map(Servo::new);
+        match (self.servo.as_mut(), &self.designs.servo) {
+            (Some(servo), Some(d)) if servo.z.len() == d.n_int => {
+                servo.design = d.clone();
+                servo.z.fill(0.0);
+            }
+            _ => self.servo = self.designs.servo.clone().map(Servo::new),
+        }
         self.u_ctrl.fill(0.0);
+    }
+
+    /// Make the discrete observer for a communication step `h` now (the sub-step
+    /// [`crate::RolloverController`] takes for it), so that the first step of that size is as
+    /// cheap as the others and allocates nothing: called at the end of initialization for the
+    /// likely step sizes (the step size is not known before the first fmi2DoStep in FMI 2.0).
+    pub fn prepare_step(&mut self, h: f64) -> Result<(), String> {
+        let sub = h / (h / self.settings.ts).ceil().max(1.0);
+        self.dob.discrete(sub).map(|_| ())
     }
 
     pub fn outputs(&self) -> &Outputs {
@@ -536,7 +664,7 @@ impl Controller {
     }
 
     pub fn lqc_design(&self) -> Option<&LqcDesign> {
-        self.designs.lqc.as_ref()
+        self.designs.lqc.as_deref()
     }
 
     pub fn drc_gains(&self) -> [f64; 3] {
@@ -581,6 +709,7 @@ impl Controller {
     pub fn step(&mut self, t: f64, h: f64, m: &Measurements) -> Result<Vec<String>, String> {
         let mut events = Vec::new();
         self.schedule(m.vx, &mut events);
+        // a copy without heap (Settings holds plain values only)
         let s = self.settings.clone();
         // actuator values over [t, t + h]: our last command plus the driver's front steer,
         // through the steering actuator model (the input the observer sees is the steer the
@@ -599,18 +728,18 @@ impl Controller {
         self.u_act[input::DELTA_R] = avg_r;
         self.u_act[input::T_RL] = self.out.t_rl;
         self.u_act[input::T_RR] = self.out.t_rr;
-        let y = DVector::from_column_slice(&[m.roll_rate, m.roll_angle, m.yaw_rate, m.lat_acc]);
-        self.dob.step(&self.u_act, &u_y, &y, h)?;
-        self.u_act_prev = self.u_act.clone();
-        let x_hat = self.dob.x_hat();
-        let w_hat = self.dob.w_hat();
+        let y = [m.roll_rate, m.roll_angle, m.yaw_rate, m.lat_acc];
+        self.dob.step_with(&self.u_act, &u_y, &y, h)?;
+        self.u_act_prev = self.u_act;
+        let x_hat = self.dob.x_hat_of();
+        let w_hat = self.dob.w_hat_of();
         let u_d = if s.additive_drc() {
-            self.drc.step(&w_hat, h)
+            self.drc.step_with(&w_hat, h)
         } else {
             0.0
         };
         let nuc = nu_ctrl(s.actuation);
-        let mut offset = DVector::zeros(nuc);
+        let mut offset = [0.0; 2];
         offset[0] = u_d;
         let (umax, rate) = s.limits();
         // sample instant reached?
@@ -618,7 +747,7 @@ impl Controller {
         let t_next = self.t0 + self.next_sample as f64 * s.ts;
         if s.controller != ControllerKind::Off && t_end >= t_next - 1e-9 * s.ts {
             self.next_sample = ((t_end - self.t0) / s.ts + 1e-9).floor() as u64 + 1;
-            self.sample(&s, &x_hat, &w_hat, &offset, m, &umax, &mut events);
+            self.sample(&s, &x_hat, &w_hat, &offset[..nuc], m, &umax, &mut events);
         }
         // total command, limited in magnitude and rate
         if s.controller == ControllerKind::Off {
@@ -650,13 +779,13 @@ impl Controller {
             }
         }
         // estimates at t + h, with the command that takes effect then
-        let mut u_next = DVector::zeros(NU);
+        let mut u_next = [0.0; NU];
         u_next[input::DELTA_F] = self.out.delta_f + m.delta_f_driver;
         u_next[input::DELTA_R] = self.out.delta_r;
         u_next[input::T_RL] = self.out.t_rl;
         u_next[input::T_RR] = self.out.t_rr;
-        let ltr = self.designs.lm.ltr(&x_hat, &u_next, &w_hat);
-        self.out.w_hat = [w_hat[0], w_hat[1], w_hat[2]];
+        let ltr = self.designs.lm.ltr_of(&x_hat, &u_next, &w_hat);
+        self.out.w_hat = w_hat;
         self.out.ltr_est = if ltr.is_finite() { ltr } else { 0.0 };
         Ok(events)
     }
@@ -665,9 +794,9 @@ impl Controller {
     fn sample(
         &mut self,
         s: &Settings,
-        x_hat: &DVector<f64>,
-        w_hat: &DVector<f64>,
-        offset: &DVector<f64>,
+        x_hat: &[f64; NX],
+        w_hat: &[f64; 3],
+        offset: &[f64],
         m: &Measurements,
         umax: &[f64],
         events: &mut Vec<String>,
@@ -676,27 +805,32 @@ impl Controller {
             ControllerKind::Off => {}
             ControllerKind::Lqc => {
                 if let Some(lqc) = self.lqc.as_mut() {
-                    let u = lqc.feedback(x_hat);
+                    let u = lqc.feedback_of(x_hat);
                     let total = u + offset[0];
                     // anti-windup on the magnitude limit (freezing it on the rate limit as well was
                     // tried: it delays the integral action and raised the S1 overshoot 0.66 -> 0.75)
                     let saturated = total.abs() > umax[0];
-                    let mut u4 = self.u_act.clone();
+                    let mut u4 = self.u_act;
                     u4[input::DELTA_F] = clamp(total, umax[0]) + m.delta_f_driver;
-                    let ltr = self.designs.lm.ltr(x_hat, &u4, w_hat);
+                    let ltr = self.designs.lm.ltr_of(x_hat, &u4, w_hat);
                     lqc.integrate(ltr, saturated);
                     self.u_ctrl[0] = if u.is_finite() { u } else { 0.0 };
                 }
                 if let Some(servo) = self.servo.as_mut() {
-                    let mut e = DVector::zeros(NX + 2);
-                    e.rows_mut(0, NX).copy_from(x_hat);
+                    let mut e = [0.0; NX + 2];
+                    e[..NX].copy_from_slice(x_hat);
                     e[NX] = m.y_pos - m.y_ref;
                     e[NX + 1] = m.heading;
-                    let u = servo.feedback(&e);
-                    let saturated = (0..u.len()).any(|k| (u[k] + offset[k]).abs() > umax[k]);
-                    servo.integrate(&DVector::from_element(1, m.y_pos - m.y_ref), saturated);
-                    if u.iter().all(|v| v.is_finite()) && u.len() == self.u_ctrl.len() {
-                        self.u_ctrl = u;
+                    let nu = servo.design.k.nrows();
+                    let mut u = [0.0; 2];
+                    if nu <= u.len() {
+                        servo.feedback_into(&e, &mut u[..nu]);
+                        let u = &u[..nu];
+                        let saturated = (0..nu).any(|k| (u[k] + offset[k]).abs() > umax[k]);
+                        servo.integrate_with(&[m.y_pos - m.y_ref], saturated);
+                        if u.iter().all(|v| v.is_finite()) && nu == self.u_ctrl.len() {
+                            self.u_ctrl.as_mut_slice().copy_from_slice(u);
+                        }
                     }
                 }
                 self.out.solver_status = 0;
@@ -711,43 +845,64 @@ impl Controller {
                     Actuation::Afs => NX,
                     Actuation::ArsDbc => NX + 2,
                 };
+                let sc = &mut self.scratch;
                 // [x_hat, (Y, psi), (driver steer: the forecast's initial value)]
-                let mut x0 = DVector::zeros(mpc.model().a.nrows());
-                x0.rows_mut(0, NX).copy_from(x_hat);
+                ensure_len(&mut sc.x0, mpc.model().a.nrows());
+                sc.x0.fill(0.0);
+                sc.x0.as_mut_slice()[..NX].copy_from_slice(x_hat);
                 if s.actuation == Actuation::ArsDbc {
-                    x0[NX] = m.y_pos;
-                    x0[NX + 1] = m.heading;
+                    sc.x0[NX] = m.y_pos;
+                    sc.x0[NX + 1] = m.heading;
                 }
-                if x0.len() > n0 {
-                    x0[n0] = m.delta_f_driver;
+                if sc.x0.len() > n0 {
+                    sc.x0[n0] = m.delta_f_driver;
                 }
+                ensure_len(&mut sc.w, 3);
                 let w = if s.mpc_offset_free {
-                    DVector::from_column_slice(&[w_hat[0], w_hat[1], m.delta_f_driver])
+                    [w_hat[0], w_hat[1], m.delta_f_driver]
                 } else {
-                    DVector::from_column_slice(&[0.0, 0.0, m.delta_f_driver])
+                    [0.0, 0.0, m.delta_f_driver]
                 };
-                let y_ref = match s.actuation {
-                    Actuation::Afs => DVector::zeros(2),
+                sc.w.as_mut_slice().copy_from_slice(&w);
+                ensure_len(&mut sc.y_ref, 2);
+                match s.actuation {
+                    Actuation::Afs => sc.y_ref.fill(0.0),
                     Actuation::ArsDbc => {
-                        DVector::from_column_slice(&[m.y_pos - lateral_error(s, m), 0.0])
+                        sc.y_ref[0] = m.y_pos - lateral_error(s, m);
+                        sc.y_ref[1] = 0.0;
                     }
-                };
+                }
                 // the MPC's brake input is in kN m (MPC_BRAKE_UNIT)
-                let unit = match s.actuation {
-                    Actuation::Afs => DVector::from_element(1, 1.0),
-                    Actuation::ArsDbc => DVector::from_column_slice(&[1.0, MPC_BRAKE_UNIT]),
+                let unit: &[f64] = match s.actuation {
+                    Actuation::Afs => &[1.0],
+                    Actuation::ArsDbc => &[1.0, MPC_BRAKE_UNIT],
                 };
-                let u_prev = self.u_ctrl.component_div(&unit);
-                let u_off = offset.component_div(&unit);
-                let mut out = mpc.solve(&MpcInput {
-                    x0: &x0,
-                    w: &w,
-                    u_prev: &u_prev,
-                    y_ref: &y_ref,
-                    u_offset: &u_off,
-                });
-                if out.u.len() == unit.len() {
-                    out.u.component_mul_assign(&unit);
+                let nu = unit.len();
+                ensure_len(&mut sc.u_prev, nu);
+                ensure_len(&mut sc.u_off, nu);
+                for k in 0..nu {
+                    sc.u_prev[k] = self.u_ctrl.get(k).copied().unwrap_or(f64::NAN) / unit[k];
+                    sc.u_off[k] = offset.get(k).copied().unwrap_or(f64::NAN) / unit[k];
+                }
+                let n_seq = mpc.settings().hc * mpc.model().b.ncols();
+                sc.seq.resize(n_seq, 0.0);
+                let out = mpc.solve_into(
+                    &MpcInput {
+                        x0: &sc.x0,
+                        w: &sc.w,
+                        u_prev: &sc.u_prev,
+                        y_ref: &sc.y_ref,
+                        u_offset: &sc.u_off,
+                    },
+                    &mut sc.seq,
+                );
+                let mut u = [0.0; 2];
+                let n_out = mpc.model().b.ncols();
+                for k in 0..n_out.min(2) {
+                    u[k] = sc.seq[k];
+                    if n_out == nu {
+                        u[k] *= unit[k];
+                    }
                 }
                 self.out.solver_status = match out.status {
                     SolveStatus::Solved => 1,
@@ -763,8 +918,9 @@ impl Controller {
                 } else {
                     0.0
                 };
-                if out.u.len() == self.u_ctrl.len() && out.u.iter().all(|v| v.is_finite()) {
-                    self.u_ctrl = out.u;
+                let u = &u[..n_out.min(2)];
+                if n_out == self.u_ctrl.len() && u.iter().all(|v| v.is_finite()) {
+                    self.u_ctrl.as_mut_slice().copy_from_slice(u);
                 }
             }
         }

@@ -38,6 +38,11 @@ impl Drc {
 
     /// Advance the Q-filters by h with the estimate `w_hat` held; returns u_d.
     pub fn step(&mut self, w_hat: &DVector<f64>, h: f64) -> f64 {
+        self.step_with(&[w_hat[0], w_hat[1], w_hat[2]], h)
+    }
+
+    /// [`Drc::step`] on an array.
+    pub fn step_with(&mut self, w_hat: &[f64; 3], h: f64) -> f64 {
         let mut u = 0.0;
         for j in 0..3 {
             u += self.filters[j].step(self.gains[j] * w_hat[j], h);

@@ -24,6 +24,7 @@ pub mod controller;
 pub mod cosim;
 pub mod dare;
 pub mod drc;
+pub mod inplace;
 pub mod kalman;
 pub mod linear_model;
 pub mod lqc;
@@ -47,12 +48,51 @@ use variables::{BOOL_BASE, I, INT_BASE, N_BOOL, N_INT, N_REAL, R};
 
 /// The RolloverController FMU model: the variable storage and, after initialization, the
 /// running [`controller::Controller`].
-#[derive(Clone, Serialize, Deserialize)]
+#[derive(Serialize, Deserialize)]
 pub struct RolloverController {
     reals: Vec<f64>,
     ints: Vec<i32>,
     bools: Vec<bool>,
     ctrl: Option<Controller>,
+}
+
+/// `Clone` by hand for `clone_from`: it copies into the destination's buffers (the FMI layer
+/// refreshes its step backup with it before every step, see `fmi2::Model`), so that
+/// `fmi2DoStep` does not allocate.
+impl Clone for RolloverController {
+    fn clone(&self) -> Self {
+        RolloverController {
+            reals: self.reals.clone(),
+            ints: self.ints.clone(),
+            bools: self.bools.clone(),
+            ctrl: self.ctrl.clone(),
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        let RolloverController {
+            reals,
+            ints,
+            bools,
+            ctrl,
+        } = source;
+        self.reals.clone_from(reals);
+        self.ints.clone_from(ints);
+        self.bools.clone_from(bools);
+        self.ctrl.clone_from(ctrl);
+    }
+}
+
+/// Send `msg` to the log, formatted on the stack (a message longer than the buffer is formatted
+/// on the heap): logging an event does not allocate.
+fn log_display(log: &mut dyn Logger, level: LogLevel, msg: &dyn std::fmt::Display) {
+    use std::fmt::Write;
+    let mut text = heapless::String::<1024>::new();
+    if write!(text, "{msg}").is_ok() {
+        log.log(level, &text);
+    } else {
+        log.log(level, &msg.to_string());
+    }
 }
 
 impl RolloverController {
@@ -182,7 +222,18 @@ impl Model for RolloverController {
                 ),
             );
         }
-        let c = Controller::new(settings, start_time, vx)?;
+        let mut c = Controller::new(settings, start_time, vx)?;
+        // The observer is discretized per communication step, which FMI 2.0 does not tell
+        // before the first fmi2DoStep: design it here for the default experiment's step and for
+        // Ts, so that a first step of either size is as cheap as the others and does not
+        // allocate (another step size is designed on its first step). A design that fails here
+        // fails again, and is reported, on the first step of that size.
+        let h_default = variables::model_description().default_experiment.step_size;
+        for h in [h_default, c.settings.ts] {
+            if h.is_finite() && h > 0.0 {
+                let _ = c.prepare_step(h);
+            }
+        }
         log.log(
             LogLevel::Info,
             &format!(
@@ -211,13 +262,13 @@ impl Model for RolloverController {
         // measurements held: the observer is discretized for steps of at most Ts (for h ~ 1 s its
         // poles e^(-18 h) ~ 1e-8 make the placement ill-conditioned), and the controller still
         // runs at every sample instant it crosses. For h <= Ts this is the single step it was.
-        for (warning, e) in ctrl.supervise(h, &m) {
-            let level = if warning {
+        for e in ctrl.supervise(h, &m).iter() {
+            let level = if e.is_warning() {
                 LogLevel::Warning
             } else {
                 LogLevel::Info
             };
-            log.log(level, &e);
+            log_display(log, level, e);
         }
         let n = (h / ctrl.settings.ts).ceil().max(1.0);
         let sub = h / n;

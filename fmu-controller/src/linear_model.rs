@@ -37,6 +37,7 @@
 //! Since a_y and p' depend on u and w directly, LTR has the feedthrough D_ltr, D_w,ltr.
 //! Measurements y = [p, phi, r, a_y] (C_m, D_m, D_w,m).
 
+use crate::inplace::mul_into;
 use crate::vehicle::{Vehicle, G};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
@@ -172,7 +173,17 @@ impl LinearModel {
 
     /// LTR for a state, input and disturbance (eq. 19 form).
     pub fn ltr(&self, x: &DVector<f64>, u: &DVector<f64>, w: &DVector<f64>) -> f64 {
-        (&self.c_ltr * x + &self.d_ltr * u + &self.dw_ltr * w)[0]
+        self.ltr_of(x.as_slice(), u.as_slice(), w.as_slice())
+    }
+
+    /// [`LinearModel::ltr`] on slices (x: NX, u: NU, w: NW), without heap allocation; the same
+    /// bits as the matrix expression C x + D u + D_w w.
+    pub fn ltr_of(&self, x: &[f64], u: &[f64], w: &[f64]) -> f64 {
+        let (mut cx, mut du, mut dw) = ([0.0], [0.0], [0.0]);
+        mul_into(&self.c_ltr, x, &mut cx);
+        mul_into(&self.d_ltr, u, &mut du);
+        mul_into(&self.dw_ltr, w, &mut dw);
+        cx[0] + du[0] + dw[0]
     }
 
     /// Columns `cols` of B (e.g. only the front steer for AFS).

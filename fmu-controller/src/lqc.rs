@@ -20,9 +20,11 @@
 
 use crate::c2d::c2d;
 use crate::dare::{solve_dare, DareSolution};
+use crate::inplace::{copy_vec, mul_into};
 use crate::linear_model::LinearModel;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// The discrete LQ design (matrices of the DARE and its solution).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -168,15 +170,36 @@ impl ServoDesign {
     }
 }
 
-/// The running LQ servo: design and integral states.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// The running LQ servo: design (shared, immutable) and integral states.
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 pub struct Servo {
-    pub design: ServoDesign,
+    pub design: Arc<ServoDesign>,
     pub z: DVector<f64>,
 }
 
+impl Clone for Servo {
+    fn clone(&self) -> Self {
+        Servo {
+            design: self.design.clone(),
+            z: self.z.clone(),
+        }
+    }
+
+    /// Into the existing buffer (the FMI layer's per-step backup): no allocation.
+    fn clone_from(&mut self, source: &Self) {
+        let Servo { design, z } = source;
+        self.design.clone_from(design);
+        copy_vec(&mut self.z, z);
+    }
+}
+
+/// Largest augmented state of the servo's feedback (the ARS+DBC model's 6 states, the
+/// integrators and room to spare).
+const NA_MAX: usize = 16;
+
 impl Servo {
-    pub fn new(design: ServoDesign) -> Servo {
+    pub fn new(design: impl Into<Arc<ServoDesign>>) -> Servo {
+        let design = design.into();
         Servo {
             z: DVector::zeros(design.n_int),
             design,
@@ -185,40 +208,72 @@ impl Servo {
 
     /// u = -K [x_err; z].
     pub fn feedback(&self, x_err: &DVector<f64>) -> DVector<f64> {
+        let mut u = DVector::zeros(self.design.k.nrows());
+        self.feedback_into(x_err.as_slice(), u.as_mut_slice());
+        u
+    }
+
+    /// [`Servo::feedback`] into `u` (`K.nrows()` values), without heap allocation.
+    pub fn feedback_into(&self, x_err: &[f64], u: &mut [f64]) {
         let n = x_err.len();
-        let mut xa = DVector::zeros(n + self.z.len());
-        xa.rows_mut(0, n).copy_from(x_err);
-        xa.rows_mut(n, self.z.len()).copy_from(&self.z);
-        -(&self.design.k * xa)
+        let na = n + self.z.len();
+        assert!(na <= NA_MAX, "servo state of {na} > {NA_MAX}");
+        let mut xa = [0.0; NA_MAX];
+        xa[..n].copy_from_slice(x_err);
+        xa[n..na].copy_from_slice(self.z.as_slice());
+        let mut kx = [0.0; NA_MAX];
+        mul_into(&self.design.k, &xa[..na], &mut kx);
+        for (ui, v) in u.iter_mut().zip(&kx[..self.design.k.nrows()]) {
+            *ui = -v;
+        }
     }
 
     /// Integrate the tracked errors over one sample unless saturated (anti-windup).
     pub fn integrate(&mut self, err: &DVector<f64>, saturated: bool) {
+        self.integrate_with(err.as_slice(), saturated)
+    }
+
+    /// [`Servo::integrate`] on a slice, without heap allocation.
+    pub fn integrate_with(&mut self, err: &[f64], saturated: bool) {
         if !saturated && err.iter().all(|e| e.is_finite()) && err.len() == self.z.len() {
-            self.z += err * self.design.ts;
+            let ts = self.design.ts;
+            for (z, e) in self.z.iter_mut().zip(err) {
+                *z += e * ts;
+            }
         }
     }
 }
 
-/// The running LQC: design and integral state.
+/// The running LQC: design (shared, immutable) and integral state.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Lqc {
-    pub design: LqcDesign,
+    pub design: Arc<LqcDesign>,
     pub z: f64,
 }
 
 impl Lqc {
-    pub fn new(design: LqcDesign) -> Lqc {
-        Lqc { design, z: 0.0 }
+    pub fn new(design: impl Into<Arc<LqcDesign>>) -> Lqc {
+        Lqc {
+            design: design.into(),
+            z: 0.0,
+        }
     }
 
     /// The feedback u = -K [x_hat; z] at a sample.
     pub fn feedback(&self, x_hat: &DVector<f64>) -> f64 {
+        self.feedback_of(x_hat.as_slice())
+    }
+
+    /// [`Lqc::feedback`] on a slice, without heap allocation.
+    pub fn feedback_of(&self, x_hat: &[f64]) -> f64 {
         let n = x_hat.len();
-        let mut xa = DVector::zeros(n + 1);
-        xa.rows_mut(0, n).copy_from(x_hat);
+        assert!(n < NA_MAX, "LQC state of {n} >= {NA_MAX}");
+        let mut xa = [0.0; NA_MAX];
+        xa[..n].copy_from_slice(x_hat);
         xa[n] = self.z;
-        -(&self.design.k * xa)[0]
+        let mut kx = [0.0; 1];
+        mul_into(&self.design.k, &xa[..n + 1], &mut kx);
+        -kx[0]
     }
 
     /// Integrate the LTR error over one sample unless the command is saturated (anti-windup).

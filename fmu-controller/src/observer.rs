@@ -38,11 +38,13 @@
 //! angle remains in the estimates.
 
 use crate::c2d::c2d;
+use crate::inplace::{copy_vec, mul_into};
 use crate::kalman::{predictor_gain, KalmanNoise};
 use crate::linear_model::{LinearModel, NU, NX, NY};
 use crate::place::{controllability_matrix, controllability_rank, place};
 use nalgebra::{Complex, DMatrix, DVector};
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// Scale of the wind-force state: the observer state holds F_w / S_F [kN].
 pub const FW_SCALE: f64 = 1000.0;
@@ -311,6 +313,9 @@ impl ObserverDesign {
     }
 }
 
+/// Discrete observers kept per instance (step sizes in use; the oldest is dropped).
+pub const CACHE_SIZE: usize = 4;
+
 /// The discrete observer for one step size.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DiscreteObserver {
@@ -357,7 +362,8 @@ impl PbFilter {
         let (phi, g0, g1) = match self.cache {
             Some((k, p, g0, g1)) if k == key => (p, g0, g1),
             _ => {
-                let mut m = DMatrix::zeros(4, 4);
+                // a fixed-size 4 x 4 (on the stack: a new step size does not allocate)
+                let mut m = nalgebra::Matrix4::zeros();
                 m[(0, 1)] = h;
                 m[(1, 0)] = -a * a * h;
                 m[(1, 1)] = -2.0 * a * h;
@@ -389,22 +395,54 @@ impl PbFilter {
     }
 }
 
-/// The running observer: design, state and the per-step-size cache.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// Largest augmented state dimension ([`ObsOptions::nz`]: absolute roll and the gyro bias).
+pub const NZ_MAX: usize = NZ + 3;
+
+/// The running observer: design, state and the per-step-size cache. The design and the discrete
+/// observers are immutable once made and shared (`Arc`) between the instance, its step backup
+/// and saved FMU states, so copying a `Dob` ([`Clone::clone_from`]) does not allocate.
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 pub struct Dob {
-    pub design: ObserverDesign,
+    pub design: Arc<ObserverDesign>,
     z: DVector<f64>,
-    cache: Vec<DiscreteObserver>,
+    cache: Vec<Arc<DiscreteObserver>>,
     pb: PbFilter,
 }
 
+impl Clone for Dob {
+    fn clone(&self) -> Self {
+        Dob {
+            design: self.design.clone(),
+            z: self.z.clone(),
+            cache: self.cache.clone(),
+            pb: self.pb.clone(),
+        }
+    }
+
+    /// Into the existing buffers (the FMI layer's per-step backup): no allocation when the
+    /// lengths agree.
+    fn clone_from(&mut self, source: &Self) {
+        let Dob {
+            design,
+            z,
+            cache,
+            pb,
+        } = source;
+        self.design.clone_from(design);
+        copy_vec(&mut self.z, z);
+        self.cache.clone_from(cache);
+        self.pb.clone_from(pb);
+    }
+}
+
 impl Dob {
-    pub fn new(design: ObserverDesign, pb_tau: f64) -> Dob {
+    pub fn new(design: impl Into<Arc<ObserverDesign>>, pb_tau: f64) -> Dob {
+        let design = design.into();
         let nz = design.a.nrows();
         Dob {
             design,
             z: DVector::zeros(nz),
-            cache: Vec::new(),
+            cache: Vec::with_capacity(CACHE_SIZE),
             pb: PbFilter::new(pb_tau),
         }
     }
@@ -414,8 +452,15 @@ impl Dob {
         if design.a.nrows() != self.z.len() {
             self.z = DVector::zeros(design.a.nrows());
         }
-        self.design = design;
+        self.design = Arc::new(design);
         self.cache.clear();
+    }
+
+    /// Restart the estimate from zero (the P_b filter too), keeping the design and the discrete
+    /// observers already made: the same as a new `Dob` of the same design, without redesigning.
+    pub fn restart(&mut self, pb_tau: f64) {
+        self.z.fill(0.0);
+        self.pb = PbFilter::new(pb_tau);
     }
 
     /// Estimated roll-rate sensor bias (0 without the bias state) [rad/s].
@@ -430,10 +475,10 @@ impl Dob {
             Some(i) => i,
             None => {
                 let d = self.design.discretize(h)?;
-                if self.cache.len() >= 4 {
+                if self.cache.len() >= CACHE_SIZE {
                     self.cache.remove(0);
                 }
-                self.cache.push(d);
+                self.cache.push(Arc::new(d));
                 self.cache.len() - 1
             }
         };
@@ -449,12 +494,39 @@ impl Dob {
         y: &DVector<f64>,
         h: f64,
     ) -> Result<(), String> {
-        let z = self.z.clone();
-        let innov = y - &self.design.c * &z - &self.design.d * u_y;
+        let slice4 = |v: &DVector<f64>| -> [f64; 4] {
+            let mut a = [0.0; 4];
+            a.copy_from_slice(&v.as_slice()[..4]);
+            a
+        };
+        self.step_with(&slice4(u), &slice4(u_y), &slice4(y), h)
+    }
+
+    /// [`Dob::step`] on arrays, without heap allocation once the discrete observer for `h` is
+    /// made: z+ = A_d z + B_d u + L (y - C z - D u_y), in nalgebra's kernels on stack buffers
+    /// (the same bits as the matrix expression).
+    pub fn step_with(
+        &mut self,
+        u: &[f64; NU],
+        u_y: &[f64; NU],
+        y: &[f64; NY],
+        h: f64,
+    ) -> Result<(), String> {
+        let nz = self.z.len();
+        let innov = self.innovation_of(y, u_y);
+        let mut z = [0.0; NZ_MAX];
+        z[..nz].copy_from_slice(self.z.as_slice());
         let d = self.discrete(h)?;
-        let znew = &d.ad * &z + &d.bd * u + &d.l * innov;
-        if znew.iter().all(|v| v.is_finite()) {
-            self.z = znew;
+        let (mut t1, mut t2, mut t3) = ([0.0; NZ_MAX], [0.0; NZ_MAX], [0.0; NZ_MAX]);
+        mul_into(&d.ad, &z[..nz], &mut t1);
+        mul_into(&d.bd, u, &mut t2);
+        mul_into(&d.l, &innov, &mut t3);
+        let mut znew = [0.0; NZ_MAX];
+        for i in 0..nz {
+            znew[i] = t1[i] + t2[i] + t3[i];
+        }
+        if znew[..nz].iter().all(|v| v.is_finite()) {
+            self.z.as_mut_slice().copy_from_slice(&znew[..nz]);
         } else {
             return Err("disturbance observer diverged (non-finite estimate)".into());
         }
@@ -466,7 +538,23 @@ impl Dob {
     /// The innovation y - C_a z_hat - D_a u_y of a measurement `y` taken while `u_y` was in
     /// effect (what [`Dob::step`] corrects with), per sensor [p, phi, r, a_y].
     pub fn innovation(&self, y: &DVector<f64>, u_y: &DVector<f64>) -> DVector<f64> {
-        y - &self.design.c * &self.z - &self.design.d * u_y
+        let mut a = [0.0; 4];
+        let mut b = [0.0; 4];
+        a.copy_from_slice(&y.as_slice()[..4]);
+        b.copy_from_slice(&u_y.as_slice()[..4]);
+        DVector::from_column_slice(&self.innovation_of(&a, &b))
+    }
+
+    /// [`Dob::innovation`] on arrays, without heap allocation.
+    pub fn innovation_of(&self, y: &[f64; NY], u_y: &[f64; NU]) -> [f64; NY] {
+        let (mut cz, mut du) = ([0.0; NY], [0.0; NY]);
+        mul_into(&self.design.c, self.z.as_slice(), &mut cz);
+        mul_into(&self.design.d, u_y, &mut du);
+        let mut nu = [0.0; NY];
+        for i in 0..NY {
+            nu[i] = y[i] - cz[i] - du[i];
+        }
+        nu
     }
 
     /// Estimated vehicle state [beta, r, phi, p] (roll relative to the road).
@@ -474,7 +562,13 @@ impl Dob {
     /// the road, phi = phi_abs + theta, p = p_abs + theta' (the coordinates of the linear model
     /// that LQC, MPC and the LTR formula use).
     pub fn x_hat(&self) -> DVector<f64> {
-        let mut x = self.z.rows(0, NX).into_owned();
+        DVector::from_column_slice(&self.x_hat_of())
+    }
+
+    /// [`Dob::x_hat`] as an array (no heap).
+    pub fn x_hat_of(&self) -> [f64; NX] {
+        let mut x = [0.0; NX];
+        x.copy_from_slice(&self.z.as_slice()[..NX]);
         if let Some(i) = self.design.opts.i_bank_rate() {
             x[2] += self.z[NX + 1];
             x[3] += self.z[i];
@@ -494,11 +588,16 @@ impl Dob {
     /// Estimated disturbances [F_w (N), theta (rad), P_b (rad/s^2)] (P_b: the filtered second
     /// derivative of theta_hat; with the absolute-roll model its own state theta'').
     pub fn w_hat(&self) -> DVector<f64> {
+        DVector::from_column_slice(&self.w_hat_of())
+    }
+
+    /// [`Dob::w_hat`] as an array (no heap).
+    pub fn w_hat_of(&self) -> [f64; 3] {
         let pb = match self.design.opts.i_bank_accel() {
             Some(i) => self.z[i],
             None => self.pb.value(),
         };
-        DVector::from_column_slice(&[self.z[NX] * FW_SCALE, self.z[NX + 1], pb])
+        [self.z[NX] * FW_SCALE, self.z[NX + 1], pb]
     }
 
     /// The raw augmented estimate.

@@ -109,7 +109,7 @@ pub struct Outputs {
 pub const MAX_SUBSTEPS_PER_STEP: f64 = 1e6;
 
 /// The TruckPlant model instance.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Serialize, Deserialize)]
 pub struct TruckPlant {
     /// Parameters.
     pub p: Params,
@@ -127,6 +127,42 @@ pub struct TruckPlant {
     /// the step succeeds); kept so that stepping does not allocate. Not part of the state.
     #[serde(skip)]
     road_next: RoadHistory,
+}
+
+/// `Clone` by hand for `clone_from`: it copies into the destination's buffers (the FMI layer
+/// refreshes its step backup with it before every step, see `fmi2::Model`), so that
+/// `fmi2DoStep` does not allocate; the derived one would clone the road history every time.
+impl Clone for TruckPlant {
+    fn clone(&self) -> Self {
+        TruckPlant {
+            p: self.p,
+            u: self.u,
+            x: self.x,
+            t: self.t,
+            y: self.y,
+            road: self.road.clone(),
+            road_next: self.road_next.clone(),
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        // every field named: a new one does not compile until it is copied here
+        let TruckPlant {
+            p,
+            u,
+            x,
+            t,
+            y,
+            road,
+            road_next: _, // scratch, not state: the destination keeps its own
+        } = source;
+        self.p = *p;
+        self.u = *u;
+        self.x = *x;
+        self.t = *t;
+        self.y = *y;
+        self.road.copy_from(road);
+    }
 }
 
 impl TruckPlant {

@@ -51,7 +51,8 @@ unsafe fn store<M>(slot: *mut fmi2FMUstate, sim: SimState, model: M) -> Result<(
 }
 
 /// `fmi2GetFMUstate`: a copy of the model and of the layer's state. If `*FMUstate` is a
-/// previous state, it is overwritten (the standard's reuse rule).
+/// previous state, it is overwritten (the standard's reuse rule) with `Clone::clone_from`, which
+/// reuses its buffers (an importer that saves a state before every step does not allocate).
 pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
     // SAFETY: per contract.
     unsafe {
@@ -64,8 +65,16 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
                     return Err(Fail::Reject("FMUstate pointer is NULL".into()));
                 }
                 let model = &inner.model;
-                let copy = guard("clone", || model.clone()).map_err(Fail::Reject)?;
-                store(state, inner.sim, copy)?;
+                let existing = *state;
+                if existing.is_null() {
+                    let copy = guard("clone", || model.clone()).map_err(Fail::Reject)?;
+                    store(state, inner.sim, copy)?;
+                } else {
+                    // overwrite the previous state in place (its buffers are reused)
+                    let snap = snapshot::<M>(existing)?;
+                    guard("clone", || snap.model.clone_from(model)).map_err(Fail::Reject)?;
+                    snap.sim = inner.sim;
+                }
                 Ok(fmi2OK)
             },
         )

@@ -13,7 +13,7 @@ use crate::machine::{self, MachineState};
 use crate::model::{InstanceInfo, Model};
 use crate::preview::Preview;
 
-use super::check_outputs;
+use super::{check_outputs, refresh_backup};
 
 /// `fmi2GetTypesPlatform`: "default".
 pub fn types_platform() -> *const c_char {
@@ -118,6 +118,7 @@ pub unsafe fn instantiate<M: Model>(
                 model,
                 instance_info,
                 preview: Preview::empty(),
+                backup: None,
             }),
         });
         Box::into_raw(inst) as fmi2Component
@@ -277,7 +278,11 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status
             |inner: &mut Inner<M>, info| {
                 inner.preview.clear();
                 let Inner {
-                    log, sim, model, ..
+                    log,
+                    sim,
+                    model,
+                    backup,
+                    ..
                 } = inner;
                 let t0 = sim.start_time;
                 guard("exit_initialization", || {
@@ -286,6 +291,8 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status
                 .map_err(Fail::Model)?
                 .map_err(Fail::Model)?;
                 check_outputs(model, info)?;
+                // the step backup, allocated here once rather than in the first fmi2DoStep
+                guard("clone", || refresh_backup(model, backup)).map_err(Fail::Model)?;
                 sim.machine = MachineState::StepComplete;
                 sim.time = t0;
                 log.info(&format!(

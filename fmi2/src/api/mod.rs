@@ -26,6 +26,15 @@ use crate::info::ModelInfo;
 use crate::instance::Fail;
 use crate::model::Model;
 
+/// Make `backup` a copy of `model`: `clone_from` into the existing backup (which reuses its
+/// buffers when the model's `clone_from` does), a `clone` the first time.
+pub(crate) fn refresh_backup<M: Model>(model: &M, backup: &mut Option<M>) {
+    match backup {
+        Some(b) => b.clone_from(model),
+        None => *backup = Some(model.clone()),
+    }
+}
+
 /// After initialization or a step: every Real output must be present and finite.
 pub(crate) fn check_outputs<M: Model>(model: &M, info: &ModelInfo) -> Result<(), Fail> {
     for &vr in &info.real_outputs {

@@ -7,7 +7,7 @@ use crate::logging::ModelLog;
 use crate::machine::MachineState;
 use crate::model::Model;
 
-use super::check_outputs;
+use super::{check_outputs, refresh_backup};
 
 /// Relative tolerance between `currentCommunicationPoint` and the instance's time
 /// (relative to max(1 s, |t|); importers accumulate t + h in floating point).
@@ -16,7 +16,9 @@ pub const TIME_REL_TOL: f64 = 1e-9;
 /// `fmi2DoStep`: `h` finite and > 0, `currentCommunicationPoint` finite and equal to the
 /// instance's time. The model steps; if it fails, panics or leaves a non-finite output, the
 /// model is restored to its state before the step (so the previous outputs are kept) and the
-/// instance goes to the error state.
+/// instance goes to the error state. The state before the step is kept in the instance's backup,
+/// refreshed with `Clone::clone_from` (see [`Model`]): no allocation per step for models whose
+/// `clone_from` reuses the backup's buffers.
 pub unsafe fn do_step<M: Model>(
     c: fmi2Component,
     current_communication_point: fmi2Real,
@@ -52,16 +54,23 @@ pub unsafe fn do_step<M: Model>(
                 )));
             }
             let Inner {
-                log, sim, model, ..
+                log,
+                sim,
+                model,
+                backup,
+                ..
             } = inner;
-            let backup = guard("clone", || model.clone()).map_err(Fail::Model)?;
+            guard("clone", || refresh_backup(model, backup)).map_err(Fail::Model)?;
             let failure = match guard("do_step", || model.do_step(t, h, &mut ModelLog(log))) {
                 Err(msg) => Some(Fail::Model(msg)),
                 Ok(Err(msg)) => Some(Fail::Model(format!("step from t = {t} s failed: {msg}"))),
                 Ok(Ok(())) => check_outputs(model, info).err(),
             };
             if let Some(f) = failure {
-                *model = backup;
+                // the backup becomes the model; the failed model is the next step's backup
+                if let Some(b) = backup.as_mut() {
+                    std::mem::swap(model, b);
+                }
                 return Err(f);
             }
             sim.time = t + h;

@@ -560,6 +560,26 @@ impl MonitorEvent {
     }
 }
 
+/// The names of the channels set in a fault mask, joined by " + " (written straight to the
+/// formatter: formatting an event does not allocate).
+struct ChannelNames(i32);
+
+impl fmt::Display for ChannelNames {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let mut first = true;
+        for (b, n) in CHANNEL_NAMES.iter().enumerate() {
+            if self.0 & (1 << b) != 0 {
+                if !first {
+                    f.write_str(" + ")?;
+                }
+                f.write_str(n)?;
+                first = false;
+            }
+        }
+        Ok(())
+    }
+}
+
 impl fmt::Display for MonitorEvent {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
@@ -580,15 +600,7 @@ impl fmt::Display for MonitorEvent {
             } => {
                 let ch = channel as usize;
                 let (u, sc) = unit(ch);
-                let mut names = String::new();
-                for (b, n) in CHANNEL_NAMES.iter().enumerate() {
-                    if bits & (1 << b) != 0 {
-                        if !names.is_empty() {
-                            names.push_str(" + ");
-                        }
-                        names.push_str(n);
-                    }
-                }
+                let names = ChannelNames(bits);
                 write!(
                     f,
                     "monitor: sensor fault on {names} (sensor_fault bits {bits:#04x}): {}: {:.4} {u} (threshold {:.4} {u}); command fades to zero",

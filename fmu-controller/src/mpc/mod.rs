@@ -52,12 +52,13 @@ pub mod solver;
 #[cfg(test)]
 mod tests;
 
+use std::sync::Arc;
 use std::time::Instant;
 
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-use qp::Qp;
+use qp::{Qp, QpWork, StepData};
 pub use solver::SolverTuning;
 use solver::{canonical_q, ClarabelQp};
 
@@ -129,10 +130,22 @@ pub struct MpcOutput {
     pub slack: f64,
 }
 
+/// What [`Mpc::solve_into`] reports besides the moves (the fields of [`MpcOutput`] but `u`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolveReport {
+    pub status: SolveStatus,
+    pub iterations: u32,
+    pub solve_time_s: f64,
+    pub slack: f64,
+}
+
 /// Everything derived from the model and settings; rebuilt lazily, never serialized or cloned.
 struct Built {
     qp: Qp,
     solver: ClarabelQp,
+    /// Buffers of the per-step fill and of the result (no heap allocation per solve).
+    work: QpWork,
+    u_ref: Vec<f64>,
 }
 
 /// The derived cache: `Clone` gives an empty cache, `Default` too (serde skip).
@@ -145,13 +158,20 @@ impl Clone for Cache {
     }
 }
 
-/// Clone + Serialize: the Clarabel solver is a cache (#[serde(skip)], dropped on clone, rebuilt lazily),
-/// so the controller's FMU state can be saved, restored and serialized; results are identical.
-#[derive(Clone, Serialize, Deserialize)]
-pub struct Mpc {
+/// The model, settings and tuning of an [`Mpc`]: immutable, shared by its clones.
+#[derive(Debug, Serialize, Deserialize)]
+struct MpcData {
     model: PredictionModel,
     settings: MpcSettings,
     tuning: SolverTuning,
+}
+
+/// Clone + Serialize: the Clarabel solver is a cache (#[serde(skip)], dropped on clone, rebuilt lazily),
+/// so the controller's FMU state can be saved, restored and serialized; results are identical. The
+/// model and settings are shared (`Arc`): a clone allocates nothing (the FMI layer's step backup).
+#[derive(Clone, Serialize, Deserialize)]
+pub struct Mpc {
+    data: Arc<MpcData>,
     #[serde(skip)]
     cache: Cache,
 }
@@ -159,9 +179,9 @@ pub struct Mpc {
 impl std::fmt::Debug for Mpc {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Mpc")
-            .field("model", &self.model)
-            .field("settings", &self.settings)
-            .field("tuning", &self.tuning)
+            .field("model", &self.data.model)
+            .field("settings", &self.data.settings)
+            .field("tuning", &self.data.tuning)
             .field("solver_built", &self.cache.0.is_some())
             .finish()
     }
@@ -277,9 +297,11 @@ impl Mpc {
         check_model(&model)?;
         check_settings(&settings, model.b.ncols(), model.c.nrows())?;
         let mut mpc = Mpc {
-            model,
-            settings,
-            tuning,
+            data: Arc::new(MpcData {
+                model,
+                settings,
+                tuning,
+            }),
             cache: Cache(None),
         };
         mpc.cache.0 = Some(Box::new(mpc.build()?));
@@ -287,35 +309,42 @@ impl Mpc {
     }
 
     pub fn settings(&self) -> &MpcSettings {
-        &self.settings
+        &self.data.settings
     }
 
     pub fn model(&self) -> &PredictionModel {
-        &self.model
+        &self.data.model
     }
 
     pub fn tuning(&self) -> &SolverTuning {
-        &self.tuning
+        &self.data.tuning
     }
 
     /// Condenses the QP and builds the solver from the canonical data (see [`solver`]).
     fn build(&self) -> Result<Built, String> {
-        let qp = Qp::new(&self.model, &self.settings);
+        let (model, settings) = (self.model(), self.settings());
+        let qp = Qp::new(model, settings);
         let nz = qp.n_u + 1;
-        let q0 = canonical_q(nz, self.settings.slack_linear);
+        let q0 = canonical_q(nz, settings.slack_linear);
         let mut b0 = vec![0.0; qp.m()];
         let nu = qp.nu;
-        let zeros_x = DVector::zeros(self.model.a.nrows());
-        let zeros_w = DVector::zeros(self.model.e.ncols());
+        let zeros_x = DVector::zeros(model.a.nrows());
+        let zeros_w = DVector::zeros(model.e.ncols());
         let zeros_u = DVector::zeros(nu);
         let u_ref = DVector::from_fn(nu, |j, _| qp.rate_reference(j, 0.0, 0.0));
         qp.fill_b(&zeros_x, &zeros_w, &u_ref, &zeros_u, &mut b0);
         // static regularization off only where P is positive definite (a singular P, e.g. a zero S_r,
         // leaves the KKT matrix without it only quasi-definite through Clarabel's dynamic regularization)
-        let mut tuning = self.tuning.clone();
+        let mut tuning = self.tuning().clone();
         tuning.static_regularization |= !qp.p_definite();
         let solver = ClarabelQp::new(&qp.p, &qp.a, &q0, &b0, &tuning)?;
-        Ok(Built { qp, solver })
+        let work = QpWork::new(&qp);
+        Ok(Built {
+            qp,
+            solver,
+            work,
+            u_ref: vec![0.0; nu],
+        })
     }
 
     /// Time (s) to condense the QP and set up Clarabel (what a rebuild after a clone costs).
@@ -342,53 +371,81 @@ impl Mpc {
     /// As [`Mpc::solve`], also returning the whole optimal input sequence `[u(k); ..; u(k+Hc-1)]`
     /// (on failure: the fallback input repeated).
     pub fn solve_sequence(&mut self, input: &MpcInput) -> (MpcOutput, DVector<f64>) {
+        let nu = self.model().b.ncols();
+        let mut seq = DVector::zeros(self.settings().hc * nu);
+        let r = self.solve_into(input, seq.as_mut_slice());
+        let out = MpcOutput {
+            u: seq.rows(0, nu).into_owned(),
+            status: r.status,
+            iterations: r.iterations,
+            solve_time_s: r.solve_time_s,
+            slack: r.slack,
+        };
+        (out, seq)
+    }
+
+    /// [`Mpc::solve_sequence`] into `seq` (`Hc * nu` values: the first move is `seq[..nu]`), without
+    /// heap allocation in this crate once the solver is built (Clarabel's own timers allocate, see
+    /// the report in the controller's tests/no_alloc.rs).
+    pub fn solve_into(&mut self, input: &MpcInput, seq: &mut [f64]) -> SolveReport {
         let t0 = Instant::now();
-        let nu = self.model.b.ncols();
-        let hc = self.settings.hc;
-        let fallback = self.fallback(input);
-        let fail = |iterations: u32| {
-            let out = MpcOutput {
-                u: fallback.clone(),
+        let nu = self.model().b.ncols();
+        let fail = |iterations: u32, mpc: &Mpc, seq: &mut [f64]| {
+            let s = mpc.settings();
+            let get = |v: &DVector<f64>, j: usize| match v.get(j) {
+                Some(x) if x.is_finite() => *x,
+                _ => 0.0,
+            };
+            // `u_prev` clamped into the input bounds (non-finite or missing entries read as 0)
+            for (k, x) in seq.iter_mut().enumerate() {
+                let j = k % nu;
+                let off = get(input.u_offset, j);
+                *x = get(input.u_prev, j).clamp(s.u_min[j] - off, s.u_max[j] - off);
+            }
+            SolveReport {
                 status: SolveStatus::Failed,
                 iterations,
                 solve_time_s: t0.elapsed().as_secs_f64(),
                 slack: 0.0,
-            };
-            let seq = DVector::from_fn(hc * nu, |k, _| fallback[k % nu]);
-            (out, seq)
+            }
         };
         if !self.input_ok(input) {
-            return fail(0);
+            return fail(0, self, seq);
         }
         if self.cache.0.is_none() {
             match self.build() {
                 Ok(b) => self.cache.0 = Some(Box::new(b)),
-                Err(_) => return fail(0),
+                Err(_) => return fail(0, self, seq),
             }
         }
         let Some(built) = self.cache.0.as_deref_mut() else {
-            return fail(0);
+            return fail(0, self, seq);
         };
-        let qp = &built.qp;
-        let u_ref = DVector::from_fn(nu, |j, _| {
-            qp.rate_reference(j, input.u_prev[j], input.u_offset[j])
-        });
-        let zc = {
-            let (q, b) = built.solver.data_mut();
-            qp.fill(
-                input.x0,
-                input.w,
-                input.y_ref,
-                input.u_prev,
-                &u_ref,
-                input.u_offset,
-                q,
-                b,
-            )
-        };
-        let raw = match built.solver.solve() {
+        let Built {
+            qp,
+            solver,
+            work,
+            u_ref,
+        } = built;
+        for (j, r) in u_ref.iter_mut().enumerate() {
+            *r = qp.rate_reference(j, input.u_prev[j], input.u_offset[j]);
+        }
+        {
+            let (q, b) = solver.data_mut();
+            let data = StepData {
+                x0: input.x0.as_slice(),
+                w: input.w.as_slice(),
+                y_ref: input.y_ref.as_slice(),
+                u_prev: input.u_prev.as_slice(),
+                u_ref,
+                u_off: input.u_offset.as_slice(),
+            };
+            qp.fill_with(&data, q, b, work);
+        }
+        let zc = &work.zc;
+        let raw = match solver.solve() {
             Ok(r) => r,
-            Err(_) => return fail(0),
+            Err(_) => return fail(0, self, seq),
         };
         use clarabel::solver::SolverStatus as S;
         let status = match raw.status {
@@ -398,28 +455,26 @@ impl Mpc {
         };
         let iterations = raw.iterations;
         if status == SolveStatus::Failed || raw.x.iter().any(|v| !v.is_finite()) {
-            return fail(iterations);
+            return fail(iterations, self, seq);
         }
         // clamp the (interior-point, tolerance-level) solution onto the hard input bounds
-        let seq = DVector::from_fn(hc * nu, |k, _| {
+        for (k, x) in seq.iter_mut().enumerate() {
             let j = k % nu;
             let (lo, hi) = qp.bounds(j, input.u_offset[j]);
-            (zc[k] + raw.x[k]).clamp(lo, hi)
-        });
+            *x = (zc[k] + raw.x[k]).clamp(lo, hi);
+        }
         let slack = raw.x[qp.n_u].max(0.0);
-        let out = MpcOutput {
-            u: seq.rows(0, nu).into_owned(),
+        SolveReport {
             status,
             iterations,
             solve_time_s: t0.elapsed().as_secs_f64(),
             slack,
-        };
-        (out, seq)
+        }
     }
 
     /// All per-step data present with the right sizes and finite.
     fn input_ok(&self, i: &MpcInput) -> bool {
-        let m = &self.model;
+        let m = self.model();
         let sized = [
             (i.x0, m.a.nrows()),
             (i.w, m.e.ncols()),
@@ -430,18 +485,5 @@ impl Mpc {
         sized
             .iter()
             .all(|(v, n)| v.len() == *n && v.iter().all(|x| x.is_finite()))
-    }
-
-    /// `u_prev` clamped into the input bounds (non-finite or missing entries read as 0).
-    fn fallback(&self, i: &MpcInput) -> DVector<f64> {
-        let s = &self.settings;
-        let get = |v: &DVector<f64>, j: usize| match v.get(j) {
-            Some(x) if x.is_finite() => *x,
-            _ => 0.0,
-        };
-        DVector::from_fn(s.u_min.len(), |j, _| {
-            let off = get(i.u_offset, j);
-            get(i.u_prev, j).clamp(s.u_min[j] - off, s.u_max[j] - off)
-        })
     }
 }

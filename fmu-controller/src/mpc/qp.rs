@@ -47,7 +47,9 @@
 //! cost, both gap tests become meaningful, the per-step `q` equals the canonical one the solver was built
 //! with (see [`super::solver`]), and `z = z_c + d`. If `P_uu` is singular the shift is zero.
 
-use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
+use nalgebra::{Cholesky, DMatrix, DVector, DVectorViewMut, Dyn};
+
+use crate::inplace::mul_into;
 
 use super::condense::Prediction;
 use super::{MpcSettings, PredictionModel};
@@ -227,22 +229,50 @@ impl Qp {
         q: &mut [f64],
         b: &mut [f64],
     ) -> DVector<f64> {
-        let qu = &self.q_x * x0 + &self.q_w * w + &self.q_r * y_ref + &self.q_up * u_prev;
-        self.fill_b(x0, w, u_ref, u_off, b);
-        let mut zc = DVector::zeros(self.n_u + 1);
+        let mut work = QpWork::new(self);
+        let data = StepData {
+            x0: x0.as_slice(),
+            w: w.as_slice(),
+            y_ref: y_ref.as_slice(),
+            u_prev: u_prev.as_slice(),
+            u_ref: u_ref.as_slice(),
+            u_off: u_off.as_slice(),
+        };
+        self.fill_with(&data, q, b, &mut work);
+        DVector::from_column_slice(&work.zc)
+    }
+
+    /// [`Qp::fill`] with the buffers of `work` (made by [`QpWork::new`] for this QP): no heap
+    /// allocation; the shift `z_c` is left in `work.zc`. The same bits as the matrix expressions
+    /// q_u = q_x x0 + q_w w + q_r y_ref + q_up u_prev, z_c = -P_uu^-1 q_u, b - A z_c.
+    pub fn fill_with(&self, d: &StepData, q: &mut [f64], b: &mut [f64], work: &mut QpWork) {
+        let n_u = self.n_u;
+        let QpWork { t, qu, zc, az, fs } = work;
+        mul_into(&self.q_x, d.x0, qu);
+        mul_into(&self.q_w, d.w, &mut t[0]);
+        mul_into(&self.q_r, d.y_ref, &mut t[1]);
+        mul_into(&self.q_up, d.u_prev, &mut t[2]);
+        for i in 0..n_u {
+            qu[i] = qu[i] + t[0][i] + t[1][i] + t[2][i];
+        }
+        self.fill_b_with(d.x0, d.w, d.u_ref, d.u_off, b, fs);
+        zc.fill(0.0);
         match &self.p_uu_chol {
             Some(ch) => {
-                zc.rows_mut(0, self.n_u).copy_from(&(-ch.solve(&qu)));
-                q[..self.n_u].fill(0.0);
-                let az = &self.a * &zc;
+                let mut sol = DVectorViewMut::from_slice(&mut qu[..], n_u);
+                ch.solve_mut(&mut sol);
+                for i in 0..n_u {
+                    zc[i] = -qu[i];
+                }
+                q[..n_u].fill(0.0);
+                mul_into(&self.a, zc, az);
                 for (bi, ai) in b.iter_mut().zip(az.iter()) {
                     *bi -= ai;
                 }
             }
-            None => q[..self.n_u].copy_from_slice(qu.as_slice()),
+            None => q[..n_u].copy_from_slice(qu),
         }
-        q[self.n_u] = self.q_eps;
-        zc
+        q[n_u] = self.q_eps;
     }
 
     /// Fills `b` (length `m`) from the per-step data; `u_ref` from [`Qp::rate_reference`].
@@ -254,6 +284,27 @@ impl Qp {
         u_off: &DVector<f64>,
         b: &mut [f64],
     ) {
+        let mut fs = [vec![0.0; self.lim_s.len()], vec![0.0; self.lim_s.len()]];
+        self.fill_b_with(
+            x0.as_slice(),
+            w.as_slice(),
+            u_ref.as_slice(),
+            u_off.as_slice(),
+            b,
+            &mut fs,
+        );
+    }
+
+    /// [`Qp::fill_b`] with two buffers of the soft-row count for f_s = phi_s x0 + psi_s w.
+    fn fill_b_with(
+        &self,
+        x0: &[f64],
+        w: &[f64],
+        u_ref: &[f64],
+        u_off: &[f64],
+        b: &mut [f64],
+        fs: &mut [Vec<f64>; 2],
+    ) {
         let (nu, n_u) = (self.nu, self.n_u);
         for k in 0..n_u {
             let j = k % nu;
@@ -264,13 +315,51 @@ impl Qp {
             b[2 * n_u + k] = self.du_step[j] + first;
             b[3 * n_u + k] = self.du_step[j] - first;
         }
-        let fs = &self.phi_s * x0 + &self.psi_s * w;
+        let [fx, fw] = fs;
+        mul_into(&self.phi_s, x0, fx);
+        mul_into(&self.psi_s, w, fw);
         let nsh = self.lim_s.len();
         let r0 = 4 * n_u;
         for r in 0..nsh {
-            b[r0 + r] = self.lim_s[r] - fs[r];
-            b[r0 + nsh + r] = self.lim_s[r] + fs[r];
+            let f = fx[r] + fw[r];
+            b[r0 + r] = self.lim_s[r] - f;
+            b[r0 + nsh + r] = self.lim_s[r] + f;
         }
         b[r0 + 2 * nsh] = 0.0;
+    }
+}
+
+/// The per-step data of [`Qp::fill_with`] (the fields of `MpcInput` and the rate reference).
+pub struct StepData<'a> {
+    pub x0: &'a [f64],
+    pub w: &'a [f64],
+    pub y_ref: &'a [f64],
+    pub u_prev: &'a [f64],
+    pub u_ref: &'a [f64],
+    pub u_off: &'a [f64],
+}
+
+/// Buffers of [`Qp::fill_with`], sized for one QP.
+#[derive(Clone, Debug)]
+pub struct QpWork {
+    t: [Vec<f64>; 3],
+    qu: Vec<f64>,
+    /// The shift z_c of the last fill (`n_u + 1`).
+    pub zc: Vec<f64>,
+    az: Vec<f64>,
+    fs: [Vec<f64>; 2],
+}
+
+impl QpWork {
+    pub fn new(qp: &Qp) -> QpWork {
+        let n = qp.n_u;
+        let nsh = qp.lim_s.len();
+        QpWork {
+            t: [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            qu: vec![0.0; n],
+            zc: vec![0.0; n + 1],
+            az: vec![0.0; qp.m()],
+            fs: [vec![0.0; nsh], vec![0.0; nsh]],
+        }
     }
 }
