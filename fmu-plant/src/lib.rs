@@ -134,13 +134,17 @@ pub struct TruckPlant {
 /// `fmi2DoStep` does not allocate; the derived one would clone the road history every time.
 impl Clone for TruckPlant {
     fn clone(&self) -> Self {
+        // the history with its working capacity, so that a later `clone_from` into this copy
+        // does not grow it
+        let mut road = RoadHistory::with_full_capacity();
+        road.copy_from(&self.road);
         TruckPlant {
             p: self.p,
             u: self.u,
             x: self.x,
             t: self.t,
             y: self.y,
-            road: self.road.clone(),
+            road,
             road_next: self.road_next.clone(),
         }
     }
