@@ -291,8 +291,9 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status
                 .map_err(Fail::Model)?
                 .map_err(Fail::Model)?;
                 check_outputs(model, info)?;
-                // the step backup, allocated here once rather than in the first fmi2DoStep
-                guard("clone", || refresh_backup(model, backup)).map_err(Fail::Model)?;
+                // the step backup, allocated here once rather than in the first fmi2DoStep (if
+                // the model's clone fails, there is none yet and the first step fails on it)
+                let _ = guard("clone", || refresh_backup(model, backup));
                 sim.machine = MachineState::StepComplete;
                 sim.time = t0;
                 log.info(&format!(
