@@ -880,9 +880,9 @@ impl Controller {
                 let nu = unit.len();
                 ensure_len(&mut sc.u_prev, nu);
                 ensure_len(&mut sc.u_off, nu);
-                for k in 0..nu {
-                    sc.u_prev[k] = self.u_ctrl.get(k).copied().unwrap_or(f64::NAN) / unit[k];
-                    sc.u_off[k] = offset.get(k).copied().unwrap_or(f64::NAN) / unit[k];
+                for (k, un) in unit.iter().enumerate() {
+                    sc.u_prev[k] = self.u_ctrl.get(k).copied().unwrap_or(f64::NAN) / un;
+                    sc.u_off[k] = offset.get(k).copied().unwrap_or(f64::NAN) / un;
                 }
                 let n_seq = mpc.settings().hc * mpc.model().b.ncols();
                 sc.seq.resize(n_seq, 0.0);

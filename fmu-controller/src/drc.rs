@@ -44,8 +44,8 @@ impl Drc {
     /// [`Drc::step`] on an array.
     pub fn step_with(&mut self, w_hat: &[f64; 3], h: f64) -> f64 {
         let mut u = 0.0;
-        for j in 0..3 {
-            u += self.filters[j].step(self.gains[j] * w_hat[j], h);
+        for ((f, g), w) in self.filters.iter_mut().zip(self.gains).zip(w_hat) {
+            u += f.step(g * w, h);
         }
         u
     }

@@ -184,9 +184,12 @@ fn run(
     }
 }
 
+/// A scenario: name, plant parameters, lateral reference.
+type Scenario = (&'static str, Vec<(&'static str, Value)>, fn(f64) -> f64);
+
 #[test]
 fn fmi2_do_step_does_not_allocate_after_initialization() {
-    let scenarios: [(&str, Vec<(&'static str, Value)>, fn(f64) -> f64); 3] = [
+    let scenarios: [Scenario; 3] = [
         ("S1", s1_disturbances(), |_| 0.0),
         ("S2", s2_disturbances(1), |_| 0.0),
         ("S3", s3_disturbances(), s3_y_ref),
