@@ -9,12 +9,15 @@
 //!
 //! One exception, measured, not assumed: Clarabel 0.11's timers allocate inside every
 //! `solve()` (`Timers::reset_timer("solve")` drops the sub-timer tables and the next timed section
-//! makes one anew; there is no setting to switch the timers off). [`clarabel_allocations_per_solve`]
-//! counts that on a bare Clarabel problem, and an MPC step may make exactly that many allocations
-//! per solve and no more; every other step must make none.
+//! makes one anew; there is no setting to switch the timers off; its first solve also makes the
+//! timer stack, kept). [`clarabel_allocations_per_solve`] counts that on a bare Clarabel problem
+//! (first solve, later solves), and an MPC step may make exactly that many allocations per solve
+//! and no more; every other step must make none.
 
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT};
+#[path = "common/clarabel_allocs.rs"]
+mod clarabel_allocs;
+
+use clarabel_allocs::clarabel_allocations_per_solve;
 use fmi2::allocator::count_allocations;
 use fmi2::{LogLevel, Logger, Model};
 use fmu_controller::cosim::{
@@ -50,30 +53,6 @@ fn scenarios() -> Vec<Scenario> {
             y_ref: s3_y_ref,
         },
     ]
-}
-
-/// The allocations Clarabel itself makes in one `solve()` of a solver already solved once (a
-/// two-variable QP with the controller's settings: presolve off, data updated between solves).
-fn clarabel_allocations_per_solve() -> usize {
-    let p = CscMatrix::new(2, 2, vec![0, 1, 2], vec![0, 1], vec![2.0, 2.0]);
-    let a = CscMatrix::new(2, 2, vec![0, 1, 2], vec![0, 1], vec![1.0, 1.0]);
-    let (q, b) = (vec![1.0, -1.0], vec![1.0, 1.0]);
-    let settings = DefaultSettingsBuilder::<f64>::default()
-        .verbose(false)
-        .presolve_enable(false)
-        .build()
-        .unwrap();
-    let mut s = DefaultSolver::new(&p, &q, &a, &b, &[NonnegativeConeT(2)], settings).unwrap();
-    s.solve();
-    let counts: Vec<usize> = (0..3)
-        .map(|_| {
-            s.update_q(&q).unwrap();
-            s.update_b(&b).unwrap();
-            count_allocations(|| s.solve()).1
-        })
-        .collect();
-    assert!(counts.iter().all(|&n| n == counts[0]), "{counts:?}");
-    counts[0]
 }
 
 /// A logger that counts the messages without keeping them (a kept message would allocate here,
@@ -148,19 +127,30 @@ fn per_step(sc: &Scenario, ctrl: Vec<(&'static str, Value)>, t_end: f64) -> Vec<
     counts
 }
 
-/// Prints the counts; returns the allocations beyond Clarabel's own `per_solve` per MPC solve.
-fn excess(name: &str, counts: &[(usize, usize)], per_solve: usize) -> usize {
+/// Prints the counts; returns the allocations beyond Clarabel's own (`per_solve`: first, later).
+fn excess(name: &str, counts: &[(usize, usize)], per_solve: (usize, usize)) -> usize {
     let total: usize = counts.iter().map(|c| c.0).sum();
     let solves: usize = counts.iter().map(|c| c.1).sum();
     let first: Vec<usize> = counts.iter().take(6).map(|c| c.0).collect();
     let steps = counts.iter().filter(|c| c.0 > 0).count();
+    let mut before = 0;
     let over: usize = counts
         .iter()
-        .map(|&(k, s)| k.saturating_sub(s * per_solve))
+        .map(|&(k, s)| {
+            let allowed = if s == 0 {
+                0
+            } else if before == 0 {
+                per_solve.0
+            } else {
+                per_solve.1
+            };
+            before += s;
+            k.saturating_sub(allowed)
+        })
         .sum();
     println!(
         "{name}: {total} allocations in {} steps ({steps} steps allocate, {solves} MPC solves; \
-         first steps {first:?}); beyond Clarabel's {per_solve} per solve: {over}",
+         first steps {first:?}); beyond Clarabel's {per_solve:?} (first, later solves): {over}",
         counts.len()
     );
     over
@@ -169,7 +159,7 @@ fn excess(name: &str, counts: &[(usize, usize)], per_solve: usize) -> usize {
 #[test]
 fn closed_loop_steps_without_heap_allocation() {
     let per_solve = clarabel_allocations_per_solve();
-    println!("Clarabel allocates {per_solve} time(s) per solve");
+    println!("Clarabel allocates {per_solve:?} time(s) in its (first, later) solves");
     let mut failures = Vec::new();
     for sc in scenarios() {
         for (law, controller) in [("OFF", 0), ("LQC", 1), ("MPC", 2)] {

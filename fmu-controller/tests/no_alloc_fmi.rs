@@ -5,10 +5,15 @@
 //! `fmi2SetReal` and the outputs read with `fmi2GetReal` each step, as an importer does, in S1, S2
 //! and S3's disturbances, with LQC and MPC and both actuations. The allocations of the stepping
 //! thread inside the two `fmi2DoStep` calls are counted from the first step on; the only ones
-//! allowed are Clarabel's own, measured per solve in `tests/no_alloc.rs` (one per MPC solve).
+//! allowed are Clarabel's own, measured on a bare Clarabel problem (`common/clarabel_allocs.rs`:
+//! two in the first solve, one in each later one).
 //! (`fmi2GetReal`/`fmi2SetReal` still collect their values in a `Vec` per call; their counts are
 //! printed, not asserted.)
 
+#[path = "common/clarabel_allocs.rs"]
+mod clarabel_allocs;
+
+use clarabel_allocs::clarabel_allocations_per_solve;
 use fmi2::allocator::count_allocations;
 use fmi2::api;
 use fmi2::ffi::*;
@@ -194,6 +199,7 @@ fn fmi2_do_step_does_not_allocate_after_initialization() {
         ("S2", s2_disturbances(1), |_| 0.0),
         ("S3", s3_disturbances(), s3_y_ref),
     ];
+    let (first, later) = clarabel_allocations_per_solve();
     let mut failures = Vec::new();
     for (name, plant, y_ref) in scenarios {
         for (law, controller) in [("LQC", 1), ("MPC", 2)] {
@@ -206,8 +212,13 @@ fn fmi2_do_step_does_not_allocate_after_initialization() {
                 println!(
                     "{name} {law} {act}: {allocs} allocations in 800 fmi2DoStep pairs, {solves} MPC solves"
                 );
-                // Clarabel's own timer table, one per solve (tests/no_alloc.rs measures it)
-                if allocs > solves {
+                // Clarabel's own: its first solve's, then per later solve
+                let allowed = if solves > 0 {
+                    first + (solves - 1) * later
+                } else {
+                    0
+                };
+                if allocs > allowed {
                     failures.push(format!("{name} {law} {act}: {allocs} for {solves} solves"));
                 }
                 if controller == 1 && allocs > 0 {

@@ -101,7 +101,7 @@ fn main() -> Result<(), String> {
         line("sample steps (Ts)", &sample);
         line("observer-only steps", &other);
         println!(
-            "  first step (designs the 0.01 s observer): {:.1} us",
+            "  first step (the 0.01 s observer was designed at initialization): {:.1} us",
             first * 1e6
         );
         if !solve.is_empty() {
@@ -111,9 +111,10 @@ fn main() -> Result<(), String> {
     backup_clone()
 }
 
-/// The FMI layer's per-step backup (fmi2/src/api/step.rs clones the instance before each
-/// fmi2DoStep, to restore it when the step fails): the cost of that clone for each model after
-/// 5 s of S1, where the designs and the MPC are built.
+/// The FMI layer's per-step backup (fmi2/src/api/step.rs copies the instance into a backup
+/// before each fmi2DoStep, to restore it when the step fails): the cost of that copy for each
+/// model after 5 s of S1, where the designs and the MPC are built, as `clone_from` into the
+/// existing backup (what the layer does) and, for comparison, as a fresh `clone`.
 fn backup_clone() -> Result<(), String> {
     let setup = Setup {
         plant: vec![
@@ -142,8 +143,13 @@ fn backup_clone() -> Result<(), String> {
     };
     let ctrl_us = time(&mut || drop(std::hint::black_box(c.ctrl.clone())));
     let plant_us = time(&mut || drop(std::hint::black_box(c.plant.clone())));
+    let (mut ctrl_backup, mut plant_backup) = (c.ctrl.clone(), c.plant.clone());
+    let ctrl_from_us = time(&mut || ctrl_backup.clone_from(std::hint::black_box(&c.ctrl)));
+    let plant_from_us = time(&mut || plant_backup.clone_from(std::hint::black_box(&c.plant)));
     println!(
-        "FMI layer's per-step backup (clone of the instance), median: controller (MPC) {ctrl_us:.1} us, plant {plant_us:.1} us"
+        "FMI layer's per-step backup, median: clone_from into the backup (what the layer does): \
+         controller (MPC) {ctrl_from_us:.2} us, plant {plant_from_us:.2} us; a fresh clone: \
+         controller {ctrl_us:.2} us, plant {plant_us:.2} us"
     );
     Ok(())
 }

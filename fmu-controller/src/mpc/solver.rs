@@ -136,12 +136,6 @@ impl ClarabelQp {
         if !solver.is_data_update_allowed() {
             return Err("Clarabel refuses data updates for this problem".into());
         }
-        // One solve of the canonical data here, at setup: Clarabel's first solve allocates its
-        // timer stack (kept), so the solves of the control loop allocate less (only the timer
-        // table every solve remakes, see the controller's tests/no_alloc.rs). Results are
-        // unchanged: every solve starts from Clarabel's own initial point (module docs).
-        let mut solver = solver;
-        solver.solve();
         Ok(ClarabelQp {
             solver,
             q: q0.to_vec(),
