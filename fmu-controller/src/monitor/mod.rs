@@ -62,7 +62,7 @@
 //! 0.01 s sample. Yaw rate and lateral acceleration noise-free by default. The thresholds
 //! leave room for a truck with per-sample noise std up to about 0.15 deg/s, 0.15 deg,
 //! 0.15 deg/s and 0.05 m/s^2 (2.5x the paper's on the roll channels): jump allowances are 7x
-//! that (5 m/s^2 on the specific force, for gust steps), the "moving" activity levels 8x, the
+//! that (10 m/s^2 on the specific force, for gust steps), the "moving" activity levels 8x, the
 //! noise alarm 1.7x on the angular channels (4.2x the paper's roll noise, so 10x noise is
 //! found) and 0.2 m/s^2 on the specific force. The noise test assumes h <= 0.02 s (it is off
 //! for longer steps). A quantized sensor needs `zero_check` off and a `stuck_band` above its
@@ -70,12 +70,13 @@
 //!
 //! # Detectors (defaults in [`MonitorSettings::default`], each with its reason)
 //!
-//! 1. Range: a value no truck can show (|p| > 60 deg/s, |phi| > 20 deg, |r| > 90 deg/s or
-//!    beyond the friction limit a_max / v_x + 5 deg/s, |f_y| > 15 m/s^2, v_x outside
-//!    [-20, 70] m/s). Immediate.
+//! 1. Range: a value no truck can show (|p| > 60 deg/s, |phi| > 20 deg, |r| > 90 deg/s,
+//!    |f_y| > 20 m/s^2, v_x outside [-20, 70] m/s). Immediate. (No friction bound on the yaw
+//!    rate: |r| <= a_max / v_x holds in a steady turn only; a truck that a gust sets sliding
+//!    yaws faster, and the bound read such a slide as a yaw-rate fault.)
 //! 2. Rate: a jump between two samples larger than the physical rate limit times h plus an
 //!    allowance (roll acceleration 600 deg/s^2, roll rate 60 deg/s, yaw acceleration
-//!    170 deg/s^2, jerk 300 m/s^3 + 5 m/s^2 for gust steps, longitudinal acceleration
+//!    170 deg/s^2, jerk 300 m/s^3 + 10 m/s^2 for gust steps, longitudinal acceleration
 //!    15 m/s^2). Immediate.
 //! 3. Zero: a reading that becomes exactly 0.0 after a non-zero one and stays there for
 //!    `zero_persistence` (a continuous signal, noisy or not, never lands on 0.0 bit for bit).
@@ -213,12 +214,12 @@ pub struct MonitorSettings {
     /// |value| above which a reading is impossible [rad/s, rad, rad/s, m/s^2]: roll rate
     /// 60 deg/s (3x the 20 deg/s of the severest healthy runs), roll angle 20 deg (suspension
     /// travel; the truck tips over near 10 deg), yaw rate 90 deg/s (a 10 m turning radius at
-    /// walking speed; above v_on the friction limit below is the tighter one), specific force
-    /// 15 m/s^2 (1 g of tyre force plus the gravity of 16 deg of body roll, with margin).
+    /// walking speed), specific force 20 m/s^2: 1 g of tyre force plus the side force of the
+    /// strongest crosswind the controller is specified for (the 300 km/h top of the critical-
+    /// crosswind study's bracket: 9.1 m/s^2 on the default truck), plus the gravity of body roll.
+    /// 15 m/s^2 (without the wind) switched the LQC off at 60-70 km/h in 290-300 km/h gusts,
+    /// which it otherwise keeps on its wheels.
     pub range_max: [f64; 4],
-    /// The yaw rate is also limited by friction: |r| <= range_max[3] / |v_x| + this [rad/s]
-    /// (5 deg/s), when |v_x| > 1 m/s.
-    pub yaw_friction_margin: f64,
     /// Plausible speed range [m/s]: -20 (reversing) to 70 (252 km/h).
     pub vx_range: [f64; 2],
     // ---- rate ----
@@ -230,9 +231,11 @@ pub struct MonitorSettings {
     /// 15 m/s^2 (1.5 g).
     pub rate_max: [f64; 5],
     /// Allowance per sample jump [rad/s, rad, rad/s, m/s^2, m/s]: 1 deg/s, 1 deg, 1 deg/s,
-    /// 0.5 m/s (7x the difference of two samples of the assumed noise); 5 m/s^2 on the
+    /// 0.5 m/s (7x the difference of two samples of the assumed noise); 10 m/s^2 on the
     /// specific force: a crosswind step is a step of lateral force (S1's 220 km/h step moves
-    /// it by 4.9 m/s^2 in one 0.01 s sample, measured on the closed loop).
+    /// it by 4.9 m/s^2 in one 0.01 s sample, measured on the closed loop; the side force grows
+    /// with the square of the wind speed, so the 300 km/h top of the critical-crosswind study's
+    /// bracket moves it by 9.1 m/s^2; 5 m/s^2 switched the MPC off in 290 km/h gusts).
     pub jump_allowance: [f64; 5],
     // ---- zero ----
     /// Detect readings that become exactly 0.0 (turn off for quantized sensors).
@@ -341,11 +344,10 @@ impl Default for MonitorSettings {
             recovery_time: 2.0,
             max_faults: 3,
             start_active: true,
-            range_max: [60.0 * DEG, 20.0 * DEG, 90.0 * DEG, 15.0],
-            yaw_friction_margin: 5.0 * DEG,
+            range_max: [60.0 * DEG, 20.0 * DEG, 90.0 * DEG, 20.0],
             vx_range: [-20.0, 70.0],
             rate_max: [600.0 * DEG, 60.0 * DEG, 170.0 * DEG, 300.0, 15.0],
-            jump_allowance: [1.0 * DEG, 1.0 * DEG, 1.0 * DEG, 5.0, 0.5],
+            jump_allowance: [1.0 * DEG, 1.0 * DEG, 1.0 * DEG, 10.0, 0.5],
             zero_check: true,
             zero_persistence: 0.05,
             stuck_window: 0.5,
@@ -403,7 +405,7 @@ impl MonitorSettings {
                 return Err(format!("monitor: {n} = {v} must be finite and > 0"));
             }
         }
-        let nonneg: [(&str, f64); 12] = [
+        let nonneg: [(&str, f64); 11] = [
             ("fault_fade_time", self.fault_fade_time),
             ("dead_persistence", self.dead_persistence),
             ("stuck_persistence", self.stuck_persistence),
@@ -415,7 +417,6 @@ impl MonitorSettings {
             ("zero_persistence", self.zero_persistence),
             ("noise_persistence", self.noise_persistence),
             ("cross_persistence", self.cross_persistence),
-            ("yaw_friction_margin", self.yaw_friction_margin),
         ];
         for (n, v) in nonneg {
             if !(v.is_finite() && v >= 0.0) {
@@ -863,13 +864,6 @@ impl Monitor {
         for ch in 0..5 {
             let (lim_lo, lim_hi) = match ch {
                 SPEED => (s.vx_range[0], s.vx_range[1]),
-                YAW_RATE => {
-                    let mut l = s.range_max[YAW_RATE];
-                    if vx.abs() > 1.0 {
-                        l = l.min(s.range_max[LAT_ACC] / vx.abs() + s.yaw_friction_margin);
-                    }
-                    (-l, l)
-                }
                 _ => (-s.range_max[ch], s.range_max[ch]),
             };
             let bad = !raw[ch].is_finite() || x[ch] < lim_lo || x[ch] > lim_hi;
