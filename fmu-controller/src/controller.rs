@@ -692,10 +692,6 @@ impl Controller {
         &self.designs.lm
     }
 
-    pub fn lqc_design(&self) -> Option<&LqcDesign> {
-        self.designs.lqc.as_deref()
-    }
-
     pub fn drc_gains(&self) -> [f64; 3] {
         self.designs.drc_gains
     }

@@ -186,11 +186,6 @@ impl LinearModel {
         cx[0] + du[0] + dw[0]
     }
 
-    /// Columns `cols` of B (e.g. only the front steer for AFS).
-    pub fn b_cols(&self, cols: &[usize]) -> DMatrix<f64> {
-        self.b.select_columns(cols)
-    }
-
     /// The model extended by the lateral position Y and heading psi (for lane tracking):
     /// Y' = v_x (beta + psi) (small angles, straight reference), psi' = r.
     /// Returns (A_e, B_e, B_w,e) with states [beta, r, phi, p, Y, psi].

@@ -294,14 +294,6 @@ pub fn place(a: &DMatrix<f64>, b: &DMatrix<f64>, poles: &[C64]) -> Result<DMatri
     Ok(k)
 }
 
-/// Condition number (2-norm) of a real matrix.
-pub fn cond(a: &DMatrix<f64>) -> f64 {
-    let s = a.clone().svd(false, false).singular_values;
-    let smax = s.iter().cloned().fold(0.0, f64::max);
-    let smin = s.iter().cloned().fold(f64::INFINITY, f64::min);
-    smax / smin
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

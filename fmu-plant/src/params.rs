@@ -335,7 +335,7 @@ impl Params {
             }
         }
         // Roll-mode mass matrix must be positive definite:
-        // (I_xx + m_s h^2) I_zz > I_xz^2 (see dynamics::mass_matrix).
+        // (I_xx + m_s h^2) I_zz > I_xz^2 (the mass matrix of dynamics::evaluate).
         if (self.i_xx + self.m_s * self.h * self.h) * self.i_zz <= self.i_xz * self.i_xz {
             return Err(
                 "I_xz too large: the roll-yaw inertia matrix is not positive definite".into(),
