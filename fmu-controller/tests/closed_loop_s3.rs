@@ -90,31 +90,41 @@ fn s3_ars_dbc_tracks_the_lane() {
     assert!(rms[1] < 0.3 * rms[0] && rms[2] < 0.3 * rms[0], "{rms:?}");
 }
 
-/// The lane change in 3 s (more than the truck can follow on S3's bank): the default MPC lags the
-/// reference instead of lifting a wheel, and the uncontrolled truck keeps its wheels down too, so
-/// this is the "never worse than no control" check of the reference governor.
-#[test]
-fn s3_fast_lane_change_keeps_the_wheels_down() {
-    for (name, c) in [("OFF", 0), ("MPC", 2)] {
+/// S3 with ARS+DBC and the reference `y_ref` for controller `c`: no wheel may lift, and (for the
+/// controller `lane_of`) the truck is within 1 m of `y_ref(15 s)` at the end.
+fn keeps_the_wheels_down(label: &str, y_ref: fn(f64) -> f64, rows: &[(&str, i32)], lane_of: i32) {
+    for &(name, c) in rows {
         let setup = Setup {
             plant: s3_disturbances(),
             ctrl: vec![("controller", Value::Int(c)), ("actuation", Value::Int(2))],
             h: 0.01,
             t_end: 15.0,
-            y_ref: s3_y_ref_fast,
+            y_ref,
         };
         let tr = run::<TruckPlant>(&setup).unwrap();
         let peak = tr.plant("LTR").iter().fold(0.0f64, |a, b| a.max(b.abs()));
-        let y_end = tr.plant("Y").last().copied().unwrap_or(f64::NAN);
-        eprintln!("S3 fast {name}: peak |LTR| {peak:.3}, Y(15 s) {y_end:.2} m");
-        assert_eq!(tr.lift_points(), 0, "{name} lifts: peak |LTR| {peak:.3}");
-        if c == 2 {
+        let y_err = tr.plant("Y").last().copied().unwrap_or(f64::NAN) - y_ref(15.0);
+        eprintln!("S3 {label} {name}: peak |LTR| {peak:.3}, lane error at 15 s {y_err:.2} m");
+        assert_eq!(
+            tr.lift_points(),
+            0,
+            "{label}: {name} lifts: peak |LTR| {peak:.3}"
+        );
+        if c == lane_of {
             assert!(
-                (y_end - 10.0).abs() < 1.0,
-                "MPC lane error at 15 s: {y_end:.2} m"
+                y_err.abs() < 1.0,
+                "{label}: {name} lane error at 15 s: {y_err:.2} m"
             );
         }
     }
+}
+
+/// The lane change in 3 s (more than the truck can follow on S3's bank): the default MPC lags the
+/// reference instead of lifting a wheel, and the uncontrolled truck keeps its wheels down too, so
+/// this is the "never worse than no control" check of the reference governor.
+#[test]
+fn s3_fast_lane_change_keeps_the_wheels_down() {
+    keeps_the_wheels_down("fast", s3_y_ref_fast, &[("OFF", 0), ("MPC", 2)], 2);
 }
 
 /// The lane change to the other side (-10 m, the way the bank already loads the truck) with the
@@ -128,25 +138,10 @@ fn s3_lane_change_to_the_other_side_keeps_the_wheels_down() {
     fn mirrored(t: f64) -> f64 {
         -y_ref(t)
     }
-    for (name, c) in [("OFF", 0), ("LQC", 1), ("MPC", 2)] {
-        let setup = Setup {
-            plant: s3_disturbances(),
-            ctrl: vec![("controller", Value::Int(c)), ("actuation", Value::Int(2))],
-            h: 0.01,
-            t_end: 15.0,
-            y_ref: mirrored,
-        };
-        let tr = run::<TruckPlant>(&setup).unwrap();
-        let peak = tr.plant("LTR").iter().fold(0.0f64, |a, b| a.max(b.abs()));
-        let y_end = tr.plant("Y").last().copied().unwrap_or(f64::NAN);
-        eprintln!("S3 mirrored {name}: peak |LTR| {peak:.3}, Y(15 s) {y_end:.2} m");
-        assert_eq!(tr.lift_points(), 0, "{name} lifts: peak |LTR| {peak:.3}");
-        if c == 1 {
-            assert!(
-                (y_end + 10.0).abs() < 1.0,
-                "LQC lane error at 15 s: {:.2} m",
-                y_end + 10.0
-            );
-        }
-    }
+    keeps_the_wheels_down(
+        "mirrored",
+        mirrored,
+        &[("OFF", 0), ("LQC", 1), ("MPC", 2)],
+        1,
+    );
 }
