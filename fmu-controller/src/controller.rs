@@ -544,8 +544,9 @@ fn new_drc(gains: [f64; 3], qf: [(f64, f64); 3]) -> Drc {
 /// reference governor. Without it a reference far ahead (a lane change faster than the truck can
 /// follow) makes the MPC drive the truck to its LTR limit with no margin left for the driver's
 /// steer, which the LTR constraint cannot foresee (S3 with the lane change in 3 s: peak |LTR|
-/// 1.24 and a wheel lifted for 0.36 s; with 1.5 m, 0.87 and none). The LQC servo keeps the full
-/// error: saturated, its integral action leaves 5-6 m of lane error at 15 s in S3.
+/// 1.24 and a wheel lifted for 0.36 s; with 1.5 m, 0.87 and none). The LQC servo saturates its
+/// own error at `ars_lqc_lateral_error_max` (in `sample`), together with its steady target: without
+/// the target the saturated integral action leaves 5-6 m of lane error at 15 s in S3.
 fn lateral_error(s: &Settings, m: &Measurements) -> f64 {
     (m.y_pos - m.y_ref).clamp(-s.lateral_error_max, s.lateral_error_max)
 }
