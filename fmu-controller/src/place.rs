@@ -26,12 +26,36 @@ fn to_c(a: &DMatrix<f64>) -> CMat {
     a.map(|x| C64::new(x, 0.0))
 }
 
-/// Numerical rank by SVD with a tolerance relative to the largest singular value.
+/// nalgebra's SVD (the algorithm, tolerance and ordering of `Matrix::svd`) with its iterations
+/// bounded and the input checked finite: `svd` iterates without limit and never returns on a
+/// matrix with a NaN or an infinity (a bank-rate time constant of 5.6e-309 s, 1 / tau overflowing,
+/// made fmi2ExitInitializationMode hang: found by the fuzzer). A convergent result is the same.
+pub fn svd_bounded<T: nalgebra::ComplexField<RealField = f64>>(
+    m: DMatrix<T>,
+    compute_u: bool,
+    compute_v: bool,
+) -> Result<nalgebra::SVD<T, nalgebra::Dyn, nalgebra::Dyn>, String> {
+    if !m.iter().all(|x| x.is_finite()) {
+        return Err("SVD of a matrix with a non-finite entry".into());
+    }
+    m.try_svd(compute_u, compute_v, f64::EPSILON * 5.0, SVD_MAX_ITERATIONS)
+        .ok_or_else(|| format!("SVD did not converge in {SVD_MAX_ITERATIONS} iterations"))
+}
+
+/// Iteration bound of [`svd_bounded`] (the observer's matrices, at most 12 x 12, converge in a
+/// few dozen).
+const SVD_MAX_ITERATIONS: usize = 10_000;
+
+/// Numerical rank by SVD with a tolerance relative to the largest singular value (0 for a matrix
+/// whose SVD fails: not finite).
 pub fn rank(a: &DMatrix<f64>, rel_tol: f64) -> usize {
     if a.nrows() == 0 || a.ncols() == 0 {
         return 0;
     }
-    let s = a.clone().svd(false, false).singular_values;
+    let Ok(svd) = svd_bounded(a.clone(), false, false) else {
+        return 0;
+    };
+    let s = svd.singular_values;
     let smax = s.iter().cloned().fold(0.0, f64::max);
     s.iter().filter(|&&x| x > rel_tol * smax).count()
 }
@@ -73,7 +97,7 @@ fn eigvec_subspace(a: &CMat, b: &CMat, lam: C64) -> Result<CMat, String> {
     let lam_i = CMat::identity(n, n) * lam - a;
     mm.view_mut((0, 0), (n, n)).copy_from(&lam_i);
     mm.view_mut((0, n), (n, m)).copy_from(&(-b));
-    let svd = mm.svd(false, true);
+    let svd = svd_bounded(mm, false, true)?;
     let vt = svd.v_t.ok_or("SVD failed in pole placement")?;
     let s = &svd.singular_values;
     // the m smallest singular values span the null space (PBH rank n assumed; checked below)
@@ -211,7 +235,7 @@ pub fn place(a: &DMatrix<f64>, b: &DMatrix<f64>, poles: &[C64]) -> Result<DMatri
             let mut both = DMatrix::zeros(n, 2 * m);
             both.columns_mut(0, m).copy_from(&sr);
             both.columns_mut(m, m).copy_from(&si);
-            let svd = both.svd(true, false);
+            let svd = svd_bounded(both, true, false)?;
             let u = svd.u.ok_or("SVD failed")?;
             to_c(&u.columns(0, m).into_owned())
         } else {
@@ -249,12 +273,12 @@ pub fn place(a: &DMatrix<f64>, b: &DMatrix<f64>, poles: &[C64]) -> Result<DMatri
             };
             let newv = if partner[i] == i {
                 let pr = p.map(|z| z.re);
-                let svd = pr.svd(false, true);
+                let svd = svd_bounded(pr, false, true)?;
                 let vt = svd.v_t.ok_or("SVD failed")?;
                 let c = vt.row(0).transpose().map(|x| C64::new(x, 0.0));
                 &subs[i] * c
             } else {
-                let svd = p.svd(false, true);
+                let svd = svd_bounded(p, false, true)?;
                 let vt = svd.v_t.ok_or("SVD failed")?;
                 let c = vt.row(0).adjoint();
                 &subs[i] * c
@@ -297,6 +321,23 @@ pub fn place(a: &DMatrix<f64>, b: &DMatrix<f64>, poles: &[C64]) -> Result<DMatri
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A matrix with an infinity or a NaN: an error at once, not nalgebra's endless iteration; a
+    /// finite one: the same singular values as `Matrix::svd`, bit for bit.
+    #[test]
+    fn svd_bounded_refuses_non_finite_and_matches_svd() {
+        let mut a = DMatrix::from_row_slice(3, 3, &[4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0]);
+        let want = a.clone().svd(false, false).singular_values;
+        let got = svd_bounded(a.clone(), false, false)
+            .unwrap()
+            .singular_values;
+        assert_eq!(got, want);
+        a[(1, 2)] = f64::INFINITY;
+        assert!(svd_bounded(a.clone(), false, false).is_err());
+        a[(1, 2)] = f64::NAN;
+        assert!(svd_bounded(a.clone(), true, true).is_err());
+        assert_eq!(rank(&a, 1e-9), 0);
+    }
 
     /// Single input: Ackermann's formula is an independent analytic result. For the double
     /// integrator x'' = u, poles s1, s2 need K = [s1 s2, -(s1 + s2)].

@@ -121,6 +121,13 @@ impl Settings {
                 self.obs_model
             ));
         }
+        let tau = self.obs_bank_rate_tau;
+        if !(tau == 0.0 || (1e-3..=1e4).contains(&tau)) {
+            return Err(format!(
+                "obs_bank_rate_tau = {tau} s: use 0 (no bank-rate model) or a time constant of \
+                 at least 1 ms"
+            ));
+        }
         let (hp, hc) = (self.hp, self.hc);
         if hp < 1 || hc < 1 || hc > hp {
             return Err(format!("need 1 <= Hc <= Hp, got Hp = {hp}, Hc = {hc}"));

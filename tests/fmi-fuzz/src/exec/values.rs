@@ -76,9 +76,19 @@ impl Exec<'_> {
                     }
                 };
                 let s = self.rec(func, s)?;
+                // An output (or calculated parameter) read in Initialization Mode is computed from
+                // an initialized copy of the model with the current parameters; parameters that
+                // exit_initialization refuses (say Hc > Hp) make that read fail as exit_initialization
+                // itself will: fmi2Error is then the FMU's honest answer, so either status is valid.
+                let computed_in_init = vrs.iter().any(|&v| {
+                    self.f.md.typed(v, kind).is_some_and(|var| {
+                        matches!(var.causality.as_str(), "output" | "calculatedParameter")
+                    })
+                });
                 let exp = match sh {
                     None => Exp::Error,
                     Some(sh) if !known(sh.st) => Exp::Any,
+                    Some(sh) if sh.st == St::Init && args_ok && computed_in_init => Exp::Any,
                     Some(sh) if gettable(sh.st) && args_ok => {
                         if sh.st == St::Error {
                             Exp::Any
