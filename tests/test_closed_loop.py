@@ -270,7 +270,7 @@ def test_s3_mpc_tracks_y_better_than_lqc(get, config):
     "config",
     (
         pytest.param("defaults", marks=not_reproduced(
-            "defaults: peak |LTR| MPC 0.88 vs LQC 0.75 (the MPC uses its LTR limit of 0.7 with a slack to "
+            "defaults: peak |LTR| MPC 0.88 vs LQC 0.77 (the MPC uses its LTR limit of 0.7 with a slack to "
             "keep the lane; neither lifts)")),
         "paper",
     ),
