@@ -27,8 +27,8 @@ use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
-/// The controller's inputs at one communication point (SI).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+/// The controller's inputs at one communication point (SI): the input variables' values.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Measurements {
     pub roll_rate: f64,
     pub roll_angle: f64,

@@ -114,18 +114,7 @@ impl RolloverController {
     }
 
     fn measurements(&self) -> Measurements {
-        let u = &self.inputs;
-        Measurements {
-            roll_rate: u.roll_rate,
-            roll_angle: u.roll_angle,
-            yaw_rate: u.yaw_rate,
-            lat_acc: u.lat_acc,
-            y_pos: u.y_pos,
-            heading: u.heading,
-            vx: u.vx,
-            delta_f_driver: u.delta_f_driver,
-            y_ref: u.y_ref,
-        }
+        self.inputs
     }
 
     /// Copy the controller's outputs into the output variables.

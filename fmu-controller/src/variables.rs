@@ -19,7 +19,6 @@ use model_description::rows::{BooleanRow, IntegerRow, RealRow, RowKind, Rows};
 use model_description::{
     DefaultExperiment, Dependencies, DisplayUnit, ModelDescription, Unit, VarType,
 };
-use serde::{Deserialize, Serialize};
 use truck_params as truck;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -63,19 +62,9 @@ pub const DEFAULT_ARS_LQC_LATERAL_ERROR_MAX: f64 = 2.0;
 /// Default of `driver_forecast_tau` [s] (0 = eq. 44's hold).
 pub const DEFAULT_DRIVER_FORECAST_TAU: f64 = 0.25;
 
-/// The controller's inputs as the FMI variables hold them (the rows `inp!` below).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct Inputs {
-    pub roll_rate: f64,
-    pub roll_angle: f64,
-    pub yaw_rate: f64,
-    pub lat_acc: f64,
-    pub y_pos: f64,
-    pub heading: f64,
-    pub vx: f64,
-    pub delta_f_driver: f64,
-    pub y_ref: f64,
-}
+/// The controller's inputs as the FMI variables hold them (the rows `inp!` below): the
+/// controller's [`Measurements`](crate::controller::Measurements), one struct for both.
+pub use crate::controller::Measurements as Inputs;
 
 /// What every output of the controller depends on (`ModelStructure`): no input within a step
 /// (the outputs change only in `fmi2DoStep`: the command and the estimates are computed from
