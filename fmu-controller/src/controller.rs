@@ -494,7 +494,7 @@ fn actuator(a: f64, b: f64, rate: f64, h: f64) -> (f64, f64) {
 /// action on Y - Y_ref. The reference state is [0, 0, 0, 0, Y_ref, 0] (straight driving at
 /// Y_ref, an equilibrium of the model), so the feedback acts on x - x_ref.
 pub fn ars_servo(lm: &LinearModel, s: &Settings) -> Result<ServoDesign, String> {
-    let (ae, be, _) = lm.extended();
+    let (ae, be, bwe) = lm.extended();
     let n = NX + 2;
     let bin = be.select_columns(&[input::DELTA_R, input::T_RL]);
     let (ad, bd) = c2d(&ae, &bin, s.ts);
@@ -526,7 +526,6 @@ pub fn ars_servo(lm: &LinearModel, s: &Settings) -> Result<ServoDesign, String> 
         // the lane held (Y - Y_ref = 0, the integral's output) under a constant disturbance: the
         // continuous extended model's equilibrium of least steady cost, LTR with its disturbance
         // feedthrough
-        let (_, _, bwe) = lm.extended();
         let mut dzw = DMatrix::zeros(2, bwe.ncols());
         dzw.view_mut((1, 0), (1, bwe.ncols())).copy_from(&lm.dw_ltr);
         design.target = steady_target(&ae, &bin, &bwe, &ci, &cz, &dz, &dzw, &qz, &r)
