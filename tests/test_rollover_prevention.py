@@ -12,7 +12,8 @@ controller, beyond the paper's three runs. The packaged FMUs coupled through fmp
 - Never worse than no control: in every S3 driver pulse of 0.3-0.7 s, and in S3 with its lane change
   in 3 s instead of 5 s, where OFF keeps its wheels down, so do LQC and MPC. With the lane change to
   the other side (-10 m, with the bank's load transfer), with the driver's pulse either way: the
-  cases where a controller lifts and OFF does not are listed in KNOWN_OPEN (strict).
+  cases where a controller lifts and OFF does not, or lifts longer than OFF, are listed in
+  KNOWN_OPEN (strict).
 
 The thresholds are the requirement's, not fitted to the figures; the figures are in each message.
 """
@@ -27,7 +28,7 @@ import pytest
 
 from truckroll import cosim, metrics
 from truckroll.scenarios import CONTROLLER_BY_NAME, KMH, SCENARIOS
-from truckroll.robustness import OTHER_TRUCK, fast_lane_change
+from truckroll.robustness import fast_lane_change, other_truck
 
 pytestmark = pytest.mark.slow
 
@@ -88,8 +89,9 @@ def test_s3_mpc_keeps_the_wheels_down_and_the_lane(plant_fmu, controller_fmu):
 @pytest.mark.parametrize("row", DEFAULTS)
 @pytest.mark.parametrize("scenario", ("S1", "S2"))
 def test_a_truck_the_controller_was_not_tuned_for(plant_fmu, controller_fmu, scenario, row):
-    m = _run(plant_fmu, controller_fmu, scenario, row, **OTHER_TRUCK)
-    print(f"other truck {OTHER_TRUCK}: {_msg(m)}")
+    truck = other_truck(plant_fmu)
+    m = _run(plant_fmu, controller_fmu, scenario, row, **truck)
+    print(f"other truck {truck}: {_msg(m)}")
     assert m["lift_s"] == 0.0, _msg(m)
 
 
@@ -112,12 +114,17 @@ def test_s3_never_worse_than_no_control(plant_fmu, controller_fmu):
     assert not worse, "; ".join(worse)
 
 
-#: (lane change, pulse sign, row) where the controlled truck lifts and OFF does not, kept visible
-#: (strict: the test fails when one starts to hold). Empty since the ARS+DBC LQC regulates towards
-#: its steady target and saturates its lateral error (`ars_lqc_steady_target`,
-#: `ars_lqc_lateral_error_max`): before, steering back to a lane 13 m away after the driver's pulse
-#: had turned the truck the other way, it held |LTR| above 1 for 1.6-2.1 s (5 s and 3 s lane change).
+#: (lane change, pulse sign, row) where the controlled truck lifts and OFF does not, or lifts longer
+#: than OFF where OFF lifts too, kept visible (strict: the test fails when one starts to hold). Empty
+#: since the ARS+DBC LQC regulates towards its steady target and saturates its lateral error
+#: (`ars_lqc_steady_target`, `ars_lqc_lateral_error_max`): before, steering back to a lane 13 m away
+#: after the driver's pulse had turned the truck the other way, it held |LTR| above 1 for 1.6-2.1 s
+#: (5 s and 3 s lane change, pulse against it, OFF down); and since the MPC has one slack of its LTR
+#: limit per horizon point (`mpc_slack_per_point`): with the shared slack it lifted 0.95-1.01 s with
+#: the pulse along the lane change, where OFF lifts 0.58 s.
 KNOWN_OPEN: set[tuple[str, int, str]] = set()
+#: a lift this much longer than OFF's counts as longer (two communication steps)
+LIFT_TOLERANCE_S = 0.02
 
 
 def test_s3_lane_change_to_the_other_side(plant_fmu, controller_fmu):
@@ -130,7 +137,7 @@ def test_s3_lane_change_to_the_other_side(plant_fmu, controller_fmu):
             for row in DEFAULTS:
                 m = _run(plant_fmu, controller_fmu, "S3", row, y_ref=y_ref, **peak)
                 lines.append(f"{label}, pulse {sign:+d}: OFF lift {off['lift_s']:.2f} s, {_msg(m)}")
-                worse = off["lift_s"] == 0.0 and m["lift_s"] > 0.0
+                worse = m["lift_s"] > 0.0 and m["lift_s"] > off["lift_s"] + LIFT_TOLERANCE_S
                 if worse != ((label, sign, row) in KNOWN_OPEN):
                     problems.append(lines[-1] + (" (in KNOWN_OPEN but holds now: remove it)" if not worse else ""))
     print("\n" + "\n".join(lines))

@@ -413,6 +413,7 @@ pub fn mpc_settings(s: &Settings) -> MpcSettings {
         soft_limits: soft,
         slack_quadratic: s.slack_quadratic,
         slack_linear: s.slack_linear,
+        per_point_slack: s.mpc_slack_per_point,
     }
 }
 

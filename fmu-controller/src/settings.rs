@@ -89,6 +89,8 @@ pub struct Settings {
     /// ARS+DBC LQC: saturation of the lateral error it acts on [m] and its steady target on.
     pub ars_lqc_lateral_error_max: f64,
     pub ars_lqc_steady_target: bool,
+    /// MPC: one slack per horizon point for the soft LTR limit (else one shared, eq. 42).
+    pub mpc_slack_per_point: bool,
     /// Kalman gain for the absolute-roll observer (`obs_gain` 1) and its noise intensities
     /// (wind in kN, the observer's unit).
     pub obs_kalman: bool,

@@ -400,6 +400,8 @@ pub static BOOLEANS: &[BooleanRow<RolloverController>] = &[
         set: None,
     },    bool_par!(2004, "ars_lqc_steady_target", {settings.ars_lqc_steady_target}, true,
         "ARS+DBC LQC regulates towards the steady state that holds the lane under the estimated (slowly filtered) crosswind and bank, with its steady input as feedforward (a target calculation), instead of towards zero; off: the paper's regulation to zero, the integral action alone holds the lane"),
+    bool_par!(2005, "mpc_slack_per_point", {settings.mpc_slack_per_point}, true,
+        "MPC: one slack of the soft LTR limit per horizon point; off: one slack shared by the whole horizon (paper eq. 42), which an unavoidable violation at the first points leaves inert for the later ones"),
 ];
 
 /// The whole table.

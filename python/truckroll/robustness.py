@@ -32,14 +32,16 @@ from pathlib import Path
 from truckroll import cosim, metrics
 from truckroll.scenarios import CONTROLLER_BY_NAME, CONTROLLERS, KMH, SCENARIOS
 
-#: Plant parameters of the truck the controller was not tuned for (the controller keeps the defaults).
-PLANT_DEFAULTS = {"m_s": 12487.0, "h": 1.15, "C_f": 582e3, "C_r": 783e3}
-OTHER_TRUCK = {
-    "m_s": PLANT_DEFAULTS["m_s"] * 1.2,
-    "h": PLANT_DEFAULTS["h"] * 1.1,
-    "C_f": PLANT_DEFAULTS["C_f"] * 0.85,
-    "C_r": PLANT_DEFAULTS["C_r"] * 0.85,
-}
+#: The truck the controller was not tuned for: these plant parameters scaled from the plant FMU's
+#: declared defaults (the controller keeps its own defaults).
+OTHER_TRUCK_SCALE = {"m_s": 1.2, "h": 1.1, "C_f": 0.85, "C_r": 0.85}
+
+
+def other_truck(plant_fmu) -> dict[str, float]:
+    """Plant-parameter overrides of the other truck: OTHER_TRUCK_SCALE applied to the start values the
+    plant FMU declares (so the truck's numbers are written once, in the model description)."""
+    d = cosim.fmu_defaults(plant_fmu)
+    return {name: float(d[name]) * k for name, k in OTHER_TRUCK_SCALE.items()}
 
 SETS = ("S2seeds", "S1speeds", "S3pulses", "S3fast", "truck")
 
@@ -58,8 +60,8 @@ def fast_lane_change(t: float) -> float:
 DEFAULT_ROWS = ("OFF", "LQC", "MPC", "LQC_paper", "MPC_paper")
 
 
-def variants(set_name: str) -> list[tuple[str, str, dict]]:
-    """(scenario, variant label, plant-parameter overrides) of one set."""
+def variants(set_name: str, plant_fmu=None) -> list[tuple[str, str, dict]]:
+    """(scenario, variant label, plant-parameter overrides) of one set (`truck` needs the plant FMU)."""
     if set_name == "S2seeds":
         return [
             ("S2", f"bank seed {b}, noise seed {n}", {"bank_seed": b, "seed": n}) for b in range(1, 11) for n in (1, 2)
@@ -71,7 +73,7 @@ def variants(set_name: str) -> list[tuple[str, str, dict]]:
     if set_name == "S3fast":
         return [("S3", "lane change in 3 s", {"_y_ref": "fast"})]
     if set_name == "truck":
-        return [(s, "m_s +20 %, h +10 %, C -15 %", dict(OTHER_TRUCK)) for s in ("S1", "S2")]
+        return [(s, "m_s +20 %, h +10 %, C -15 %", other_truck(plant_fmu)) for s in ("S1", "S2")]
     raise ValueError(f"unknown set {set_name!r} (known: {', '.join(SETS)})")
 
 
@@ -156,7 +158,7 @@ def run_sets(plant, ctrl, sets, rows, jobs=2, progress=True) -> list[dict]:
     work = [
         (str(plant), str(ctrl), s, scen, label, ov, row)
         for s in sets
-        for scen, label, ov in variants(s)
+        for scen, label, ov in variants(s, plant)
         for row in rows
     ]
     out = []

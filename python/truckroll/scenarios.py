@@ -91,6 +91,7 @@ PAPER_PARAMS: dict[str, object] = {
     "lateral_error_max": 1e6,
     "ars_lqc_lateral_error_max": 1e6,
     "ars_lqc_steady_target": False,
+    "mpc_slack_per_point": False,
 }
 
 #: Rows: OFF = controller 0 (zero command; the observer still runs). LQC and MPC are the controller's

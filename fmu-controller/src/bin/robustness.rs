@@ -62,6 +62,7 @@ fn row_params(
             ("lateral_error_max", Value::Real(1e6)),
             ("ars_lqc_lateral_error_max", Value::Real(1e6)),
             ("ars_lqc_steady_target", Value::Bool(false)),
+            ("mpc_slack_per_point", Value::Bool(false)),
             ("mpc_disturbance", Value::Int(0)),
         ]);
         let (w, b) = match (scenario, kind) {

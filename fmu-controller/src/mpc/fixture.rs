@@ -272,6 +272,7 @@ pub fn afs_settings() -> MpcSettings {
         soft_limits: vec![(0, 1.0)],
         slack_quadratic: 1e4,
         slack_linear: 1e3,
+        per_point_slack: false,
     }
 }
 
@@ -291,6 +292,7 @@ pub fn ars_dbc_settings() -> MpcSettings {
         soft_limits: vec![(1, 1.0)],
         slack_quadratic: 1e4,
         slack_linear: 1e3,
+        per_point_slack: false,
     }
 }
 

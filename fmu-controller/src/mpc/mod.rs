@@ -1,7 +1,7 @@
 //! Linear MPC of the paper's sec. 3.4 / 3.6 (eqs. 39-42, 44-47), solved by Clarabel.
 //!
 //! - [`condense`]: output prediction over `Hp` with the input held from `Hc` on.
-//! - [`qp`]: the condensed QP (decision variable: the inputs over `Hc` plus one slack) and its constraints.
+//! - [`qp`]: the condensed QP (decision variable: the inputs over `Hc` plus the slacks of the soft LTR limit, one per horizon point or one shared) and its constraints.
 //! - [`solver`]: the Clarabel solver, built once, data updated per step.
 //! - [`fixture`]: small linear truck models used by the tests and the `mpc_dump` / `bench_mpc` bins.
 //!
@@ -92,11 +92,14 @@ pub struct MpcSettings {
     pub u_max: Vec<f64>,
     /// max |u(k) - u(k-1)| per second (multiplied by ts inside)
     pub du_max: Vec<f64>,
-    /// (output index, |y_i| <= limit) softened by one slack >= 0
+    /// (output index, |y_i| <= limit) softened by a slack >= 0
     pub soft_limits: Vec<(usize, f64)>,
-    /// slack cost `slack_quadratic eps^2 + slack_linear eps`
+    /// slack cost `slack_quadratic eps^2 + slack_linear eps` (per slack)
     pub slack_quadratic: f64,
     pub slack_linear: f64,
+    /// one slack per horizon point instead of one shared by the horizon (paper eq. 42); see
+    /// [`qp`] for why a shared slack leaves the limit inert after an unavoidable early violation
+    pub per_point_slack: bool,
 }
 
 /// Per-step data of one solve.
@@ -324,8 +327,7 @@ impl Mpc {
     fn build(&self) -> Result<Built, String> {
         let (model, settings) = (self.model(), self.settings());
         let qp = Qp::new(model, settings);
-        let nz = qp.n_u + 1;
-        let q0 = canonical_q(nz, settings.slack_linear);
+        let q0 = canonical_q(qp.n_u, qp.n_eps, settings.slack_linear);
         let mut b0 = vec![0.0; qp.m()];
         let nu = qp.nu;
         let zeros_x = DVector::zeros(model.a.nrows());
@@ -463,7 +465,7 @@ impl Mpc {
             let (lo, hi) = qp.bounds(j, input.u_offset[j]);
             *x = (zc[k] + raw.x[k]).clamp(lo, hi);
         }
-        let slack = raw.x[qp.n_u].max(0.0);
+        let slack = raw.x[qp.n_u..].iter().fold(0.0f64, |a, &e| a.max(e));
         SolveReport {
             status,
             iterations,

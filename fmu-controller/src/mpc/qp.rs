@@ -5,8 +5,16 @@
 //! ```
 //!
 //! Decision variable `z = [u(k); ..; u(k+Hc-1); eps]`: the inputs themselves (not their moves; the design
-//! notes measured the `u` form 10-15 % faster in Clarabel) and one slack `eps >= 0` shared by every soft
-//! output limit.
+//! notes measured the `u` form 10-15 % faster in Clarabel) and the slacks `eps >= 0` of the soft output
+//! limits: one shared by every horizon point (the paper's eq. 42), or one per horizon point
+//! (`MpcSettings::per_point_slack`).
+//!
+//! Why per point: with one shared slack, a violation the inputs cannot avoid at the first points (a
+//! driver's steer pulse has already loaded the outer wheels; |LTR| is 1.3 and the roll inertia keeps it
+//! there for the next 0.1 s) sets `eps` to that violation, and every later point may then go up to
+//! `limit + eps` at no extra cost: the limit is inert for the rest of the horizon, just when it matters.
+//! With one slack per point each point pays for its own violation, so the MPC still pulls the later
+//! points back to the limit. The penalty is `sum_i (rho2 eps_i^2 + rho1 eps_i)`.
 //!
 //! Cost (eq. 41 plus the slack penalty), with `Y = Phi x0 + G U + Psi w` from [`super::condense`],
 //! `Qb = I_Hp (x) diag(S_q)`, `Rb = I_Hc (x) diag(S_r)` and the move operator `dU = Dl U - E0 u_prev`
@@ -28,8 +36,8 @@
 //!  Dl U         <= 1 (x) du_max ts + E0 u_ref     move bound (first move relative to u_ref)
 //! -Dl U         <= 1 (x) du_max ts - E0 u_ref
 //!  G_s U - eps  <= lim - f_s                      soft output limits, y_s = G_s U + f_s, f_s = Phi_s x0 + Psi_s w
-//! -G_s U - eps  <= lim + f_s
-//!  -eps         <= 0
+//! -G_s U - eps  <= lim + f_s                      (eps: the point's slack, or the shared one)
+//!  -eps         <= 0                              one row per slack
 //! ```
 //!
 //! `u_ref` is `u_prev` unless the input bounds moved so far (through `u_off`) that no first move within the
@@ -42,7 +50,7 @@
 //! Clarabel's relative duality-gap test (`gap / |objective| < tol`) then stops with a first move off by
 //! up to 2e-3 rad at tol 1e-6 (measured by `bench_mpc`). So the QP is solved in `d = z - z_c` with
 //! `z_c = [-P_uu^-1 q_u; 0]` (the unconstrained minimizer, `P_uu` positive definite whenever every
-//! `S_r > 0`, via a fixed Cholesky factor): `1/2 d'Pd + q_c'd` with `q_c = [0; rho1]` (exactly, since
+//! `S_r > 0`, via a fixed Cholesky factor): `1/2 d'Pd + q_c'd` with `q_c = [0; rho1 1]` (exactly, since
 //! `q_u + P_uu z_c,u = 0`) and `A d <= b - A z_c`. The objective now only measures what the constraints
 //! cost, both gap tests become meaningful, the per-step `q` equals the canonical one the solver was built
 //! with (see [`super::solver`]), and `z = z_c + d`. If `P_uu` is singular the shift is zero.
@@ -64,16 +72,18 @@ pub struct Qp {
     pub nu: usize,
     /// `Hc * nu` (input part of `z`)
     pub n_u: usize,
-    /// full symmetric `P`, `(n_u + 1)^2`
+    /// number of slacks (1, or `Hp` with `per_point_slack`): `z` has `n_u + n_eps` entries
+    pub n_eps: usize,
+    /// full symmetric `P`, `(n_u + n_eps)^2`
     pub p: DMatrix<f64>,
-    /// constraint matrix, `m x (n_u + 1)`
+    /// constraint matrix, `m x (n_u + n_eps)`
     pub a: DMatrix<f64>,
     /// `q_u = q_x x0 + q_w w + q_r y_ref + q_up u_prev`
     q_x: DMatrix<f64>,
     q_w: DMatrix<f64>,
     q_r: DMatrix<f64>,
     q_up: DMatrix<f64>,
-    /// linear slack weight (the slack's entry of `q`)
+    /// linear slack weight (each slack's entry of `q`)
     pub q_eps: f64,
     /// Cholesky factor of `P_uu` for the shift (None if `P_uu` is not positive definite)
     p_uu_chol: Option<Cholesky<f64, Dyn>>,
@@ -95,7 +105,8 @@ impl Qp {
         let ny = model.c.nrows();
         let (hp, hc) = (s.hp, s.hc);
         let n_u = hc * nu;
-        let nz = n_u + 1;
+        let n_eps = if s.per_point_slack { hp } else { 1 };
+        let nz = n_u + n_eps;
         let pred = Prediction::new(model, hp, hc);
 
         // gtq = G' Qb (rows of G scaled by the output weight)
@@ -122,7 +133,9 @@ impl Qp {
         // exact symmetry (Clarabel reads the upper triangle only; keep the full matrix symmetric for tests)
         let pt = p.transpose();
         p = (p + pt) * 0.5;
-        p[(n_u, n_u)] = 2.0 * s.slack_quadratic;
+        for e in 0..n_eps {
+            p[(n_u + e, n_u + e)] = 2.0 * s.slack_quadratic;
+        }
 
         let q_x = &gtq * &pred.phi * 2.0;
         let q_w = &gtq * &pred.psi * 2.0;
@@ -155,7 +168,7 @@ impl Qp {
             }
         }
 
-        let m = 4 * n_u + 2 * nsh + 1;
+        let m = 4 * n_u + 2 * nsh + n_eps;
         let mut a = DMatrix::zeros(m, nz);
         let eye = DMatrix::<f64>::identity(n_u, n_u);
         a.view_mut((0, 0), (n_u, n_u)).copy_from(&eye);
@@ -165,16 +178,22 @@ impl Qp {
         let r0 = 4 * n_u;
         a.view_mut((r0, 0), (nsh, n_u)).copy_from(&g_s);
         a.view_mut((r0 + nsh, 0), (nsh, n_u)).copy_from(&(-&g_s));
-        for r in 0..2 * nsh {
-            a[(r0 + r, n_u)] = -1.0;
+        // the slack of soft row r (horizon point r / ns): its own, or the shared one
+        let eps_col = |r: usize| n_u + if n_eps == 1 { 0 } else { r / ns };
+        for r in 0..nsh {
+            a[(r0 + r, eps_col(r))] = -1.0;
+            a[(r0 + nsh + r, eps_col(r))] = -1.0;
         }
-        a[(m - 1, n_u)] = -1.0;
+        for e in 0..n_eps {
+            a[(r0 + 2 * nsh + e, n_u + e)] = -1.0;
+        }
 
         let p_uu_chol = Cholesky::new(p.view((0, 0), (n_u, n_u)).into_owned());
         Qp {
             p_uu_chol,
             nu,
             n_u,
+            n_eps,
             p,
             a,
             q_x,
@@ -215,7 +234,7 @@ impl Qp {
         u_prev.clamp(lo - du, hi + du)
     }
 
-    /// Fills `q` (length `n_u + 1`) and `b` (length `m`) of the shifted QP from the per-step data and
+    /// Fills `q` (length `n_u + n_eps`) and `b` (length `m`) of the shifted QP from the per-step data and
     /// returns the shift `z_c` (the solution is `z = z_c + d`); `u_ref` from [`Qp::rate_reference`].
     #[allow(clippy::too_many_arguments)]
     pub fn fill(
@@ -272,7 +291,7 @@ impl Qp {
             }
             None => q[..n_u].copy_from_slice(qu),
         }
-        q[n_u] = self.q_eps;
+        q[n_u..].fill(self.q_eps);
     }
 
     /// Fills `b` (length `m`) from the per-step data; `u_ref` from [`Qp::rate_reference`].
@@ -325,7 +344,7 @@ impl Qp {
             b[r0 + r] = self.lim_s[r] - f;
             b[r0 + nsh + r] = self.lim_s[r] + f;
         }
-        b[r0 + 2 * nsh] = 0.0;
+        b[r0 + 2 * nsh..].fill(0.0);
     }
 }
 
@@ -344,7 +363,7 @@ pub struct StepData<'a> {
 pub struct QpWork {
     t: [Vec<f64>; 3],
     qu: Vec<f64>,
-    /// The shift z_c of the last fill (`n_u + 1`).
+    /// The shift z_c of the last fill (`n_u + n_eps`).
     pub zc: Vec<f64>,
     az: Vec<f64>,
     fs: [Vec<f64>; 2],
@@ -357,7 +376,7 @@ impl QpWork {
         QpWork {
             t: [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
             qu: vec![0.0; n],
-            zc: vec![0.0; n + 1],
+            zc: vec![0.0; n + qp.n_eps],
             az: vec![0.0; qp.m()],
             fs: [vec![0.0; nsh], vec![0.0; nsh]],
         }

@@ -91,9 +91,9 @@ pub(crate) struct ClarabelQp {
 }
 
 /// The canonical `q` every solver is built from (see the module docs).
-pub(crate) fn canonical_q(nz: usize, slack_linear: f64) -> Vec<f64> {
-    let mut q = vec![0.0; nz];
-    q[nz - 1] = slack_linear;
+pub(crate) fn canonical_q(n_u: usize, n_eps: usize, slack_linear: f64) -> Vec<f64> {
+    let mut q = vec![0.0; n_u + n_eps];
+    q[n_u..].fill(slack_linear);
     q
 }
 

@@ -252,6 +252,78 @@ fn soft_limit_slack_only_when_needed() {
     );
 }
 
+/// Per horizon point: how far |LTR| exceeds `lim` (0 where it holds), for the returned sequence.
+fn ltr_violations(
+    m: &PredictionModel,
+    s: &MpcSettings,
+    x0: &DVector<f64>,
+    w: &DVector<f64>,
+    seq: &DVector<f64>,
+    lim: f64,
+) -> Vec<f64> {
+    let y = simulate(m, s, x0, w, seq);
+    (0..s.hp).map(|i| (y[2 * i].abs() - lim).max(0.0)).collect()
+}
+
+#[test]
+fn per_point_slack_keeps_the_later_points_at_the_limit() {
+    // the rolled-over state of `soft_limit_slack_only_when_needed`: the first points violate the
+    // limit whatever the steer does. With the shared slack (eq. 42) that violation is paid once and
+    // the later points may go up to limit + eps for free; with one slack per point each violation
+    // costs, so the total violation over the horizon drops and the reported slack is still the
+    // worst violation.
+    let p = TruckParams::default();
+    let m = afs_model(&p, 0.05);
+    let (y_ref, u_prev, off) = (DVector::zeros(2), DVector::zeros(1), DVector::zeros(1));
+    let x0 = DVector::from_vec(vec![0.0, 0.0, -0.2, -0.5]);
+    let w = DVector::from_vec(vec![p.wind_force(220.0 / 3.6), 0.0]);
+    // the output weights nearly off, so that only the limit asks for a steer; the limit below the
+    // wind's steady |LTR|
+    let mut shared = afs_settings();
+    shared.q_y = vec![1e-6, 1e-6];
+    let lim = 0.3;
+    shared.soft_limits = vec![(0, lim)];
+    let mut per_point = shared.clone();
+    per_point.per_point_slack = true;
+    let solve = |s: &MpcSettings| {
+        Mpc::new(m.clone(), s.clone())
+            .unwrap()
+            .solve_sequence(&input(&x0, &w, &u_prev, &y_ref, &off))
+    };
+    let (out_sh, seq_sh) = solve(&shared);
+    let (out_pp, seq_pp) = solve(&per_point);
+    assert_eq!(out_pp.status, SolveStatus::Solved);
+    let v_sh = ltr_violations(&m, &shared, &x0, &w, &seq_sh, lim);
+    let v_pp = ltr_violations(&m, &per_point, &x0, &w, &seq_pp, lim);
+    let worst = v_pp.iter().cloned().fold(0.0, f64::max);
+    assert!(worst > 1e-3, "the case must violate the limit: {v_pp:?}");
+    assert!(
+        (out_pp.slack - worst).abs() < 1e-5,
+        "reported slack {} vs worst violation {worst}",
+        out_pp.slack
+    );
+    // shared: the last points exceed the limit (within limit + eps, free); per point they hold it
+    let late = |v: &[f64]| v[v.len() - 3..].iter().sum::<f64>();
+    assert!(out_sh.slack > 1.0 && late(&v_sh) > 1e-3, "shared {v_sh:?}");
+    assert!(late(&v_pp) < 1e-6, "per point {v_pp:?}");
+    let (sum_sh, sum_pp): (f64, f64) = (v_sh.iter().sum(), v_pp.iter().sum());
+    assert!(
+        sum_pp < 0.9 * sum_sh,
+        "total violation per point {sum_pp} vs shared {sum_sh}"
+    );
+    // and without any violation both forms give the same first move
+    let x_calm = DVector::zeros(4);
+    let w_calm = DVector::from_vec(vec![p.wind_force(60.0 / 3.6), 0.0]);
+    let calm = |s: &MpcSettings| {
+        Mpc::new(m.clone(), s.clone())
+            .unwrap()
+            .solve(&input(&x_calm, &w_calm, &u_prev, &y_ref, &off))
+    };
+    let (a, b) = (calm(&shared), calm(&per_point));
+    assert!((a.slack, b.slack) == (0.0, 0.0) || (a.slack < 1e-9 && b.slack < 1e-9));
+    assert!((a.u[0] - b.u[0]).abs() < 1e-6, "{} vs {}", a.u[0], b.u[0]);
+}
+
 /// Closed loop on the model itself with a wind step; returns the applied inputs.
 fn run(
     mpc: &mut Mpc,
