@@ -19,8 +19,8 @@ FMU_DIR = REPO_ROOT / "target" / "fmu"
 PLANT_FMU = FMU_DIR / "TruckPlant.fmu"
 CONTROLLER_FMU = FMU_DIR / "RolloverController.fmu"
 
-# What packaging reads: the crates that end up inside the FMUs.
-SOURCE_DIRS = ["fmi2", "modelDescription", "fmu-plant", "fmu-controller", "packaging"]
+# What packaging reads: the crates that end up inside the FMUs (not tools/, which none of them links).
+SOURCE_DIRS = ["fmi2", "modelDescription", "truck-params", "fmu-plant", "fmu-controller", "packaging"]
 
 
 def newest_source_mtime(root: Path = REPO_ROOT) -> float:
@@ -130,14 +130,14 @@ def rust_importer() -> Path:
 
 @pytest.fixture(scope="session")
 def controller_dump():
-    """`cargo run --release -p fmu-controller --bin NAME` (lqc_dump, dob_dump) parsed as JSON, run
+    """`cargo run --release -p rollover-tools --bin NAME` (lqc_dump, dob_dump) parsed as JSON, run
     once per session and shared by the test modules that check the dumps against scipy/numpy."""
     cache: dict[str, dict] = {}
 
     def get(bin_name: str) -> dict:
         if bin_name not in cache:
             out = subprocess.run(
-                ["cargo", "run", "--quiet", "--release", "-p", "fmu-controller", "--bin", bin_name],
+                ["cargo", "run", "--quiet", "--release", "-p", "rollover-tools", "--bin", bin_name],
                 cwd=REPO_ROOT, check=True, capture_output=True, text=True, timeout=1200,
             )
             cache[bin_name] = json.loads(out.stdout)

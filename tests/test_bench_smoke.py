@@ -48,7 +48,7 @@ def test_soak_short(fmu_paths, tmp_path):
 @pytest.fixture(scope="module")
 def small_dump(tmp_path_factory):
     d = tmp_path_factory.mktemp("qp") / "qp.jsonl"
-    cmd = ["cargo", "run", "--release", "--quiet", "-p", "fmu-controller", "--bin", "qp_trace", "--",
+    cmd = ["cargo", "run", "--release", "--quiet", "-p", "rollover-tools", "--bin", "qp_trace", "--",
            "--t-end", "4", "--repeat", "1", "--out", str(d)]
     p = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=1800)
     assert p.returncode == 0, p.stderr[-4000:]

@@ -2,7 +2,7 @@
 independent numpy formulation of the same MPC problem in the *delta-u* form, solved by quadprog
 (Goldfarb-Idnani active set, through qpsolvers).
 
-`cargo run --release -p fmu-controller --bin mpc_dump` prints the prediction models (x+ = A x + B u + E w,
+`cargo run --release -p rollover-tools --bin mpc_dump` prints the prediction models (x+ = A x + B u + E w,
 y = C x + D u + F w), the settings, the per-step data and our solutions (default tuning and tight
 tolerances). Here the prediction is rebuilt by plain simulation of the model, the decision variable is
 [du(k), .., du(k+Hc-1), eps] with u(k+j) = u_prev + sum_{i<=j} du(k+i), held from Hc to Hp, and the
@@ -44,7 +44,7 @@ qpsolvers = pytest.importorskip("qpsolvers")
 def dump(repo_root):
     if shutil.which("cargo") is None:
         pytest.fail("cargo not found", pytrace=False)
-    cmd = ["cargo", "run", "--release", "-q", "-p", "fmu-controller", "--bin", "mpc_dump"]
+    cmd = ["cargo", "run", "--release", "-q", "-p", "rollover-tools", "--bin", "mpc_dump"]
     proc = subprocess.run(cmd, cwd=repo_root, capture_output=True, text=True)
     if proc.returncode != 0:
         pytest.fail(f"{' '.join(cmd)} failed:\n{proc.stderr[-4000:]}", pytrace=False)

@@ -9,7 +9,7 @@
 - LQC: the Rust DARE solver (structured doubling, fmu-controller/src/dare.rs) agrees with
   scipy.linalg.solve_discrete_are to 1e-8 relative, and so does the gain K.
 
-The dumps come from `cargo run --release -p fmu-controller --bin dob_dump` / `--bin lqc_dump`.
+The dumps come from `cargo run --release -p rollover-tools --bin dob_dump` / `--bin lqc_dump`.
 """
 
 from __future__ import annotations

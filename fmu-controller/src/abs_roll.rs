@@ -83,8 +83,8 @@
 //! largest singular value 1.4e-5 with F_w in kN). So the two extra poles sit well below Table 1's:
 //! obs_pole_bank_rate -1, obs_pole_bank_accel -8, tau_b 0.1 s, chosen by a sweep of tau_b in
 //! {0.05 .. 1} s and poles in {-1 .. -10} over S1, S2 (bank seeds 1-4 and 7) and S3
-//! (src/bin/obs_model_compare.rs); faster bank poles amplify the linear model's mismatch (jerk,
-//! tyre nonlinearity) into the bank estimate. Results in the report and tests/closed_loop_s2.rs.
+//! (tools/src/bin/obs_model_compare.rs); faster bank poles amplify the linear model's mismatch (jerk,
+//! tyre nonlinearity) into the bank estimate. Results in the report and tools/tests/closed_loop_s2.rs.
 
 use crate::linear_model::{LinearModel, NX, NY};
 use crate::observer::{ObsOptions, FW_SCALE, NZ};

@@ -14,15 +14,13 @@
 //! - [`dare`] + [`lqc`]: LQ control with integral action (eqs. 31-37);
 //! - [`mpc`] (eqs. 39-42, 44-47, Clarabel; written by the MPC module's author);
 //! - [`controller`]: the sampled loop (observer every step, controller every Ts, ZOH, limits,
-//!   gain scheduling, steering actuator model);
-//! - [`cosim`]: a Rust co-simulation driver for tests and tools (generic over the plant type).
+//!   gain scheduling, steering actuator model).
 //!
 //! Timing and the full design are documented in [`controller`].
 
 pub mod abs_roll;
 pub mod c2d;
 pub mod controller;
-pub mod cosim;
 pub mod dare;
 pub mod drc;
 pub mod inplace;

@@ -41,16 +41,16 @@ pub const DEFAULT_OBS_ROLL_RATE_BIAS: bool = true;
 
 /// Default MPC control horizon (Table 2: 9; default 4: with the LTR limit at 0.7 it is the
 /// longest that keeps every S3 driver pulse of 0.3-0.7 s from lifting a wheel, measured with
-/// src/bin/robustness.rs; the input is held from Hc to Hp, so a short Hc also smooths the moves).
+/// tools/src/bin/robustness.rs; the input is held from Hc to Hp, so a short Hc also smooths the moves).
 pub const DEFAULT_HC: i32 = 4;
 
-/// Default of `lateral_error_max` [m], chosen by measurement with src/bin/robustness.rs: from
+/// Default of `lateral_error_max` [m], chosen by measurement with tools/src/bin/robustness.rs: from
 /// 1 to 2 m no S3 variant lifts a wheel where the uncontrolled truck does not and S3's lane
 /// error at 15 s stays 0.6-0.8 m; 3 m lets the 3 s lane change lift a wheel (peak |LTR| 1.24),
 /// 0.5 m leaves 2.7 m of lane error. 1.5 m is the middle of that range.
 pub const DEFAULT_LATERAL_ERROR_MAX: f64 = 1.5;
 
-/// Default of `ars_lqc_lateral_error_max` [m], chosen by measurement with src/bin/robustness.rs
+/// Default of `ars_lqc_lateral_error_max` [m], chosen by measurement with tools/src/bin/robustness.rs
 /// (sets S3, S3pulses, S3fast, S3speeds, S3mirror) together with the steady target
 /// (`ars_lqc_steady_target`): from 1.5 to 2 m the lane change to the other side with the driver's
 /// pulse against it no longer lifts a wheel (without the saturation the LQC lifts for 2.1 s there,

@@ -2,7 +2,7 @@
 """The MPC QPs of a closed loop, solved by OSQP, quadprog and Clarabel's Python package, against our
 Rust Clarabel path (timings and solutions from the dump of `qp_trace`).
 
-The dump (JSON lines, `cargo run --release -p fmu-controller --bin qp_trace -- --out FILE`) holds per
+The dump (JSON lines, `cargo run --release -p rollover-tools --bin qp_trace -- --out FILE`) holds per
 problem the fixed P (dense, symmetric) and A, and per closed-loop sample the q and b of the QP that
 Clarabel solved (`min 1/2 x'Px + q'x  s.t.  A x <= b`), the shift z_c (the MPC's first move is
 u0 = clamp(z_c + x)[:nu] into the input bounds), our solution, our first move and our times.

@@ -5,9 +5,9 @@ Rows, in order:
 1. Rust, no FMI (the bench bins, `cargo run --release -p ... --bin ...`, their printed numbers parsed):
    - `fmu-plant bench_plant`: plant real-time factor, 15 s S1 at the default 1 ms internal step and a
      0.01 s communication step (median over its runs; p99/max columns: its best/worst run);
-   - `fmu-controller bench_controller` (if present): controller do_step on the sample steps (observer +
+   - `rollover-tools bench_controller` (if present): controller do_step on the sample steps (observer +
      Q-filters + MPC/LQC) in a Rust closed loop with the plant, MPC (AFS) and LQC, and the MPC solve;
-   - `fmu-controller bench_mpc`: the tuned Clarabel QP solve at the AFS and the controller's ARS+DBC size
+   - `rollover-tools bench_mpc`: the tuned Clarabel QP solve at the AFS and the controller's ARS+DBC size
      on its fixture loop.
 2. Through fmpy, the packaged FMUs in one process (truckroll.soak `run_coupled`: the harness coupling
    with each fmi2DoStep timed): controller doStep on the sample steps for MPC front steer (S1), MPC
@@ -119,12 +119,12 @@ def rust_rows(steps_mpc: int) -> list[Row]:
     out = cargo_run("fmu-plant", "bench_plant")
     if out is not None:
         rows += parse_bench_plant(out)
-    out = cargo_run("fmu-controller", "bench_controller")
+    out = cargo_run("rollover-tools", "bench_controller")
     if out is not None:
         rows += parse_bench_controller(out)
     else:
         rows.append(("controller (Rust cosim)", "bench_controller bin not present", NAN, NAN, NAN, "-"))
-    out = cargo_run("fmu-controller", "bench_mpc", str(steps_mpc))
+    out = cargo_run("rollover-tools", "bench_mpc", str(steps_mpc))
     if out is not None:
         rows += parse_bench_mpc(out)
     return rows
@@ -188,7 +188,7 @@ def qp_rows(t_end: float, repeat: int) -> tuple[list[Row], dict]:
 
     with tempfile.TemporaryDirectory() as td:
         dump = Path(td) / "qp.jsonl"
-        out = cargo_run("fmu-controller", "qp_trace", "--t-end", str(t_end), "--repeat", str(repeat), "--out", str(dump))
+        out = cargo_run("rollover-tools", "qp_trace", "--t-end", str(t_end), "--repeat", str(repeat), "--out", str(dump))
         if out is None:
             return [("MPC QP solvers", "qp_trace bin not present", NAN, NAN, NAN, "-")], {}
         probs = bq.load_dump(dump)

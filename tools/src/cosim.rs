@@ -4,11 +4,11 @@
 //! a fixed communication step, each model's inputs set from the other's outputs at t_k, then
 //! both step to t_k + h. No FFI: the models are driven through the `fmi2::Model` trait.
 //!
-//! (Generic over the plant type so that this library never references the plant crate: the
-//! FMU shared library must not contain the plant.)
+//! (Generic over the plant type; the tests and tools of this crate run it with
+//! `fmu_plant::TruckPlant`.)
 
-use crate::RolloverController;
 use fmi2::{InstanceInfo, LogLevel, Logger, Model};
+use fmu_controller::RolloverController;
 use model_description::{ModelDescription, VarType};
 use std::time::Instant;
 

@@ -1,4 +1,5 @@
-//! Small linear truck models for the MPC's tests, the `mpc_dump` cross-check and the `bench_mpc` timing.
+//! Small linear truck models for the MPC's tests (`tests/mpc.rs`), the `mpc_dump` cross-check and the
+//! `bench_mpc` timing.
 //!
 //! These are fixtures of the right size and dynamics, not the controller's internal model (that lives in
 //! the controller's own linear model). Convention of the README: x forward, y left, z up, `phi`
@@ -29,7 +30,7 @@
 
 use nalgebra::{DMatrix, DVector, RowDVector};
 
-use super::{MpcSettings, PredictionModel};
+use fmu_controller::mpc::{MpcSettings, PredictionModel};
 
 /// Truck data: the default truck of [`truck_params`] with its front and rear masses, roll
 /// stiffnesses and dampings summed, and its side-force area `C_y S_w` (35.2 m^2, the plant's).

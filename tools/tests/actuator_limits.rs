@@ -9,10 +9,10 @@
 //! Dropping the rate clamp of `Controller::step` (`(want - prev).clamp(-step, step)`) or the
 //! magnitude clamp fails these tests.
 
-use fmu_controller::cosim::{run, Setup, Trace, Value};
 use fmu_controller::RolloverController;
 use fmu_plant::TruckPlant;
 use model_description::VarType;
+use rollover_tools::cosim::{run, Setup, Trace, Value};
 
 /// Declared start value of a Real parameter of the controller.
 fn start(name: &str) -> f64 {

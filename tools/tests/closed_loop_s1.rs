@@ -4,8 +4,8 @@
 //! up by name. The paper's claim 1: the uncontrolled truck lifts its wheels, LQC and MPC keep
 //! |LTR| < 1.
 
-use fmu_controller::cosim::{metrics, run, Setup, Value};
 use fmu_plant::TruckPlant;
+use rollover_tools::cosim::{metrics, run, Setup, Value};
 
 fn s1(controller: i32, extra: &[(&'static str, Value)]) -> Setup {
     let mut ctrl = vec![("controller", Value::Int(controller))];
@@ -23,7 +23,7 @@ fn s1(controller: i32, extra: &[(&'static str, Value)]) -> Setup {
     }
 }
 
-fn report(name: &str, setup: &Setup) -> fmu_controller::cosim::Metrics {
+fn report(name: &str, setup: &Setup) -> rollover_tools::cosim::Metrics {
     let tr = run::<TruckPlant>(setup).unwrap();
     let m = metrics(&tr, 2.0);
     let heading = tr

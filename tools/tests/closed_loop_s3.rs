@@ -4,15 +4,15 @@
 //! python/truckroll/scenarios.py: a minimum-jerk transition over 5 s, since a 10 m step is not
 //! trackable by a truck; a raised cosine over 3 s, 5.5 m/s^2 at its peak, lifted a wheel of the
 //! default MPC for 0.36 s on this bank before its lateral error was saturated at
-//! `lateral_error_max`, see src/bin/robustness.rs `S3fast`). Outputs are finite, the
+//! `lateral_error_max`, see tools/src/bin/robustness.rs `S3fast`). Outputs are finite, the
 //! brake torques are never negative, and both controllers track the lane far better than the
 //! uncontrolled truck (which drifts off under the bank and wind). The LTR figures are printed
 //! (not asserted: see the report).
 
-use fmu_controller::cosim::{
+use fmu_plant::TruckPlant;
+use rollover_tools::cosim::{
     run, s3_disturbances, s3_y_ref as y_ref, s3_y_ref_fast, Setup, Trace, Value,
 };
-use fmu_plant::TruckPlant;
 
 fn s3(controller: i32) -> Trace {
     let setup = Setup {

@@ -2,9 +2,9 @@
 //! communication step sizes that do not divide Ts, in closed loop with the real plant.
 
 use fmi2::Model;
-use fmu_controller::cosim::{metrics, run, Coupled, Setup, Value};
 use fmu_controller::RolloverController;
 use fmu_plant::TruckPlant;
+use rollover_tools::cosim::{metrics, run, Coupled, Setup, Value};
 
 fn s1(controller: i32, h: f64) -> Setup {
     Setup {
@@ -178,7 +178,7 @@ fn tiny_steps_propagate_and_the_loop_goes_on() {
             .map(|v| v.value_reference)
             .unwrap()
     };
-    let mut log = fmu_controller::cosim::VecLogger::default();
+    let mut log = rollover_tools::cosim::VecLogger::default();
     let mut t = c.t;
     for h in [1e-9, 1e-10, 1e-11, 1e-12, 1e-15] {
         c.ctrl.do_step(t, h, &mut log).unwrap();

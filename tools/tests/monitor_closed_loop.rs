@@ -4,14 +4,15 @@
 //! residual and of the observer's innovations (computed from the observer's prediction as
 //! y - C z - D u_y, u_y the plant's actual steer and brakes) against their thresholds.
 
-use super::*;
-use crate::cosim::{
+use fmi2::Model;
+use fmu_controller::monitor::{Monitor, MonitorInput, MonitorSettings};
+use fmu_controller::RolloverController;
+use fmu_plant::TruckPlant;
+use nalgebra::DVector;
+use rollover_tools::cosim::{
     paper_sensor_noise, plant_to_ctrl_for, s1_disturbances, s2_disturbances, s3_disturbances,
     s3_y_ref, Coupled, Setup, Value,
 };
-use fmi2::Model;
-use fmu_plant::TruckPlant;
-use nalgebra::DVector;
 
 fn zero(_: f64) -> f64 {
     0.0
@@ -54,7 +55,7 @@ fn ride_along(scenario: &str, controller: i32) -> ([f64; 10], Vec<String>) {
         // the Kalman observer in progress on the branch may fail its design; the monitor's
         // test then runs on the pole-placement observer
         Err(e)
-            if crate::RolloverController::model_description()
+            if RolloverController::model_description()
                 .by_name("obs_gain")
                 .is_some() =>
         {
@@ -84,8 +85,8 @@ fn ride_along(scenario: &str, controller: i32) -> ([f64; 10], Vec<String>) {
         vr_of::<TruckPlant>("brake_torque_rr"),
     ];
     let cmd = [
-        vr_of::<crate::RolloverController>("delta_f_cmd"),
-        vr_of::<crate::RolloverController>("delta_r_cmd"),
+        vr_of::<RolloverController>("delta_f_cmd"),
+        vr_of::<RolloverController>("delta_r_cmd"),
     ];
     let st = MonitorSettings::default();
     let mut mon = Monitor::new(st);

@@ -7,8 +7,8 @@
 //! controller off when it was needed most: the critical crosswind of the LQC and MPC fell by up to
 //! 50 km/h at 60-90 km/h.
 
-use fmu_controller::cosim::{paper_sensor_noise, run, s1_disturbances, Setup, Value};
 use fmu_plant::TruckPlant;
+use rollover_tools::cosim::{paper_sensor_noise, run, s1_disturbances, Setup, Value};
 
 #[test]
 fn a_300_kmh_gust_raises_no_sensor_fault() {

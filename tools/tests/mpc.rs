@@ -1,10 +1,13 @@
-//! Unit tests of the MPC against independent oracles: a direct simulation of the model (for the
-//! predictions) and the normal equations of the unconstrained least-squares problem.
+//! Tests of the MPC (`fmu_controller::mpc`, through its public API) on the fixture models against
+//! independent oracles: a direct simulation of the model (for the predictions) and the normal
+//! equations of the unconstrained least-squares problem.
 
+use fmu_controller::mpc::condense;
+use fmu_controller::mpc::{Mpc, MpcInput, MpcSettings, PredictionModel, SolveStatus};
 use nalgebra::{DMatrix, DVector};
-
-use super::fixture::{afs_model, afs_settings, ars_dbc_model, ars_dbc_settings, step, TruckParams};
-use super::*;
+use rollover_tools::fixture::{
+    afs_model, afs_settings, ars_dbc_model, ars_dbc_settings, step, TruckParams,
+};
 
 /// Predicted outputs `[y(k+1); ..; y(k+Hp)]` by simulating the model with the input sequence held
 /// from Hc on (independent of `condense`).

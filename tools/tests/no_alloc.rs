@@ -2,7 +2,7 @@
 //! stepping thread (counted by fmi2's global allocator, `fmi2::allocator::count_allocations`)
 //! around every communication step of the plant and the controller, driven through
 //! `fmi2::Model` (the calls behind `fmi2DoStep`) with every input set through `set_real` each
-//! step as an importer does ([`fmu_controller::cosim::Coupled::step`]). Every control law (LQC,
+//! step as an importer does ([`rollover_tools::cosim::Coupled::step`]). Every control law (LQC,
 //! MPC in both disturbance forms, OFF) with both actuations (AFS, ARS+DBC), in S1, S2 and S3's
 //! disturbances, and the observer variants (pole placement, the paper's model). The count starts
 //! with the first step: an allocation on any step, the first included, fails the test.
@@ -20,13 +20,13 @@ mod clarabel_allocs;
 use clarabel_allocs::clarabel_allocations_per_solve;
 use fmi2::allocator::count_allocations;
 use fmi2::{LogLevel, Logger, Model};
-use fmu_controller::cosim::{
-    plant_to_ctrl_for, s1_disturbances, s2_disturbances, s2_qfilters, s3_disturbances, s3_y_ref,
-    Coupled, Setup, Value, CTRL_TO_PLANT,
-};
 use fmu_controller::RolloverController;
 use fmu_plant::TruckPlant;
 use model_description::ModelDescription;
+use rollover_tools::cosim::{
+    plant_to_ctrl_for, s1_disturbances, s2_disturbances, s2_qfilters, s3_disturbances, s3_y_ref,
+    Coupled, Setup, Value, CTRL_TO_PLANT,
+};
 
 /// A scenario's plant parameters and lateral reference.
 struct Scenario {

@@ -18,13 +18,13 @@ use fmi2::allocator::count_allocations;
 use fmi2::api;
 use fmi2::ffi::*;
 use fmi2::{Model, ModelInfo, SharedInfo};
-use fmu_controller::cosim::{
-    plant_to_ctrl_for, s1_disturbances, s2_disturbances, s3_disturbances, s3_y_ref, Value,
-    CTRL_TO_PLANT,
-};
 use fmu_controller::RolloverController;
 use fmu_plant::TruckPlant;
 use model_description::{ModelDescription, VarType};
+use rollover_tools::cosim::{
+    plant_to_ctrl_for, s1_disturbances, s2_disturbances, s3_disturbances, s3_y_ref, Value,
+    CTRL_TO_PLANT,
+};
 use std::ffi::CString;
 
 fn plant_info() -> ModelInfo {

@@ -132,8 +132,6 @@
 pub mod detect;
 #[cfg(test)]
 mod tests;
-#[cfg(test)]
-mod tests_closed_loop;
 
 use crate::vehicle::G;
 use detect::{decay, Lp, Persist, Window};

@@ -3,7 +3,6 @@
 //! - [`condense`]: output prediction over `Hp` with the input held from `Hc` on.
 //! - [`qp`]: the condensed QP (decision variable: the inputs over `Hc` plus one slack) and its constraints.
 //! - [`solver`]: the Clarabel solver, built once, data updated per step.
-//! - [`fixture`]: small linear truck models used by the tests and the `mpc_dump` / `bench_mpc` bins.
 //!
 //! Input convention: `u` (the output of [`Mpc::solve`] and `MpcInput::u_prev`) is the MPC part of the
 //! command; the applied command is `u + u_offset` (the additive DRC of eq. 40, zero in the offset-free
@@ -11,7 +10,7 @@
 //! and the move bounds `|du| <= du_max ts` to `u`.
 //!
 //! Clarabel settings ([`SolverTuning::default`]), measured with `bench_mpc` (2000 closed-loop solves per
-//! variant on the fixture models, 2-vCPU machine shared with other builds, load about 3; ranges over
+//! variant on the fixture models of the tools crate, 2-vCPU machine shared with other builds, load about 3; ranges over
 //! three runs):
 //!
 //! | | AFS (n 10, m 77) | ARS+DBC (n 28, m 149) |
@@ -46,11 +45,8 @@
 //! never NaN.
 
 pub mod condense;
-pub mod fixture;
 pub mod qp;
 pub mod solver;
-#[cfg(test)]
-mod tests;
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -354,9 +350,10 @@ impl Mpc {
         Ok(t.elapsed().as_secs_f64())
     }
 
-    /// Prints Clarabel's timer tree of the last solve (setup, IP iterations, KKT update/solve) to stdout;
-    /// a diagnostic for `bench_mpc`.
-    #[doc(hidden)]
+    /// Prints Clarabel's timer tree of the last solve (setup, IP iterations, KKT update/solve) to
+    /// stdout, nothing before the first solve: a diagnostic (the `bench_mpc` tool prints it; the
+    /// split quoted in the module docs comes from it). Not for a controller step: it allocates and
+    /// writes to stdout.
     pub fn print_last_solve_timers(&self) {
         if let Some(b) = self.cache.0.as_deref() {
             b.solver.print_timers();
@@ -386,7 +383,7 @@ impl Mpc {
 
     /// [`Mpc::solve_sequence`] into `seq` (`Hc * nu` values: the first move is `seq[..nu]`), without
     /// heap allocation in this crate once the solver is built (Clarabel's own timers allocate, see
-    /// the report in the controller's tests/no_alloc.rs).
+    /// the report of tools/tests/no_alloc.rs).
     pub fn solve_into(&mut self, input: &MpcInput, seq: &mut [f64]) -> SolveReport {
         let t0 = Instant::now();
         let nu = self.model().b.ncols();

@@ -55,9 +55,9 @@ use super::condense::Prediction;
 use super::{MpcSettings, PredictionModel};
 
 /// The fixed QP matrices and the affine maps that give `q` and `b` from the per-step data.
-/// Public (hidden from the docs) for the QP trace tool `src/bin/qp_trace.rs`, which dumps the
-/// very QPs the MPC solves for other solvers to compare with.
-#[doc(hidden)]
+/// [`Mpc`](super::Mpc) builds one per design; public so that the very QPs the MPC solves can be
+/// rebuilt outside it (`Qp::new` from the same model and settings) and handed to other solvers for
+/// comparison (the `qp_trace` tool).
 #[derive(Clone, Debug)]
 pub struct Qp {
     /// number of inputs per move

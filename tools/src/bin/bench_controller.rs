@@ -4,10 +4,10 @@
 //! sampled (every Ts = 0.05 s: observer + Q-filters + LQC/MPC) and the others (observer +
 //! Q-filters only), with the MPC's own solve time for comparison; with and without the safety
 //! monitor (its cost per step is the difference of the observer-only steps).
-//! Run: cargo run --release -p fmu-controller --bin bench_controller
+//! Run: cargo run --release -p rollover-tools --bin bench_controller
 
-use fmu_controller::cosim::{run, Coupled, Setup, Value};
 use fmu_plant::TruckPlant;
+use rollover_tools::cosim::{run, Coupled, Setup, Value};
 use std::time::Instant;
 
 fn pct(v: &mut [f64], p: f64) -> f64 {

@@ -5,15 +5,15 @@
 //!
 //! Every variant solves the same QP at every step (the loop applies the tuned variant's input), so their
 //! times, iterations and first moves compare like for like. Run it with
-//! `cargo run --release -p fmu-controller --bin bench_mpc [steps]`.
+//! `cargo run --release -p rollover-tools --bin bench_mpc [steps]`.
 
 use std::time::Instant;
 
-use fmu_controller::mpc::fixture::{
-    afs_model, afs_settings, ars_dbc_model, ars_dbc_settings, step, TruckParams,
-};
 use fmu_controller::mpc::{Mpc, MpcInput, MpcSettings, PredictionModel, SolveStatus, SolverTuning};
 use nalgebra::DVector;
+use rollover_tools::fixture::{
+    afs_model, afs_settings, ars_dbc_model, ars_dbc_settings, step, TruckParams,
+};
 
 /// Small deterministic PRNG (xorshift64*) with a Box-Muller normal, so the run is reproducible.
 struct Rng(u64);

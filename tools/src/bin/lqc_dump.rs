@@ -2,7 +2,7 @@
 //! (tests/test_oracles_scipy.py): A, B, Q, R, S of the DARE
 //! A'PA - P - (A'PB + S)(R + B'PB)^-1(B'PA + S') + Q = 0 and our P and K. Default truck at
 //! 55 km/h, Ts 0.05 s, Table 2 weights (Q1 10, Q2 5, R 2).
-//! Run: cargo run --release -p fmu-controller --bin lqc_dump
+//! Run: cargo run --release -p rollover-tools --bin lqc_dump
 
 use fmu_controller::linear_model::{input, LinearModel};
 use fmu_controller::lqc::LqcDesign;

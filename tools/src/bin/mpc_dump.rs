@@ -5,17 +5,17 @@
 //! Problems: the controller's real AFS model (`fmu_controller::linear_model` at 55 km/h, discretized at
 //! Ts, inputs `[delta_f]`, disturbances `[F_w, theta, P_b]`, outputs `[LTR, phi]`) with the Table 2
 //! settings and variants that make the soft LTR limit bind (feasible) or fail (slack > 0), and the
-//! 3-input ARS+DBC fixture model (`mpc::fixture`). Each case is solved twice: with the default Clarabel
+//! 3-input ARS+DBC fixture model (`rollover_tools::fixture`). Each case is solved twice: with the default Clarabel
 //! tuning (what the controller runs) and with tight tolerances (1e-10, to check the formulation itself).
 //!
-//! `cargo run --release -p fmu-controller --bin mpc_dump`
+//! `cargo run --release -p rollover-tools --bin mpc_dump`
 
 use fmu_controller::c2d::c2d;
 use fmu_controller::linear_model::{input, LinearModel};
-use fmu_controller::mpc::fixture::{afs_settings, ars_dbc_model, ars_dbc_settings, TruckParams};
 use fmu_controller::mpc::{Mpc, MpcInput, MpcSettings, PredictionModel, SolverTuning};
 use fmu_controller::vehicle::Vehicle;
 use nalgebra::{DMatrix, DVector};
+use rollover_tools::fixture::{afs_settings, ars_dbc_model, ars_dbc_settings, TruckParams};
 use serde_json::{json, Value};
 
 fn rows(m: &DMatrix<f64>) -> Value {
@@ -201,7 +201,7 @@ fn run() -> Result<Value, String> {
         },
     ];
     let src_real = "fmu_controller::linear_model::LinearModel at 55 km/h, ZOH at Ts";
-    let src_fix = "fmu_controller::mpc::fixture::ars_dbc_model (brakes in kN m)";
+    let src_fix = "rollover_tools::fixture::ars_dbc_model (brakes in kN m)";
     Ok(json!({
         "problems": [
             problem("afs_table2", src_real, &afs, &s, &table2)?,

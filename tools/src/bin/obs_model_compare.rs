@@ -2,12 +2,12 @@
 //! S1, S2 and S3 (the scenarios of python/truckroll/scenarios.py, sensor noise of paper sec. 3.5 in
 //! SI). Prints peak / mean |LTR| after the disturbance onset, LTR settling time and the mean
 //! |bank estimate error| and relative wind-force error after onset + 3 s.
-//! Run: cargo run --release -p fmu-controller --bin obs_model_compare [-- S2]
+//! Run: cargo run --release -p rollover-tools --bin obs_model_compare [-- S2]
 
-use fmu_controller::cosim::{
+use fmu_plant::TruckPlant;
+use rollover_tools::cosim::{
     metrics_with, paper_sensor_noise, run, s2_disturbances, s2_qfilters, Setup, Value, OBS_SETTLE_S,
 };
-use fmu_plant::TruckPlant;
 
 const KMH: f64 = 1.0 / 3.6;
 

@@ -11,7 +11,7 @@
 //! FMU run (whose `x0`, `w` come from the observer).
 //!
 //! The QP is the MPC's own (`mpc::qp::Qp`, built by `Qp::new` from the same model and settings; see
-//! `mpc/qp.rs`): the shifted form `min 1/2 d'Pd + q'd, A d + s = b, s in R^m_+`, with `z = z_c + d`.
+//! `fmu-controller/src/mpc/qp.rs`): the shifted form `min 1/2 d'Pd + q'd, A d + s = b, s in R^m_+`, with `z = z_c + d`.
 //! Each step that QP is also solved by a separate Clarabel solver built the same way as the MPC's (same settings,
 //! canonical `q` at setup, `update_q`/`update_b` per step); its first move must match the MPC's
 //! (`check_du0` in the dump), which checks that the dumped data is what the MPC solved. Timings per QP, each repeated `--repeat` times
@@ -26,7 +26,7 @@
 //! first move; `scaled` is an experiment for the MPC's owner (see [`scaling`]): the same QP with every
 //! input variable scaled to its bound, its times, iterations and first-move difference from ours.
 //!
-//! `cargo run --release -p fmu-controller --bin qp_trace -- [--t-end 15] [--repeat 3]
+//! `cargo run --release -p rollover-tools --bin qp_trace -- [--t-end 15] [--repeat 3]
 //!  [--cases afs_s1,afs_s2,ars_s3] [--out FILE]`
 
 use std::io::Write;
@@ -62,8 +62,9 @@ fn fill(
     (q, b, zc)
 }
 
-/// A Clarabel solver for `min 1/2 z'Pz + q'z, A z <= b` with the MPC's settings (mpc/solver.rs
-/// `SolverTuning::settings`), built from the canonical `q` (zero but the slack weight `q_eps`).
+/// A Clarabel solver for `min 1/2 z'Pz + q'z, A z <= b` with the MPC's settings
+/// (fmu-controller/src/mpc/solver.rs `SolverTuning::settings`), built from the canonical `q` (zero
+/// but the slack weight `q_eps`).
 fn solver_for(
     p: &DMatrix<f64>,
     a: &DMatrix<f64>,

@@ -4,17 +4,17 @@
 //! truck the controller was not tuned for. One line per run: peak |LTR| after the onset, time
 //! with a wheel lifted, mean |LTR|, observer errors, S3's lane error at the end.
 //!
-//! Run: `cargo run --release -p fmu-controller --bin robustness -- [SET ...] [--rows OFF,LQC,MPC]
+//! Run: `cargo run --release -p rollover-tools --bin robustness -- [SET ...] [--rows OFF,LQC,MPC]
 //! [--set name=value ...]`, SET one of `S1`, `S1speeds`, `S2`, `S2seeds`, `S3`, `S3pulses`, `S3fast`, `S3speeds`, `S3mirror`,
 //! `truck` (default: all). `--set` overrides a controller parameter of the default rows (`LQC`,
 //! `MPC`); the paper rows (`LQC_paper`, `MPC_paper`) keep the paper's configuration. `--plant
 //! name=value` overrides a plant parameter in every run; `--trace DIR` writes each run as CSV.
 
-use fmu_controller::cosim::{
+use fmu_plant::TruckPlant;
+use rollover_tools::cosim::{
     paper_sensor_noise, run, s1_disturbances, s2_disturbances, s3_disturbances, s3_y_ref,
     s3_y_ref_fast, Setup, Trace, Value,
 };
-use fmu_plant::TruckPlant;
 use std::sync::Mutex;
 
 const KMH: f64 = 1.0 / 3.6;
