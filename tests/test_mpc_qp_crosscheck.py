@@ -23,7 +23,8 @@ or tol * |objective| (relative), which bounds delta. So we assert
     1e-4 rad = 0.006 deg for the default tuning (tol 1e-8): bench_mpc measures the default's first move
     against a 1e-10 reference along 2000 closed-loop steps at max 1.5e-5 (AFS) / 4.3e-5 (ARS+DBC), and
     1e-4 rad is far below anything the steering actuator resolves;
-  - the slack within the same first-move tolerance.
+  - the slack (the largest of them where the QP has one per horizon point, `per_point_slack`, as
+    in the controller's default; the AFS cases are dumped both ways) within the same first-move tolerance.
 The dump must exercise active rate/input bounds, an active slack and a soft limit that binds with zero
 slack; the test checks that in the reference solutions.
 """
@@ -82,13 +83,15 @@ def build_qp(model, s, case):
     qy = np.tile(np.array(s["q_y"]), hp)
     rdu = np.tile(np.array(s["r_du"]), hc)
     r = y0 - np.tile(y_ref, hp)
-    # J = (M v + r)' Qy (M v + r) + v' Rdu v + rho2 eps^2 + rho1 eps  ->  1/2 z'Hz + g'z + const
-    H = np.zeros((n + 1, n + 1))
+    # J = (M v + r)' Qy (M v + r) + v' Rdu v + sum_e (rho2 eps_e^2 + rho1 eps_e)  ->  1/2 z'Hz + g'z + const,
+    # with one slack for the horizon, or one per horizon point (per_point_slack)
+    ne = hp if s.get("per_point_slack", False) else 1
+    H = np.zeros((n + ne, n + ne))
     H[:n, :n] = 2 * (M.T @ (qy[:, None] * M) + np.diag(rdu))
-    H[n, n] = 2 * s["slack_quadratic"]
-    g = np.zeros(n + 1)
+    H[n:, n:] = 2 * s["slack_quadratic"] * np.eye(ne)
+    g = np.zeros(n + ne)
     g[:n] = 2 * M.T @ (qy * r)
-    g[n] = s["slack_linear"]
+    g[n:] = s["slack_linear"]
     const = float(r @ (qy * r))
     # inequality rows G z <= h
     T = np.kron(np.tril(np.ones((hc, hc))), np.eye(nu))  # u = u_prev + T du
@@ -96,21 +99,22 @@ def build_qp(model, s, case):
     hi = np.tile(np.array(s["u_max"]) - off, hc) - np.tile(u_prev, hc)
     rate = np.tile(np.array(s["du_max"]) * ts, hc)
     Gs, hs = [], []
-    zcol = np.zeros((n, 1))
+    zcol = np.zeros((n, ne))
     Gs += [np.hstack([T, zcol]), np.hstack([-T, zcol])]
     hs += [hi, -lo]
     for i in range(hp):
+        e = -np.eye(ne)[i if ne > 1 else 0]
         for idx, lim in s["soft_limits"]:
             row = i * ny + idx
-            Gs.append(np.hstack([M[row], [-1.0]])[None, :])
+            Gs.append(np.hstack([M[row], e])[None, :])
             hs.append([lim - y0[row]])
-            Gs.append(np.hstack([-M[row], [-1.0]])[None, :])
+            Gs.append(np.hstack([-M[row], e])[None, :])
             hs.append([lim + y0[row]])
     G = np.vstack(Gs)
     h = np.concatenate([np.ravel(x) for x in hs])
-    lb = np.concatenate([-rate, [0.0]])
-    ub = np.concatenate([rate, [1e6]])
-    return dict(H=H, g=g, const=const, G=G, h=h, lb=lb, ub=ub, n=n, nu=nu, u_prev=u_prev)
+    lb = np.concatenate([-rate, np.zeros(ne)])
+    ub = np.concatenate([rate, np.full(ne, 1e6)])
+    return dict(H=H, g=g, const=const, G=G, h=h, lb=lb, ub=ub, n=n, nu=nu, ne=ne, u_prev=u_prev)
 
 
 def objective(qp, z):
@@ -122,12 +126,21 @@ def ours_as_z(qp, sol):
     Clarabel's feasibility tolerance (so the objective comparison is between feasible points)."""
     u = np.array(sol["u_sequence"]).reshape(-1, qp["nu"])
     du = np.diff(np.vstack([qp["u_prev"], u]), axis=0).ravel()
-    z = np.concatenate([du, [sol["slack"]]])
+    n, ne = qp["n"], qp["ne"]
+    z = np.concatenate([du, np.zeros(ne)])
     z = np.clip(z, qp["lb"], qp["ub"])
+    if ne == 1:
+        z[n] = sol["slack"]
+    else:
+        # each point's slack is its own violation (the optimum for any u: the slack costs are increasing)
+        soft = qp["G"][2 * n:, :n] @ z[:n] - qp["h"][2 * n:]
+        for k, v in enumerate(soft):
+            e = int(np.argmin(qp["G"][2 * n + k, n:]))
+            z[n + e] = max(z[n + e], v)
     viol = qp["G"] @ z - qp["h"]
     if viol.max() > 0:
-        # raise the slack (cheap, keeps the soft rows feasible) for the residual violation
-        z[-1] += max(0.0, viol.max())
+        # raise the slacks (cheap, keeps the soft rows feasible) for the residual violation
+        z[n:] += max(0.0, viol.max())
     return z, viol.max()
 
 
@@ -172,18 +185,20 @@ def test_first_move_matches_independent_qp(dump, variant):
             u0_ours = np.array(ours["u_first"])
             err = np.abs(u0_ours - u0_ref)
             report.append(f"{variant} {name}: |u0 err| {err.max():.2e}, J - J* {delta:.2e} (J* {j_ref:.3e}), "
-                          f"convexity bound {bound.max():.2e}, slack {ours['slack']:.3e} vs {z_ref[-1]:.3e}")
+                          f"convexity bound {bound.max():.2e}, slack {ours['slack']:.3e} vs {z_ref[qp['n']:].max():.3e}")
             assert delta <= tol_j * max(1.0, abs(j_ref)), f"{name}: suboptimal by {delta} (J* {j_ref})"
             assert np.all(err <= tol_u), f"{name}: first move {u0_ours} vs quadprog {u0_ref} (|err| {err})"
-            assert abs(ours["slack"] - z_ref[-1]) <= max(tol_u, 1e-9), (name, ours["slack"], z_ref[-1])
+            eps_ref = float(z_ref[qp["n"]:].max())  # the MPC reports its largest slack
+            assert abs(ours["slack"] - eps_ref) <= max(tol_u, 1e-9), (name, ours["slack"], eps_ref)
             # what is active in the reference solution (the dump must exercise the constraints)
             n = qp["n"]
-            rate_act = np.any(np.abs(np.abs(z_ref[:-1]) - qp["ub"][:-1]) < 1e-9)
+            eps_ref = float(z_ref[n:].max())
+            rate_act = np.any(np.abs(np.abs(z_ref[:n]) - qp["ub"][:n]) < 1e-9)
             bound_act = np.any(qp["G"][: 2 * n] @ z_ref - qp["h"][: 2 * n] > -1e-9)
             soft_act = np.any(qp["G"][2 * n:] @ z_ref - qp["h"][2 * n:] > -1e-9)
             active["rate/bound"] += int(rate_act or bound_act)
-            active["slack"] += int(z_ref[-1] > 1e-6)
-            active["soft binding"] += int(soft_act and z_ref[-1] <= 1e-9)
+            active["slack"] += int(eps_ref > 1e-6)
+            active["soft binding"] += int(soft_act and eps_ref <= 1e-9)
             checked += 1
     print("\n" + "\n".join(report))
     assert checked >= 6

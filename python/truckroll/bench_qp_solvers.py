@@ -215,7 +215,8 @@ def _libc_fflush() -> None:
 
 def canonical_q(header):
     q = np.zeros(header["n"])
-    q[-1] = header["settings"]["slack_linear"]
+    # the slacks follow the Hc * nu inputs (one, or one per horizon point: settings.per_point_slack)
+    q[header["nu"] * header["hc"]:] = header["settings"]["slack_linear"]
     return q
 
 

@@ -168,6 +168,9 @@ fn run() -> Result<Value, String> {
             u_offset: vec![0.0],
         },
     ];
+    // the same cases with one slack per horizon point (the controller's default)
+    let mut s_pp = s.clone();
+    s_pp.per_point_slack = true;
     let mut fast = s.clone();
     fast.du_max = vec![2.0];
     fast.soft_limits = vec![(0, 0.03)];
@@ -205,6 +208,7 @@ fn run() -> Result<Value, String> {
     Ok(json!({
         "problems": [
             problem("afs_table2", src_real, &afs, &s, &table2)?,
+            problem("afs_table2_per_point_slack", src_real, &afs, &s_pp, &table2)?,
             problem("afs_fast_steer_ltr_0.03", src_real, &afs, &fast, &[step_case()])?,
             problem("afs_fast_steer_ltr_0.02", src_real, &afs, &fast_tight, &[step_case()])?,
             problem("ars_dbc_table3", src_fix, &ars, &ars_dbc_settings(), &ars_cases)?,

@@ -56,7 +56,7 @@ fn fill(
     u_off: &DVector<f64>,
 ) -> (Vec<f64>, Vec<f64>, DVector<f64>) {
     let u_ref = DVector::from_fn(qp.nu, |j, _| qp.rate_reference(j, u_prev[j], u_off[j]));
-    let mut q = vec![0.0; qp.n_u + 1];
+    let mut q = vec![0.0; qp.n_u + qp.n_eps];
     let mut b = vec![0.0; qp.m()];
     let zc = qp.fill(x0, w, y_ref, u_prev, &u_ref, u_off, &mut q, &mut b);
     (q, b, zc)
@@ -64,11 +64,11 @@ fn fill(
 
 /// A Clarabel solver for `min 1/2 z'Pz + q'z, A z <= b` with the MPC's settings
 /// (fmu-controller/src/mpc/solver.rs `SolverTuning::settings`), built from the canonical `q` (zero
-/// but the slack weight `q_eps`).
+/// but the slack weight `q_eps` of each of the last `n_eps` entries).
 fn solver_for(
     p: &DMatrix<f64>,
     a: &DMatrix<f64>,
-    q_eps: f64,
+    (q_eps, n_eps): (f64, usize),
     p_definite: bool,
     t: &SolverTuning,
 ) -> Result<DefaultSolver<f64>, String> {
@@ -76,7 +76,7 @@ fn solver_for(
     settings.static_regularization_enable = t.static_regularization || !p_definite;
     let n = p.ncols();
     let mut q0 = vec![0.0; n];
-    q0[n - 1] = q_eps;
+    q0[n - n_eps..].fill(q_eps);
     let b0 = vec![1.0; a.nrows()];
     DefaultSolver::new(
         &to_csc(p, true),
@@ -90,7 +90,7 @@ fn solver_for(
 }
 
 /// Experiment (not what the MPC does): the same QP in scaled variables `z = S z'`, `S = diag(u_max per
-/// input, 1 for the slack)`, i.e. `P' = S P S`, `q' = S q`, `A' = A S`, so that every input variable
+/// input, 1 for the slacks)`, i.e. `P' = S P S`, `q' = S q`, `A' = A S`, so that every input variable
 /// ranges over [-1, 1]. The ARS+DBC brake differential was in N m with a move weight of 1e-7 per
 /// (N m)^2, which left `P` with a condition number near 4e12 (scaled, near 4e6); the controller's
 /// prediction model now takes it in kN m (`MPC_BRAKE_UNIT`), which removes most of that.
@@ -105,7 +105,7 @@ fn scaling(qp: &Qp) -> Vec<f64> {
             }
         })
         .collect();
-    sc.push(1.0);
+    sc.resize(qp.n_u + qp.n_eps, 1.0);
     sc
 }
 
@@ -225,17 +225,18 @@ fn run_case(c: &Case, args: &Args, out: &mut dyn Write) -> Result<usize, String>
     let tuning = SolverTuning::default();
     let mut mpc = Mpc::with_tuning(model.clone(), ms.clone(), tuning.clone())?;
     let qp = Qp::new(&model, &ms);
-    let mut own = solver_for(&qp.p, &qp.a, qp.q_eps, qp.p_definite(), &tuning)?;
+    let eps = (qp.q_eps, qp.n_eps);
+    let mut own = solver_for(&qp.p, &qp.a, eps, qp.p_definite(), &tuning)?;
     let sc = scaling(&qp);
     let sd = DMatrix::from_diagonal(&DVector::from_vec(sc.clone()));
     let mut own_scaled = solver_for(
         &(&sd * &qp.p * &sd),
         &(&qp.a * &sd),
-        qp.q_eps,
+        eps,
         qp.p_definite(),
         &tuning,
     )?;
-    let (n, m, nu) = (qp.n_u + 1, qp.a.nrows(), qp.nu);
+    let (n, m, nu) = (qp.n_u + qp.n_eps, qp.a.nrows(), qp.nu);
     let header = json!({
         "kind": "problem", "name": c.name, "n": n, "m": m, "nu": nu, "hc": ms.hc,
         "cones": [{"type": "nonnegative", "dim": m}],
