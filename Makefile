@@ -141,8 +141,8 @@ study: venv fmus
 ## (e.g. MUTANTS_ARGS='--list' to only list the mutants, or '-j 2').
 MUTANTS_FILES ?= fmu-plant/src/dynamics.rs fmu-plant/src/loads.rs fmu-plant/src/tyre.rs \
   fmu-plant/src/wind.rs fmu-controller/src/linear_model.rs fmu-controller/src/c2d.rs \
-  fmu-controller/src/dare.rs fmu-controller/src/lqc.rs fmu-controller/src/observer.rs \
-  fmu-controller/src/place.rs fmu-controller/src/controller.rs fmi2/src/snapshot.rs \
+  fmu-controller/src/dare.rs fmu-controller/src/lqc.rs fmu-controller/src/observer/mod.rs \
+  fmu-controller/src/observer/place.rs fmu-controller/src/controller/mod.rs fmi2/src/snapshot.rs \
   fmi2/src/machine.rs fmi2/src/instance.rs
 MUTANTS_ARGS ?=
 mutants:

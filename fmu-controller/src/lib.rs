@@ -19,6 +19,7 @@
 //!
 //! Timing and the full design are documented in [`controller`].
 
+#[path = "observer/abs_roll.rs"]
 pub mod abs_roll;
 pub mod c2d;
 pub mod controller;
@@ -26,12 +27,14 @@ pub mod cosim;
 pub mod dare;
 pub mod drc;
 pub mod inplace;
+#[path = "observer/kalman.rs"]
 pub mod kalman;
 pub mod linear_model;
 pub mod lqc;
 pub mod monitor;
 pub mod mpc;
 pub mod observer;
+#[path = "observer/place.rs"]
 pub mod place;
 pub mod qfilter;
 pub mod settings;
