@@ -12,7 +12,7 @@
 //! H_k -> P. Iterates until the relative change is below 1e-15 (at most 200 doublings), then
 //! checks the residual of the original equation and that A - B K is Schur stable.
 
-use crate::place::eigenvalues;
+use crate::observer::place::eigenvalues;
 use nalgebra::DMatrix;
 
 /// Solution of the DARE.

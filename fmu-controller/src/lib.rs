@@ -8,8 +8,9 @@
 //!   model's vehicle parameters (the shared truck's, `truck_params`);
 //! - [`linear_model`]: lateral-yaw-roll single-track model with the eq. 19 LTR output
 //!   (paper eqs. 20-24, re-derived), [`c2d`]: zero-order-hold discretization;
-//! - [`place`]: multi-output pole placement (KNV), [`observer`]: the DOB (eqs. 25-30) and the
-//!   P_b filter;
+//! - [`observer`]: the DOB (eqs. 25-30) and the P_b filter, with its models and gains:
+//!   [`observer::abs_roll`] the absolute-roll model, [`observer::kalman`] its Kalman gain,
+//!   [`observer::place`] multi-output pole placement (KNV);
 //! - [`qfilter`] (eq. 43) and [`drc`] (eqs. 38/40): the compensation;
 //! - [`dare`] + [`lqc`]: LQ control with integral action (eqs. 31-37);
 //! - [`mpc`] (eqs. 39-42, 44-47, Clarabel; written by the MPC module's author);
@@ -19,23 +20,17 @@
 //!
 //! Timing and the full design are documented in [`controller`].
 
-#[path = "observer/abs_roll.rs"]
-pub mod abs_roll;
 pub mod c2d;
 pub mod controller;
 pub mod cosim;
 pub mod dare;
 pub mod drc;
 pub mod inplace;
-#[path = "observer/kalman.rs"]
-pub mod kalman;
 pub mod linear_model;
 pub mod lqc;
 pub mod monitor;
 pub mod mpc;
 pub mod observer;
-#[path = "observer/place.rs"]
-pub mod place;
 pub mod qfilter;
 pub mod settings;
 pub mod variables;

@@ -372,7 +372,7 @@ mod tests {
     use super::*;
     use crate::dare::residual;
     use crate::linear_model::input;
-    use crate::place::eigenvalues;
+    use crate::observer::place::eigenvalues;
     use crate::vehicle::Vehicle;
 
     fn design() -> LqcDesign {

@@ -1,8 +1,8 @@
 //! The controller's configuration: the FMU's parameter rows ([`crate::variables`]) write straight
 //! into these fields; [`Settings::validate`] checks their relations at initialization.
 
-use crate::kalman::KalmanNoise;
 use crate::monitor::MonitorSettings;
+use crate::observer::kalman::KalmanNoise;
 use crate::vehicle::Vehicle;
 use serde::{Deserialize, Serialize};
 
@@ -73,8 +73,9 @@ pub struct Settings {
     pub obs_roll_rate_bias: bool,
     pub obs_pole_bias: f64,
     /// Observer internal model (parameter `obs_model`): 0 the paper's (roll relative to the road,
-    /// constant [F_w, theta]), 1 absolute roll with the bank rate as a state ([`crate::abs_roll`])
-    /// and road-relative sensors, 2 the same model with a truck's IMU ([`crate::abs_roll`]).
+    /// constant [F_w, theta]), 1 absolute roll with the bank rate as a state
+    /// ([`crate::observer::abs_roll`]) and road-relative sensors, 2 the same model with a truck's
+    /// IMU ([`crate::observer::abs_roll`]).
     pub obs_model: i32,
     /// Bank-rate correlation time tau_b [s] and the bank-rate state's observer pole [1/s]
     /// (`obs_model` = 1).

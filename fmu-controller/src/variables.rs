@@ -24,15 +24,15 @@ use truck_params as truck;
 const DEG: f64 = std::f64::consts::PI / 180.0;
 const KMH: f64 = 1.0 / 3.6;
 
-/// Default of the parameter `obs_gain`: 1, the Kalman gain of [`crate::kalman`] (used with
-/// `obs_model` 1 and 2; the paper's model 0 always uses its pole placement).
+/// Default of the parameter `obs_gain`: 1, the Kalman gain of [`crate::observer::kalman`] (used
+/// with `obs_model` 1 and 2; the paper's model 0 always uses its pole placement).
 pub const DEFAULT_OBS_GAIN: i32 = 1;
 
 /// Default of the parameter `obs_model` (0 the paper's relative-roll observer model, 1 the
-/// absolute-roll model of [`crate::abs_roll`]). 1 estimates the bank 2-3x better in S2 and settles
-/// S1 faster, but its extra bank states make it sensitive to heavy sensor noise (in the test
-/// `step_that_does_not_divide_ts_works`, with rad-read noise, its S1 peak |LTR| moves 0.45 -> 0.75
-/// between h = 0.007 and 0.01 s), so the paper's model stays the default; docs/results.md.
+/// absolute-roll model of [`crate::observer::abs_roll`]). 1 estimates the bank 2-3x better in S2
+/// and settles S1 faster, but its extra bank states make it sensitive to heavy sensor noise (in
+/// the test `step_that_does_not_divide_ts_works`, with rad-read noise, its S1 peak |LTR| moves
+/// 0.45 -> 0.75 between h = 0.007 and 0.01 s), so the paper's model stays the default; docs/results.md.
 pub const DEFAULT_OBS_MODEL: i32 = 2;
 
 /// Default of `obs_roll_rate_bias`: on (with `obs_model` 2 and the Kalman gain, the paper's

@@ -18,7 +18,7 @@
 //! Bounds (the requirement, not the figures): with the defaults LQC and MPC keep every wheel on the
 //! road and their mean |LTR| below a third of OFF's, and the mean bank error within 1 deg; the
 //! paper's observer misreads the bank by more than five times the default's (why the default
-//! changed: it reads the road's roll acceleration as bank, src/abs_roll.rs).
+//! changed: it reads the road's roll acceleration as bank, src/observer/abs_roll.rs).
 
 use fmu_controller::cosim::{
     metrics, paper_sensor_noise, run, s2_disturbances, s2_qfilters, Setup, Value,

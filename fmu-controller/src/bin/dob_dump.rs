@@ -1,15 +1,15 @@
 //! JSON dump of the disturbance-observer design for the scipy oracle
 //! (tests/test_oracles_scipy.py), default truck at 55 km/h, for both observer variants: the
 //! paper's 6-state observer (Table 1 poles, the default) and the 7-state one with the roll-rate
-//! bias state (extra pole -10); and the absolute-roll model (`obs_model` 1, src/abs_roll.rs,
+//! bias state (extra pole -10); and the absolute-roll model (`obs_model` 1, src/observer/abs_roll.rs,
 //! 8 states, extra poles -1 and -8 at the parameter defaults). For each: the continuous augmented pair (A_a, C_a) of
 //! eqs. 26-27 with its gain and poles, and the discrete predictor observer for h = 0.01 s
 //! (A_d, C_a, requested poles exp(lambda h), gain L_h).
 //! Run: cargo run --release -p fmu-controller --bin dob_dump
 
 use fmu_controller::linear_model::LinearModel;
+use fmu_controller::observer::place::place;
 use fmu_controller::observer::{ObsOptions, ObserverDesign};
-use fmu_controller::place::place;
 use fmu_controller::vehicle::Vehicle;
 use nalgebra::{Complex, DMatrix};
 use serde_json::{json, Value};

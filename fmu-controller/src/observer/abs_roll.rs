@@ -86,8 +86,8 @@
 //! (src/bin/obs_model_compare.rs); faster bank poles amplify the linear model's mismatch (jerk,
 //! tyre nonlinearity) into the bank estimate. Results in the report and tests/closed_loop_s2.rs.
 
+use super::states::{ObsOptions, FW_SCALE, NZ};
 use crate::linear_model::{LinearModel, NX, NY};
-use crate::observer::{ObsOptions, FW_SCALE, NZ};
 use crate::vehicle::G;
 use nalgebra::DMatrix;
 
@@ -159,12 +159,9 @@ pub fn augmented(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::c2d::c2d;
     use crate::linear_model::NU;
-    use crate::observer::{Dob, ObserverDesign};
-    use crate::place::{controllability_rank, eigenvalues};
     use crate::vehicle::{Vehicle, G};
-    use nalgebra::{Complex, DVector};
+    use nalgebra::DVector;
 
     fn opts(tau: f64, bias: bool) -> ObsOptions {
         ObsOptions {
@@ -264,139 +261,5 @@ mod tests {
         assert!((y[2] - z[1]).abs() < 1e-15);
         let f_y = a_y + G * z[2];
         assert!((y[3] - f_y).abs() < 1e-9 * f_y.abs(), "{} vs {f_y}", y[3]);
-    }
-
-    #[test]
-    fn observable_and_poles_placed() {
-        let m = lm();
-        for o in [opts(0.0, false), opts(1.0, false), opts(1.0, true)] {
-            let (a, _, c, _) = augmented(&m, o);
-            // (scaled test of the design: A / |A|, unit-norm measurement rows)
-            assert_eq!(controllability_rank(&a.transpose(), &c.transpose()), o.nz());
-            // PBH at s = 0 (the disturbance modes): full column rank, smallest singular value
-            let mut pbh = DMatrix::zeros(o.nz() + NY, o.nz());
-            pbh.view_mut((0, 0), (o.nz(), o.nz())).copy_from(&a);
-            pbh.view_mut((o.nz(), 0), (NY, o.nz())).copy_from(&c);
-            let sv = pbh.svd(false, false).singular_values;
-            eprintln!("{o:?}: PBH(0) singular values {:?}", sv.as_slice());
-            assert!(sv.min() > 1e-6 * sv.max());
-            let poles =
-                ObserverDesign::pole_list(&[(-18.0, 6.0), (-15.0, 5.0), (-13.0, 4.0)], o, -10.0);
-            assert_eq!(poles.len(), o.nz());
-            let d = ObserverDesign::new(&m, &poles, o).unwrap();
-            let eig = eigenvalues(&(&d.a - &d.l * &d.c));
-            for &(re, im) in &poles {
-                let w = Complex::new(re, im);
-                let best = eig
-                    .iter()
-                    .map(|e| (e - w).norm())
-                    .fold(f64::INFINITY, f64::min);
-                assert!(best <= 1e-6 * w.norm(), "{o:?}: pole {w} off by {best:e}");
-            }
-            let dd = d.discretize(0.01).unwrap();
-            let eig = eigenvalues(&(&dd.ad - &dd.l * &d.c));
-            for &(re, im) in &poles {
-                let w = (Complex::new(re, im) * 0.01).exp();
-                let best = eig
-                    .iter()
-                    .map(|e| (e - w).norm())
-                    .fold(f64::INFINITY, f64::min);
-                assert!(best < 1e-7, "{o:?}: discrete pole {w} off by {best:e}");
-            }
-        }
-    }
-
-    /// The Kalman design (obs_model 2, obs_gain 1) with the default noise: a stable filter that
-    /// converges on the linear truck with a truck's sensors to the true wind and bank.
-    #[test]
-    fn kalman_design_converges_on_the_linear_model() {
-        let s = crate::settings::Settings::defaults().unwrap();
-        let m = lm();
-        let o = ObsOptions {
-            imu: true,
-            ..opts(s.obs_bank_rate_tau, s.obs_roll_rate_bias)
-        };
-        let d = ObserverDesign::with_kalman(&m, o, s.kalman).unwrap();
-        let h = 0.01;
-        let dd = d.discretize(h).unwrap();
-        let rho = eigenvalues(&(&dd.ad - &dd.l * &d.c))
-            .iter()
-            .map(|z| z.norm())
-            .fold(0.0, f64::max);
-        eprintln!("Kalman: spectral radius {rho}, L = {}", dd.l);
-        assert!(rho < 1.0);
-        let mut dob = Dob::new(d, 0.05);
-        let (ad, bw) = c2d(&m.a, &m.bw, h);
-        let (_, bu) = c2d(&m.a, &m.b, h);
-        let w = DVector::from_column_slice(&[20_000.0, 0.03, 0.0]);
-        let mut x = DVector::zeros(NX);
-        let mut u_old = DVector::zeros(NU);
-        // a gyro with a bias of 0.1 deg/s, which the filter learns
-        let gyro = 0.1f64.to_radians();
-        for k in 0..3000 {
-            let mut y = &m.c_meas * &x + &m.d_meas * &u_old + &m.dw_meas * &w;
-            y[3] += G * (x[2] - w[1]);
-            y[0] += gyro;
-            let mut u = DVector::zeros(NU);
-            u[0] = 0.01 * ((k as f64) * 0.05).sin();
-            dob.step(&u, &u_old, &y, h).unwrap();
-            x = &ad * &x + &bw * &w + &bu * &u;
-            u_old = u;
-        }
-        let wh = dob.w_hat();
-        eprintln!("w_hat {wh}, gyro bias {}", dob.gyro_bias());
-        assert!((wh[0] - w[0]).abs() < 1e-3 * w[0], "F_w {}", wh[0]);
-        // 30 s after a bank step at t = 0 (the filter's slowest mode has a time constant of
-        // about 80 s: the split of a constant bank between theta and the gyro bias)
-        assert!((wh[1] - w[1]).abs() < 2e-4, "theta {}", wh[1]);
-        assert!(
-            (dob.gyro_bias() - gyro).abs() < 0.05 * gyro,
-            "{}",
-            dob.gyro_bias()
-        );
-    }
-
-    /// On the linear truck (plant-sign P_b) with a constant wind and bank the absolute-roll
-    /// observer converges to the true disturbances and the relative state (whole chain: model,
-    /// gain, discretization, state update, conversion back to relative coordinates).
-    #[test]
-    fn converges_on_the_linear_model() {
-        let m = lm();
-        let h = 0.01;
-        let pairs = [(-18.0, 6.0), (-15.0, 5.0), (-13.0, 4.0)];
-        let imu = ObsOptions {
-            imu: true,
-            ..opts(0.5, false)
-        };
-        for o in [opts(0.0, false), opts(0.5, false), opts(0.5, true), imu] {
-            let d =
-                ObserverDesign::new(&m, &ObserverDesign::pole_list(&pairs, o, -10.0), o).unwrap();
-            let mut dob = Dob::new(d, 0.05);
-            let (ad, bw) = c2d(&m.a, &m.bw, h);
-            let (_, bu) = c2d(&m.a, &m.b, h);
-            let w = DVector::from_column_slice(&[20_000.0, 0.03, 0.0]);
-            let gyro = if o.gyro_bias { 0.002 } else { 0.0 };
-            let mut x = DVector::zeros(NX);
-            let mut u_old = DVector::zeros(NU);
-            for k in 0..400 {
-                let mut y = &m.c_meas * &x + &m.d_meas * &u_old + &m.dw_meas * &w;
-                y[0] += gyro;
-                if o.imu {
-                    // specific force: + g (phi - theta); the bank is constant, so the absolute
-                    // roll rate equals the relative one
-                    y[3] += G * (x[2] - w[1]);
-                }
-                let mut u = DVector::zeros(NU);
-                u[0] = 0.01 * ((k as f64) * 0.05).sin();
-                dob.step(&u, &u_old, &y, h).unwrap();
-                x = &ad * &x + &bw * &w + &bu * &u;
-                u_old = u;
-            }
-            let wh = dob.w_hat();
-            assert!((wh[0] - w[0]).abs() < 1e-3 * w[0], "{o:?}: F_w {}", wh[0]);
-            assert!((wh[1] - w[1]).abs() < 1e-6, "{o:?}: theta {}", wh[1]);
-            assert!(wh[2].abs() < 1e-6 && dob.bank_rate().abs() < 1e-6, "{o:?}");
-            assert!((dob.x_hat() - &x).norm() < 1e-6, "{o:?}");
-        }
     }
 }

@@ -13,7 +13,7 @@
 //! allows (the control design asks for the pole placement of the paper's observer, which stays the
 //! default of `obs_model` 0 and 1).
 //!
-//! Model (the augmented pair of [`crate::abs_roll`], discretized at the communication step h
+//! Model (the augmented pair of [`super::abs_roll`], discretized at the communication step h
 //! with u held): z+ = A_d z + B_d u + w_k, y_k = C z_k + D u_k + v_k, with
 //!
 //! - process noise w: continuous white noise of intensity W = diag(q) on the rows of beta

@@ -16,7 +16,7 @@
 //! z_hat' = A_a z_hat + B_a u + L (y - C_a z_hat - D_a u), error dynamics e' = (A_a - L C_a) e
 //! (eq. 30). L is placed at Table 1's six poles, -18 +- 6j, -15 +- 5j, -13 +- 4j (the table lists
 //! five values; its missing conjugate -13 + 4j is added; 6 states, 6 poles, no extra pole
-//! needed), by [`crate::place::place`] on the dual pair.
+//! needed), by [`place::place`] on the dual pair.
 //!
 //! Discretization: the observer runs once per communication step h, as a discrete predictor
 //! observer on the exact ZOH model of the step (u held over the step):
@@ -37,63 +37,21 @@
 //! to F_w and theta with these sensors (rank 7 of 8), so the paper's 0.1 deg mean on the roll
 //! angle remains in the estimates.
 
+pub mod abs_roll;
+pub mod kalman;
+pub mod place;
+mod states;
+
+pub use states::{ObsOptions, FW_SCALE, NZ};
+
 use crate::c2d::c2d;
 use crate::inplace::{copy_vec, mul_into};
-use crate::kalman::{predictor_gain, KalmanNoise};
 use crate::linear_model::{LinearModel, NU, NX, NY};
-use crate::place::{controllability_matrix, controllability_rank, place};
+use kalman::{predictor_gain, KalmanNoise};
 use nalgebra::{Complex, DMatrix, DVector};
+use place::{controllability_matrix, controllability_rank, place};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
-
-/// Scale of the wind-force state: the observer state holds F_w / S_F [kN].
-pub const FW_SCALE: f64 = 1000.0;
-/// Augmented state dimension of the paper's observer.
-pub const NZ: usize = NX + 2;
-
-/// Which disturbance states the observer carries beyond [x; F_w; theta], and which roll
-/// coordinates its internal model uses (parameter `obs_model`, see [`crate::abs_roll`]).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct ObsOptions {
-    /// Constant roll-rate sensor bias b_p.
-    pub gyro_bias: bool,
-    /// `obs_model` = 1: internal model in the body's absolute roll angle, with the bank rate
-    /// and acceleration as states (z = [beta, r, phi_abs, p_abs, F_w / S_F, theta, theta',
-    /// theta''], module [`crate::abs_roll`]). false: the paper's model in the roll relative to
-    /// the road.
-    pub abs_roll: bool,
-    /// Time constant tau_b = 1 / omega_b of the bank-rate model theta_d'' = -omega_b^2 theta_d
-    /// - 2 omega_b theta_d' (theta_d = theta', critically damped second-order Gauss-Markov) [s].
-    pub bank_rate_tau: f64,
-    /// Observer poles of the bank-rate and bank-acceleration states (extra, real) [1/s].
-    pub bank_rate_pole: f64,
-    pub bank_accel_pole: f64,
-    /// The sensors are a truck's (`obs_model` = 2, absolute-roll model only): the roll-rate
-    /// gyro reads the body's absolute roll rate p_abs, the accelerometer the lateral specific
-    /// force a_y + g phi_abs (small angles); the roll angle stays relative to the axles
-    /// ([`crate::abs_roll`], "Sensors"). false: road-relative roll rate and kinematic a_y.
-    #[serde(default)]
-    pub imu: bool,
-}
-
-impl ObsOptions {
-    /// Augmented state dimension.
-    pub fn nz(&self) -> usize {
-        NZ + 2 * self.abs_roll as usize + self.gyro_bias as usize
-    }
-    /// Index of the gyro bias state.
-    pub fn i_bias(&self) -> Option<usize> {
-        self.gyro_bias.then_some(NZ + 2 * self.abs_roll as usize)
-    }
-    /// Index of the bank-rate state theta' (absolute-roll model only).
-    pub fn i_bank_rate(&self) -> Option<usize> {
-        self.abs_roll.then_some(NZ)
-    }
-    /// Index of the bank-acceleration state theta'' = P_b (absolute-roll model only).
-    pub fn i_bank_accel(&self) -> Option<usize> {
-        self.abs_roll.then_some(NZ + 1)
-    }
-}
 
 /// Observability matrix [C; C A; ...; C A^{n-1}].
 pub fn observability_matrix(a: &DMatrix<f64>, c: &DMatrix<f64>) -> DMatrix<f64> {
@@ -120,7 +78,7 @@ pub struct ObserverDesign {
     /// The requested poles (re, im) (empty for a Kalman design).
     pub poles: Vec<(f64, f64)>,
     pub opts: ObsOptions,
-    /// Kalman design ([`crate::kalman`]): the gain of each step size comes from these noise
+    /// Kalman design ([`kalman`]): the gain of each step size comes from these noise
     /// intensities instead of the poles (`l` is then unused and zero).
     #[serde(default)]
     pub kalman: Option<KalmanNoise>,
@@ -134,7 +92,7 @@ impl ObserverDesign {
         opts: ObsOptions,
     ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
         if opts.abs_roll {
-            return crate::abs_roll::augmented(lm, opts);
+            return abs_roll::augmented(lm, opts);
         }
         let nz = opts.nz();
         let mut a = DMatrix::zeros(nz, nz);
@@ -187,7 +145,7 @@ impl ObserverDesign {
         })
     }
 
-    /// A Kalman design ([`crate::kalman`]) of the absolute-roll model: observability check, the
+    /// A Kalman design ([`kalman`]) of the absolute-roll model: observability check, the
     /// gains come per step size from [`Self::discretize`].
     pub fn with_kalman(
         lm: &LinearModel,
@@ -608,8 +566,8 @@ impl Dob {
 
 #[cfg(test)]
 mod tests {
+    use super::place::{eigenvalues, max_eig_mismatch, rank};
     use super::*;
-    use crate::place::{eigenvalues, max_eig_mismatch, rank};
     use crate::vehicle::Vehicle;
 
     const PAPER: ObsOptions = ObsOptions {
@@ -768,5 +726,168 @@ mod tests {
             out = f.step(c * t * t / 2.0, h);
         }
         assert!((out - c).abs() < 0.01 * c, "{out}");
+    }
+
+    /// The absolute-roll model ([`super::abs_roll`]) through the whole observer: design,
+    /// discretization and state update.
+    mod abs_roll_model {
+        use super::super::abs_roll::augmented;
+        use super::super::place::{controllability_rank, eigenvalues};
+        use super::super::*;
+        use crate::c2d::c2d;
+        use crate::vehicle::{Vehicle, G};
+        use nalgebra::{Complex, DMatrix, DVector};
+
+        fn opts(tau: f64, bias: bool) -> ObsOptions {
+            ObsOptions {
+                gyro_bias: bias,
+                abs_roll: true,
+                bank_rate_tau: tau,
+                bank_rate_pole: -8.0,
+                bank_accel_pole: -9.0,
+                imu: false,
+            }
+        }
+
+        fn lm() -> LinearModel {
+            LinearModel::new(&Vehicle::default_truck(), 55.0 / 3.6).unwrap()
+        }
+
+        #[test]
+        fn observable_and_poles_placed() {
+            let m = lm();
+            for o in [opts(0.0, false), opts(1.0, false), opts(1.0, true)] {
+                let (a, _, c, _) = augmented(&m, o);
+                // (scaled test of the design: A / |A|, unit-norm measurement rows)
+                assert_eq!(controllability_rank(&a.transpose(), &c.transpose()), o.nz());
+                // PBH at s = 0 (the disturbance modes): full column rank, smallest singular value
+                let mut pbh = DMatrix::zeros(o.nz() + NY, o.nz());
+                pbh.view_mut((0, 0), (o.nz(), o.nz())).copy_from(&a);
+                pbh.view_mut((o.nz(), 0), (NY, o.nz())).copy_from(&c);
+                let sv = pbh.svd(false, false).singular_values;
+                eprintln!("{o:?}: PBH(0) singular values {:?}", sv.as_slice());
+                assert!(sv.min() > 1e-6 * sv.max());
+                let poles = ObserverDesign::pole_list(
+                    &[(-18.0, 6.0), (-15.0, 5.0), (-13.0, 4.0)],
+                    o,
+                    -10.0,
+                );
+                assert_eq!(poles.len(), o.nz());
+                let d = ObserverDesign::new(&m, &poles, o).unwrap();
+                let eig = eigenvalues(&(&d.a - &d.l * &d.c));
+                for &(re, im) in &poles {
+                    let w = Complex::new(re, im);
+                    let best = eig
+                        .iter()
+                        .map(|e| (e - w).norm())
+                        .fold(f64::INFINITY, f64::min);
+                    assert!(best <= 1e-6 * w.norm(), "{o:?}: pole {w} off by {best:e}");
+                }
+                let dd = d.discretize(0.01).unwrap();
+                let eig = eigenvalues(&(&dd.ad - &dd.l * &d.c));
+                for &(re, im) in &poles {
+                    let w = (Complex::new(re, im) * 0.01).exp();
+                    let best = eig
+                        .iter()
+                        .map(|e| (e - w).norm())
+                        .fold(f64::INFINITY, f64::min);
+                    assert!(best < 1e-7, "{o:?}: discrete pole {w} off by {best:e}");
+                }
+            }
+        }
+
+        /// The Kalman design (obs_model 2, obs_gain 1) with the default noise: a stable filter that
+        /// converges on the linear truck with a truck's sensors to the true wind and bank.
+        #[test]
+        fn kalman_design_converges_on_the_linear_model() {
+            let s = crate::settings::Settings::defaults().unwrap();
+            let m = lm();
+            let o = ObsOptions {
+                imu: true,
+                ..opts(s.obs_bank_rate_tau, s.obs_roll_rate_bias)
+            };
+            let d = ObserverDesign::with_kalman(&m, o, s.kalman).unwrap();
+            let h = 0.01;
+            let dd = d.discretize(h).unwrap();
+            let rho = eigenvalues(&(&dd.ad - &dd.l * &d.c))
+                .iter()
+                .map(|z| z.norm())
+                .fold(0.0, f64::max);
+            eprintln!("Kalman: spectral radius {rho}, L = {}", dd.l);
+            assert!(rho < 1.0);
+            let mut dob = Dob::new(d, 0.05);
+            let (ad, bw) = c2d(&m.a, &m.bw, h);
+            let (_, bu) = c2d(&m.a, &m.b, h);
+            let w = DVector::from_column_slice(&[20_000.0, 0.03, 0.0]);
+            let mut x = DVector::zeros(NX);
+            let mut u_old = DVector::zeros(NU);
+            // a gyro with a bias of 0.1 deg/s, which the filter learns
+            let gyro = 0.1f64.to_radians();
+            for k in 0..3000 {
+                let mut y = &m.c_meas * &x + &m.d_meas * &u_old + &m.dw_meas * &w;
+                y[3] += G * (x[2] - w[1]);
+                y[0] += gyro;
+                let mut u = DVector::zeros(NU);
+                u[0] = 0.01 * ((k as f64) * 0.05).sin();
+                dob.step(&u, &u_old, &y, h).unwrap();
+                x = &ad * &x + &bw * &w + &bu * &u;
+                u_old = u;
+            }
+            let wh = dob.w_hat();
+            eprintln!("w_hat {wh}, gyro bias {}", dob.gyro_bias());
+            assert!((wh[0] - w[0]).abs() < 1e-3 * w[0], "F_w {}", wh[0]);
+            // 30 s after a bank step at t = 0 (the filter's slowest mode has a time constant of
+            // about 80 s: the split of a constant bank between theta and the gyro bias)
+            assert!((wh[1] - w[1]).abs() < 2e-4, "theta {}", wh[1]);
+            assert!(
+                (dob.gyro_bias() - gyro).abs() < 0.05 * gyro,
+                "{}",
+                dob.gyro_bias()
+            );
+        }
+
+        /// On the linear truck (plant-sign P_b) with a constant wind and bank the absolute-roll
+        /// observer converges to the true disturbances and the relative state (whole chain: model,
+        /// gain, discretization, state update, conversion back to relative coordinates).
+        #[test]
+        fn converges_on_the_linear_model() {
+            let m = lm();
+            let h = 0.01;
+            let pairs = [(-18.0, 6.0), (-15.0, 5.0), (-13.0, 4.0)];
+            let imu = ObsOptions {
+                imu: true,
+                ..opts(0.5, false)
+            };
+            for o in [opts(0.0, false), opts(0.5, false), opts(0.5, true), imu] {
+                let d = ObserverDesign::new(&m, &ObserverDesign::pole_list(&pairs, o, -10.0), o)
+                    .unwrap();
+                let mut dob = Dob::new(d, 0.05);
+                let (ad, bw) = c2d(&m.a, &m.bw, h);
+                let (_, bu) = c2d(&m.a, &m.b, h);
+                let w = DVector::from_column_slice(&[20_000.0, 0.03, 0.0]);
+                let gyro = if o.gyro_bias { 0.002 } else { 0.0 };
+                let mut x = DVector::zeros(NX);
+                let mut u_old = DVector::zeros(NU);
+                for k in 0..400 {
+                    let mut y = &m.c_meas * &x + &m.d_meas * &u_old + &m.dw_meas * &w;
+                    y[0] += gyro;
+                    if o.imu {
+                        // specific force: + g (phi - theta); the bank is constant, so the absolute
+                        // roll rate equals the relative one
+                        y[3] += G * (x[2] - w[1]);
+                    }
+                    let mut u = DVector::zeros(NU);
+                    u[0] = 0.01 * ((k as f64) * 0.05).sin();
+                    dob.step(&u, &u_old, &y, h).unwrap();
+                    x = &ad * &x + &bw * &w + &bu * &u;
+                    u_old = u;
+                }
+                let wh = dob.w_hat();
+                assert!((wh[0] - w[0]).abs() < 1e-3 * w[0], "{o:?}: F_w {}", wh[0]);
+                assert!((wh[1] - w[1]).abs() < 1e-6, "{o:?}: theta {}", wh[1]);
+                assert!(wh[2].abs() < 1e-6 && dob.bank_rate().abs() < 1e-6, "{o:?}");
+                assert!((dob.x_hat() - &x).norm() < 1e-6, "{o:?}");
+            }
+        }
     }
 }
