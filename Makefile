@@ -142,8 +142,11 @@ study: venv fmus
 MUTANTS_FILES ?= fmu-plant/src/dynamics.rs fmu-plant/src/loads.rs fmu-plant/src/tyre.rs \
   fmu-plant/src/wind.rs fmu-controller/src/linear_model.rs fmu-controller/src/c2d.rs \
   fmu-controller/src/dare.rs fmu-controller/src/lqc.rs fmu-controller/src/observer/mod.rs \
-  fmu-controller/src/observer/place.rs fmu-controller/src/controller/mod.rs fmi2/src/snapshot.rs \
-  fmi2/src/machine.rs fmi2/src/instance.rs
+  fmu-controller/src/observer/place.rs fmu-controller/src/controller/mod.rs \
+  fmu-controller/src/controller/actuation.rs fmu-controller/src/controller/design.rs \
+  fmu-controller/src/controller/lqc.rs fmu-controller/src/controller/mpc.rs \
+  fmu-controller/src/controller/servo.rs fmi2/src/snapshot.rs fmi2/src/machine.rs \
+  fmi2/src/instance.rs
 MUTANTS_ARGS ?=
 mutants:
 	@command -v cargo-mutants >/dev/null 2>&1 || $(CARGO) install cargo-mutants --locked

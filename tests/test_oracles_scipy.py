@@ -1,11 +1,10 @@
 """Independent oracles (scipy) for the controller's hand-written numerics.
 
-- Disturbance observer: the Rust pole placement (fmu-controller/src/place.rs, KNV-type) gives
-  eig(A - L C) equal to the requested poles, and scipy.signal.place_poles on the same pair gives
-  the same eigenvalues (continuous design with Table 1's poles, and the discrete predictor
-  observer of the 0.01 s communication step with poles exp(lambda h)); for the paper's
-  6-state observer (the default) and the optional one with the roll-rate bias state (extra
-  pole -10).
+- Disturbance observer: the Rust pole placement (fmu-controller/src/observer/place.rs, KNV-type)
+  gives eig(A - L C) equal to the requested poles, and scipy.signal.place_poles on the same pair
+  gives the same eigenvalues (continuous design with Table 1's poles, and the discrete predictor
+  observer of the 0.01 s communication step with poles exp(lambda h)); for the paper's 6-state
+  observer (the default) and the optional one with the roll-rate bias state (extra pole -10).
 - LQC: the Rust DARE solver (structured doubling, fmu-controller/src/dare.rs) agrees with
   scipy.linalg.solve_discrete_are to 1e-8 relative, and so does the gain K.
 
