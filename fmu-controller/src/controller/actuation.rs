@@ -19,8 +19,8 @@ pub const MPC_BRAKE_UNIT: f64 = 1e3;
 #[derive(Debug, PartialEq)]
 pub struct Actuator {
     /// The controlled inputs, as the linear model's input columns they act through: AFS
-    /// [delta_f]; ARS+DBC [delta_r, T_rl - T_rr] (the differential acts as +T on the left wheel
-    /// or -T on the right one: same yaw moment t_w/(2 R_w) dT, so it uses the T_rl column).
+    /// delta_f alone; ARS+DBC [delta_r, T_rl - T_rr] (the differential acts as +T on the left
+    /// wheel or -T on the right one: same yaw moment t_w/(2 R_w) dT, so it uses the T_rl column).
     pub inputs: &'static [usize],
     /// Each controlled input's unit inside the MPC (the brake differential in kN m,
     /// [`MPC_BRAKE_UNIT`]).
