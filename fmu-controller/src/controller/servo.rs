@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 /// driver's steer pulse the observer reads part of the unmodelled transient as crosswind and bank,
 /// and a feedforward of that raw estimate steered against the pulse's aftermath (S3 at 75 km/h with a
 /// 0.7 s pulse: peak |LTR| 2.45 with the raw estimate, 1.51 through this filter). Measured with
-/// src/bin/robustness.rs: 2, 3, 5 and 10 s give the same lift figures within 0.05 s; 3 s.
+/// tools/src/bin/robustness.rs: 2, 3, 5 and 10 s give the same lift figures within 0.05 s; 3 s.
 const TARGET_DISTURBANCE_TAU: f64 = 3.0;
 
 /// ARS+DBC LQC (LQ servo, eqs. 31-37 generalised): the extended model at Ts with inputs
