@@ -9,6 +9,9 @@ controller, beyond the paper's three runs. The packaged FMUs coupled through fmp
 - Critical crosswind: at every speed of the study (40-90 km/h) the LQC holds OFF's critical wind + 20
   km/h and the MPC OFF's + 40 km/h without a lift (run directly at those winds, OFF's critical wind
   taken from the pinned study of tests/baseline/crosswind_study.json and checked to lift OFF).
+- S3 at 50-75 km/h (driver pulses of 0.5 and 0.7 s, lane change in 5 s and 3 s): no lift where OFF
+  keeps its wheels down, no longer lift than OFF's where it lifts; exceptions in
+  KNOWN_LONGER_THAN_OFF (strict).
 - Never worse than no control: in every S3 driver pulse of 0.3-0.7 s, and in S3 with its lane change
   in 3 s instead of 5 s, where OFF keeps its wheels down, so do LQC and MPC. With the lane change to
   the other side (-10 m, with the bank's load transfer), with the driver's pulse either way: the
@@ -140,6 +143,39 @@ def test_s3_lane_change_to_the_other_side(plant_fmu, controller_fmu):
                 worse = m["lift_s"] > 0.0 and m["lift_s"] > off["lift_s"] + LIFT_TOLERANCE_S
                 if worse != ((label, sign, row) in KNOWN_OPEN):
                     problems.append(lines[-1] + (" (in KNOWN_OPEN but holds now: remove it)" if not worse else ""))
+    print("\n" + "\n".join(lines))
+    assert not problems, "; ".join(problems)
+
+
+#: (speed km/h, pulse s, lane change, row) of S3 at other speeds where the controlled truck lifts
+#: although OFF does not, or lifts longer than OFF (strict, as KNOWN_OPEN). The ARS+DBC LQC: its
+#: rear steer, in phase with the driver's pulse (its yaw-rate feedback), turns the rebound after the
+#: pulse into a second lift (docs/results.md); its LTR and steer weights do not remove it.
+KNOWN_LONGER_THAN_OFF: set[tuple[float, float, str, str]] = {
+    (65.0, 0.7, "5 s", "LQC"),
+    (75.0, 0.7, "5 s", "LQC"),
+    (75.0, 0.7, "3 s", "LQC"),
+}
+
+
+def test_s3_at_other_speeds_never_lifts_longer_than_no_control(plant_fmu, controller_fmu):
+    """S3 at 50-75 km/h with driver pulses of 0.5 and 0.7 s and the 5 s and 3 s lane change: where
+    OFF keeps its wheels down the controllers do, and where OFF lifts they lift no longer (within
+    two communication steps); the exceptions are KNOWN_LONGER_THAN_OFF. (At 40 km/h nothing comes
+    near a lift, peak |LTR| <= 0.84: `robustness -- S3speeds` in tools/ runs it.)"""
+    lines, problems = [], []
+    for v in (50.0, 65.0, 75.0):
+        for d in (0.5, 0.7):
+            for lane, y_ref in (("5 s", None), ("3 s", fast_lane_change)):
+                var = {"vx0": v * KMH, "driver_duration": d}
+                off = _run(plant_fmu, controller_fmu, "S3", "OFF", y_ref=y_ref, **var)
+                for row in DEFAULTS:
+                    m = _run(plant_fmu, controller_fmu, "S3", row, y_ref=y_ref, **var)
+                    lines.append(f"{v:g} km/h, pulse {d} s, lane change {lane}: OFF lift {off['lift_s']:.2f} s "
+                                 f"(peak {off['peak_abs_ltr']:.2f}), {_msg(m)}")
+                    worse = m["lift_s"] > 0.0 and m["lift_s"] > off["lift_s"] + LIFT_TOLERANCE_S
+                    if worse != ((v, d, lane, row) in KNOWN_LONGER_THAN_OFF):
+                        problems.append(lines[-1] + ("" if worse else " (known but holds now: remove it)"))
     print("\n" + "\n".join(lines))
     assert not problems, "; ".join(problems)
 
