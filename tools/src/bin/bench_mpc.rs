@@ -1,6 +1,7 @@
 //! Timing of the MPC QP (Clarabel) at the AFS size (1 input, Hp 20, Hc 9, outputs [LTR, phi], soft LTR)
 //! and the ARS+DBC sizes (3 inputs `[delta_r, T_bl, T_br]`, and 2 inputs `[delta_r, T_diff]` as the
-//! controller uses them; outputs [Y, LTR], soft LTR), along a closed loop of the fixture
+//! controller uses them; outputs [Y, LTR], soft LTR; AFS and the 2-input form also with one slack per
+//! horizon point, the controller's default `mpc_slack_per_point`), along a closed loop of the fixture
 //! prediction model itself with changing disturbances, for several Clarabel settings.
 //!
 //! Every variant solves the same QP at every step (the loop applies the tuned variant's input), so their
@@ -240,8 +241,13 @@ fn bench(
             return Err("closed loop diverged".into());
         }
     }
-    let nz = settings.hc * nu + 1;
-    let m = 4 * settings.hc * nu + 2 * settings.hp * settings.soft_limits.len() + 1;
+    let n_eps = if settings.per_point_slack {
+        settings.hp
+    } else {
+        1
+    };
+    let nz = settings.hc * nu + n_eps;
+    let m = 4 * settings.hc * nu + 2 * settings.hp * settings.soft_limits.len() + n_eps;
     println!("== {title}: n = {nz}, m = {m}, {steps} solves, {slack_steps} with slack > 0");
     println!("setup (condense + Clarabel setup): median {setup_med:.1} us; first Mpc::new {new_us:.1} us");
     for (s, (name, _)) in stats.iter_mut().zip(&vars) {
@@ -278,7 +284,21 @@ fn main() {
     for v in [&mut s2.r_du, &mut s2.u_min, &mut s2.u_max, &mut s2.du_max] {
         v.truncate(2);
     }
+    // the soft LTR limit with one slack per horizon point (the controller's default)
+    let per_point = |mut s: MpcSettings| {
+        s.per_point_slack = true;
+        s
+    };
     let r = bench("AFS", &afs, &afs_settings(), steps, &afs_dist)
+        .and_then(|_| {
+            bench(
+                "AFS, one slack per horizon point",
+                &afs,
+                &per_point(afs_settings()),
+                steps,
+                &afs_dist,
+            )
+        })
         .and_then(|_| {
             bench(
                 "ARS+DBC, 3 inputs",
@@ -292,7 +312,16 @@ fn main() {
             bench(
                 "ARS+DBC, 2 inputs (steer, brake differential)",
                 &ars2,
-                &s2,
+                &s2.clone(),
+                steps,
+                &ars_dist,
+            )
+        })
+        .and_then(|_| {
+            bench(
+                "ARS+DBC, 2 inputs, one slack per horizon point",
+                &ars2,
+                &per_point(s2),
                 steps,
                 &ars_dist,
             )
