@@ -2,14 +2,18 @@
 //! (`fmi2::Model`, e.g. `fmu_plant::TruckPlant`) with the [`RolloverController`] through their
 //! variable tables, by name, exactly as the fmpy harness and the README's "Coupling" do: Jacobi at
 //! a fixed communication step, each model's inputs set from the other's outputs at t_k, then
-//! both step to t_k + h. No FFI: the models are driven through the `fmi2::Model` trait.
+//! both step to t_k + h. No FFI: the models are driven through the `fmi2::Model` trait. The
+//! coupling map, the scenarios and the metric parameters come from the closed-loop contract
+//! ([`crate::contract`], `contract/closed_loop.json`), which the fmpy harness reads too.
 //!
 //! (Generic over the plant type; the tests and tools of this crate run it with
 //! `fmu_plant::TruckPlant`.)
 
+use crate::contract::{contract, scenario, Links, Params, Profile};
 use fmi2::{InstanceInfo, LogLevel, Logger, Model};
 use fmu_controller::RolloverController;
 use model_description::{ModelDescription, VarType};
+use std::sync::LazyLock;
 use std::time::Instant;
 
 /// A logger that keeps the messages.
@@ -46,35 +50,39 @@ fn set<M: Model>(m: &mut M, md: &ModelDescription, name: &str, v: Value) -> Resu
     }
 }
 
-/// The plant -> controller and controller -> plant couplings of the README.
-pub const PLANT_TO_CTRL: [(&str, &str); 8] = [
-    ("roll_rate_meas", "roll_rate_meas"),
-    ("roll_angle_meas", "roll_angle_meas"),
-    ("yaw_rate_meas", "yaw_rate_meas"),
-    ("lateral_acceleration_meas", "lateral_acceleration_meas"),
-    ("Y", "Y_meas"),
-    ("heading", "heading_meas"),
-    ("longitudinal_velocity", "vx"),
-    ("delta_f_driver", "delta_f_driver"),
-];
+fn links(l: &'static Links) -> Vec<(&'static str, &'static str)> {
+    l.iter().map(|(a, b)| (a.as_str(), b.as_str())).collect()
+}
+
+/// The plant -> controller couplings of the README (contract: `coupling.plant_to_controller`).
+pub static PLANT_TO_CTRL: LazyLock<Vec<(&'static str, &'static str)>> =
+    LazyLock::new(|| links(&contract().coupling.plant_to_controller));
 /// The couplings of the road-relative roll rate and the kinematic lateral acceleration, for the
 /// observer models that assume those sensors (`obs_model` 0, the paper's, and 1): the plant's
 /// `roll_rate_meas` and `lateral_acceleration_meas` are a truck's IMU readings (body gyro,
-/// specific force), its `roll_rate_rel_meas` and `lateral_acceleration_kin_meas` the old ones.
-pub const ROAD_RELATIVE_SENSORS: [(&str, &str); 2] = [
-    ("roll_rate_rel_meas", "roll_rate_meas"),
-    ("lateral_acceleration_kin_meas", "lateral_acceleration_meas"),
-];
+/// specific force), its `roll_rate_rel_meas` and `lateral_acceleration_kin_meas` the old ones
+/// (contract: `coupling.road_relative_sensors`).
+pub static ROAD_RELATIVE_SENSORS: LazyLock<Vec<(&'static str, &'static str)>> =
+    LazyLock::new(|| {
+        links(
+            &contract()
+                .coupling
+                .road_relative_sensors
+                .plant_to_controller,
+        )
+    });
 
 /// The plant -> controller couplings for a controller configured with `ctrl`: the truck's
-/// sensors, or the road-relative ones when `obs_model` is 0 or 1 ([`ROAD_RELATIVE_SENSORS`]).
+/// sensors, or the road-relative ones when `obs_model` is one of the contract's
+/// `road_relative_sensors.obs_models` ([`ROAD_RELATIVE_SENSORS`]).
 pub fn plant_to_ctrl_for(ctrl: &[(&'static str, Value)]) -> Vec<(&'static str, &'static str)> {
     let obs_model = ctrl
         .iter()
         .rev()
         .find(|(n, _)| *n == "obs_model")
         .map(|(_, v)| *v);
-    let road_relative = matches!(obs_model, Some(Value::Int(0)) | Some(Value::Int(1)));
+    let models = &contract().coupling.road_relative_sensors.obs_models;
+    let road_relative = matches!(obs_model, Some(Value::Int(m)) if models.contains(&m));
     PLANT_TO_CTRL
         .iter()
         .map(|&(a, b)| {
@@ -87,12 +95,14 @@ pub fn plant_to_ctrl_for(ctrl: &[(&'static str, Value)]) -> Vec<(&'static str, &
         .collect()
 }
 
-pub const CTRL_TO_PLANT: [(&str, &str); 4] = [
-    ("delta_f_cmd", "delta_f"),
-    ("delta_r_cmd", "delta_r"),
-    ("brake_torque_rl_cmd", "brake_torque_rl"),
-    ("brake_torque_rr_cmd", "brake_torque_rr"),
-];
+/// The controller -> plant couplings (contract: `coupling.controller_to_plant`).
+pub static CTRL_TO_PLANT: LazyLock<Vec<(&'static str, &'static str)>> =
+    LazyLock::new(|| links(&contract().coupling.controller_to_plant));
+
+/// The communication step of the contract [s] (Jacobi).
+pub fn communication_step() -> f64 {
+    contract().coupling.communication_step_s
+}
 
 /// A run's configuration.
 #[derive(Debug, Clone)]
@@ -226,7 +236,7 @@ impl<P: Model> Coupled<P> {
             y_ref: s.y_ref,
             p2c,
             c2p,
-            yref_vr: vr(&cmd, "Y_ref")?.0,
+            yref_vr: vr(&cmd, &contract().coupling.reference_input)?.0,
         };
         c.plant.exit_initialization(0.0, &mut c.log)?;
         // the controller's inputs at t0 come from the initialized plant
@@ -259,105 +269,101 @@ impl<P: Model> Coupled<P> {
     }
 }
 
+/// A parameter list of the contract as (name, value) pairs.
+pub fn named(p: &'static Params) -> Vec<(&'static str, Value)> {
+    p.pairs()
+}
+
 /// The paper's sensor noise (sec. 3.5) read in degrees, in the plant's SI parameters: mean
-/// 0.1 deg (deg/s), power 3.5e-5 deg^2 s, sample time 0.01 s, seed 1 (as python/truckroll/scenarios.py).
+/// 0.1 deg (deg/s), power 3.5e-5 deg^2 s, sample time 0.01 s, seed 1 (contract: `sensor_noise.paper`).
 pub fn paper_sensor_noise() -> Vec<(&'static str, Value)> {
-    let deg = 1f64.to_radians();
-    vec![
-        ("noise_mean_roll_rate", Value::Real(0.1 * deg)),
-        ("noise_mean_roll_angle", Value::Real(0.1 * deg)),
-        ("noise_power_roll_rate", Value::Real(3.5e-5 * deg * deg)),
-        ("noise_power_roll_angle", Value::Real(3.5e-5 * deg * deg)),
-        ("noise_sample_time", Value::Real(0.01)),
-        ("seed", Value::Int(1)),
-    ]
-}
-
-/// S1's disturbance as plant profile parameters (the scenarios of docs/results.md, as python/truckroll/scenarios.py):
-/// a 220 km/h step crosswind from t = 2 s.
-pub fn s1_disturbances() -> Vec<(&'static str, Value)> {
-    vec![
-        ("wind_profile", Value::Int(1)),
-        ("wind_t0", Value::Real(2.0)),
-        ("wind_v0", Value::Real(220.0 / 3.6)),
-    ]
-}
-
-/// S3's disturbances and driver (the scenarios of docs/results.md, as python/truckroll/scenarios.py): a 36 km/h step
-/// wind and a 10 deg bank (the plant's quintic step over 1 s) from t = 0, the driver's 10 deg
-/// front-steer pulse of 0.5 s at t = 2 s. The controller runs ARS+DBC (`actuation` 2) and tracks
-/// [`s3_y_ref`].
-pub fn s3_disturbances() -> Vec<(&'static str, Value)> {
-    let deg = 1f64.to_radians();
-    vec![
-        ("wind_profile", Value::Int(1)),
-        ("wind_t0", Value::Real(0.0)),
-        ("wind_v0", Value::Real(36.0 / 3.6)),
-        ("bank_profile", Value::Int(1)),
-        ("bank_t0", Value::Real(0.0)),
-        ("bank_mean", Value::Real(10.0 * deg)),
-        ("driver_profile", Value::Int(1)),
-        ("driver_t0", Value::Real(2.0)),
-        ("driver_peak", Value::Real(10.0 * deg)),
-        ("driver_duration", Value::Real(0.5)),
-    ]
-}
-
-/// S3's lateral reference: a minimum-jerk (quintic) transition 0 -> 10 m over 0.5-5.5 s
-/// (python/truckroll/scenarios.py; peak lateral acceleration 2.3 m/s^2).
-pub fn s3_y_ref(t: f64) -> f64 {
-    let s = ((t - 0.5) / 5.0).clamp(0.0, 1.0);
-    10.0 * s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
-}
-
-/// A faster lane change: a raised cosine 0 -> 10 m over 0.5-3.5 s (peak lateral acceleration
-/// 5.5 m/s^2): more than the truck can follow on S3's bank without lifting a wheel.
-pub fn s3_y_ref_fast(t: f64) -> f64 {
-    if t < 0.5 {
-        0.0
-    } else if t > 3.5 {
-        10.0
-    } else {
-        5.0 * (1.0 - (std::f64::consts::PI * (t - 0.5) / 3.0).cos())
+    match contract().sensor_noise.get("paper") {
+        Some(n) => named(&n.plant),
+        None => panic!(
+            "{}: no sensor_noise \"paper\"",
+            crate::contract::CONTRACT_PATH
+        ),
     }
 }
 
-/// S2's disturbances as plant profile parameters (the scenarios of docs/results.md, as python/truckroll/scenarios.py):
-/// sine wind 165 +- 55 km/h at 0.25 Hz and the random bank (mean 2 deg, variance 2 deg^2, 2 Hz),
-/// both from t = 2 s.
+/// A scenario's plant parameters: its sensor noise, then its disturbances (contract:
+/// `scenarios.NAME.sensor_noise` and `.plant`).
+pub fn scenario_plant(name: &str) -> Vec<(&'static str, Value)> {
+    let s = scenario(name);
+    let mut p = named(contract().noise_of(s));
+    p.extend(named(&s.plant));
+    p
+}
+
+/// S1's disturbance as plant profile parameters (contract `scenarios.S1.plant`, the scenarios of
+/// docs/results.md): a 220 km/h step crosswind from t = 2 s.
+pub fn s1_disturbances() -> Vec<(&'static str, Value)> {
+    named(&scenario("S1").plant)
+}
+
+/// S3's disturbances and driver (contract `scenarios.S3.plant`, the scenarios of docs/results.md):
+/// a 36 km/h step wind and a 10 deg bank (the plant's quintic step over 1 s) from t = 0, the
+/// driver's 10 deg front-steer pulse of 0.5 s at t = 2 s. The controller runs ARS+DBC
+/// (`actuation` 2) and tracks [`s3_y_ref`].
+pub fn s3_disturbances() -> Vec<(&'static str, Value)> {
+    named(&scenario("S3").plant)
+}
+
+static S3_Y_REF: LazyLock<Profile> = LazyLock::new(|| scenario("S3").y_ref);
+static S3_Y_REF_FAST: LazyLock<Profile> =
+    LazyLock::new(|| match scenario("S3").y_ref_variants.get("fast") {
+        Some(p) => *p,
+        None => panic!(
+            "{}: scenarios.S3 has no y_ref_variants.fast",
+            crate::contract::CONTRACT_PATH
+        ),
+    });
+
+/// S3's lateral reference (contract `scenarios.S3.y_ref`): a minimum-jerk (quintic) transition
+/// 0 -> 10 m over 0.5-5.5 s (peak lateral acceleration 2.3 m/s^2).
+pub fn s3_y_ref(t: f64) -> f64 {
+    S3_Y_REF.eval(t)
+}
+
+/// A faster lane change (contract `scenarios.S3.y_ref_variants.fast`): a raised cosine 0 -> 10 m
+/// over 0.5-3.5 s (peak lateral acceleration 5.5 m/s^2): more than the truck can follow on S3's
+/// bank without lifting a wheel.
+pub fn s3_y_ref_fast(t: f64) -> f64 {
+    S3_Y_REF_FAST.eval(t)
+}
+
+/// S2's disturbances as plant profile parameters (contract `scenarios.S2.plant`, the scenarios of
+/// docs/results.md) with the bank's seed `bank_seed`: sine wind 165 +- 55 km/h at 0.25 Hz and the
+/// random bank (mean 2 deg, variance 2 deg^2, 2 Hz), both from t = 2 s.
 pub fn s2_disturbances(bank_seed: i32) -> Vec<(&'static str, Value)> {
-    let (deg, kmh) = (1f64.to_radians(), 1.0 / 3.6);
-    vec![
-        ("wind_profile", Value::Int(2)),
-        ("wind_t0", Value::Real(2.0)),
-        ("wind_v0", Value::Real(165.0 * kmh)),
-        ("wind_amp", Value::Real(55.0 * kmh)),
-        ("wind_freq", Value::Real(0.25)),
-        ("bank_profile", Value::Int(2)),
-        ("bank_t0", Value::Real(2.0)),
-        ("bank_mean", Value::Real(2.0 * deg)),
-        ("bank_std", Value::Real(2f64.sqrt() * deg)),
-        ("bank_rate", Value::Real(2.0)),
-        ("bank_seed", Value::Int(bank_seed)),
-    ]
+    named(&scenario("S2").plant)
+        .into_iter()
+        .map(|(n, v)| match n {
+            "bank_seed" => (n, Value::Int(bank_seed)),
+            _ => (n, v),
+        })
+        .collect()
+}
+
+/// The Q-filters of a scenario's paper rows for `controller` (0 OFF, 1 LQC, 2 MPC; contract
+/// `scenarios.NAME.paper_qfilters`); empty where the scenario has none (the controller's defaults).
+pub fn paper_qfilters(scenario_name: &str, controller: i32) -> Vec<(&'static str, Value)> {
+    let kind = match controller {
+        0 => "off",
+        1 => "lqc",
+        _ => "mpc",
+    };
+    scenario(scenario_name)
+        .paper_qfilters
+        .get(kind)
+        .map(named)
+        .unwrap_or_default()
 }
 
 /// S2's Q-filters (eqs. 50-51): LQC (`controller` 1) wind 1.2/0.02 s, bank and P_b 1.1/0.01 s;
 /// MPC wind 1.1/0.02 s, bank and P_b 1/0.01 s.
 pub fn s2_qfilters(controller: i32) -> Vec<(&'static str, Value)> {
-    let (gw, gb) = if controller == 1 {
-        (1.2, 1.1)
-    } else {
-        (1.1, 1.0)
-    };
-    vec![
-        ("qf_wind_gain", Value::Real(gw)),
-        ("qf_wind_tau", Value::Real(0.02)),
-        ("qf_bank_gain", Value::Real(gb)),
-        ("qf_bank_tau", Value::Real(0.01)),
-        ("qf_pb_gain", Value::Real(gb)),
-        ("qf_pb_tau", Value::Real(0.01)),
-    ]
+    paper_qfilters("S2", if controller == 1 { 1 } else { 2 })
 }
 
 /// Run the coupled models from t = 0 to `t_end`.
@@ -397,12 +403,6 @@ pub fn run<P: Model>(s: &Setup) -> Result<Trace, String> {
     Ok(tr)
 }
 
-/// The band and hold of the LTR settling time (python/truckroll/metrics.py: LTR_BAND, SETTLE_HOLD_S).
-pub const LTR_BAND: f64 = 0.05;
-pub const SETTLE_HOLD_S: f64 = 1.0;
-/// Start of the observer's converged window after the onset [s] (the scenarios' `obs_settle`).
-pub const OBS_SETTLE_S: f64 = 2.0;
-
 /// Summary figures of a run with its disturbance from `t_on`, defined as python/truckroll/metrics.py
 /// defines them for docs/results.md (one definition, two languages; the Trace holds the samples
 /// after each step, the harness also the one at t = 0, where LTR is 0).
@@ -412,15 +412,16 @@ pub struct Metrics {
     pub peak_abs_ltr: f64,
     /// mean |LTR| over t >= t_on.
     pub mean_abs_ltr: f64,
-    /// Time from t_on to the first sample after which |LTR| < LTR_BAND to the end, that final
-    /// stretch lasting at least SETTLE_HOLD_S; the post-onset length when it does not settle so.
+    /// Time from t_on to the first sample after which |LTR| < `ltr_band` to the end, that final
+    /// stretch lasting at least `settle_hold_s` (contract `metrics`); the post-onset length when
+    /// it does not settle so.
     pub settling_s: f64,
     pub settled: bool,
     pub peak_abs_steer_deg: f64,
     pub final_ltr: f64,
     /// Largest LTR excursion after t_on in the direction the disturbance pushes it.
     pub overshoot: f64,
-    /// mean |F_w_hat - F_w| / max(mean |F_w|, 1 N) over t >= t_on + OBS_SETTLE_S.
+    /// mean |F_w_hat - F_w| / max(mean |F_w|, `wind_force_floor_n`) over t >= t_on + `obs_settle_s`.
     pub wind_force_rel_err: f64,
 }
 
@@ -432,6 +433,7 @@ pub fn metrics(tr: &Trace, t_on: f64) -> Metrics {
 /// The figures of a run; `push_sign` the sign of the LTR the disturbance causes (None: the sign
 /// of the largest |LTR| after t_on, as the harness does for S3).
 pub fn metrics_with(tr: &Trace, t_on: f64, push_sign: Option<f64>) -> Metrics {
+    let mp = contract().metrics;
     let ltr = tr.plant("LTR");
     let on: Vec<usize> = (0..tr.t.len())
         .filter(|&i| tr.t[i] >= t_on - 1e-12)
@@ -439,12 +441,12 @@ pub fn metrics_with(tr: &Trace, t_on: f64, push_sign: Option<f64>) -> Metrics {
     let peak = ltr.iter().map(|x| x.abs()).fold(0.0, f64::max);
     let mean = on.iter().map(|&i| ltr[i].abs()).sum::<f64>() / on.len().max(1) as f64;
     let span = on.last().map_or(0.0, |&i| tr.t[i] - t_on);
-    let last_out = on.iter().rev().find(|&&i| ltr[i].abs() >= LTR_BAND);
+    let last_out = on.iter().rev().find(|&&i| ltr[i].abs() >= mp.ltr_band);
     let (settling_s, settled) = match last_out {
-        None => (0.0, !on.is_empty() && span >= SETTLE_HOLD_S),
+        None => (0.0, !on.is_empty() && span >= mp.settle_hold_s),
         Some(&i) if i + 1 < tr.t.len() => {
             let t_in = tr.t[i + 1];
-            if tr.t[tr.t.len() - 1] - t_in < SETTLE_HOLD_S - 1e-9 {
+            if tr.t[tr.t.len() - 1] - t_in < mp.settle_hold_s - 1e-9 {
                 (span, false)
             } else {
                 (t_in - t_on, true)
@@ -472,14 +474,14 @@ pub fn metrics_with(tr: &Trace, t_on: f64, push_sign: Option<f64>) -> Metrics {
     let mut win: Vec<usize> = on
         .iter()
         .cloned()
-        .filter(|&i| tr.t[i] >= t_on + OBS_SETTLE_S - 1e-12)
+        .filter(|&i| tr.t[i] >= t_on + mp.obs_settle_s - 1e-12)
         .collect();
     if win.is_empty() {
         win = on.clone();
     }
     let n = win.len().max(1) as f64;
     let num: f64 = win.iter().map(|&i| (fwh[i] - fw[i]).abs()).sum::<f64>() / n;
-    let den: f64 = (win.iter().map(|&i| fw[i].abs()).sum::<f64>() / n).max(1.0);
+    let den: f64 = (win.iter().map(|&i| fw[i].abs()).sum::<f64>() / n).max(mp.wind_force_floor_n);
     Metrics {
         peak_abs_ltr: peak,
         mean_abs_ltr: mean,

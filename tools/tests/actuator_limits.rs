@@ -12,7 +12,7 @@
 use fmu_controller::RolloverController;
 use fmu_plant::TruckPlant;
 use model_description::VarType;
-use rollover_tools::cosim::{run, Setup, Trace, Value};
+use rollover_tools::cosim::{run, s3_y_ref_fast, Setup, Trace, Value};
 
 /// Declared start value of a Real parameter of the controller.
 fn start(name: &str) -> f64 {
@@ -80,16 +80,6 @@ fn s3_plant() -> Vec<(&'static str, Value)> {
     ]
 }
 
-fn lane_change(t: f64) -> f64 {
-    if t < 0.5 {
-        0.0
-    } else if t > 3.5 {
-        10.0
-    } else {
-        5.0 * (1.0 - (std::f64::consts::PI * (t - 0.5) / 3.0).cos())
-    }
-}
-
 fn run_case(actuation: i32, controller: i32, lim: &Limits, h: f64) -> Trace {
     let mut ctrl = vec![
         ("controller", Value::Int(controller)),
@@ -105,7 +95,11 @@ fn run_case(actuation: i32, controller: i32, lim: &Limits, h: f64) -> Trace {
         ctrl,
         h,
         t_end: 4.0,
-        y_ref: if actuation == 1 { |_| 0.0 } else { lane_change },
+        y_ref: if actuation == 1 {
+            |_| 0.0
+        } else {
+            s3_y_ref_fast
+        },
     };
     run::<TruckPlant>(&setup)
         .unwrap_or_else(|e| panic!("actuation {actuation}, controller {controller}: {e}"))

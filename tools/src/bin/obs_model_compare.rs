@@ -5,8 +5,9 @@
 //! Run: cargo run --release -p rollover-tools --bin obs_model_compare [-- S2]
 
 use fmu_plant::TruckPlant;
+use rollover_tools::contract::contract;
 use rollover_tools::cosim::{
-    metrics_with, paper_sensor_noise, run, s2_disturbances, s2_qfilters, Setup, Value, OBS_SETTLE_S,
+    metrics_with, paper_sensor_noise, run, s2_disturbances, s2_qfilters, s3_y_ref, Setup, Value,
 };
 
 const KMH: f64 = 1.0 / 3.6;
@@ -71,10 +72,7 @@ fn scenario(name: &str, controller: i32) -> (Setup, f64) {
                 ("driver_duration", Value::Real(1.0)),
             ]);
             ctrl.push(("actuation", Value::Int(2)));
-            y_ref = |t| {
-                let s = ((t - 0.5) / 5.0).clamp(0.0, 1.0);
-                10.0 * s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
-            };
+            y_ref = s3_y_ref;
             0.0
         }
     };
@@ -116,7 +114,7 @@ fn main() -> Result<(), String> {
                 let m = metrics_with(&tr, t_on, push);
                 let (th, thh) = (tr.plant("bank_angle"), tr.ctrl("bank_angle_est"));
                 let idx: Vec<usize> = (0..tr.t.len())
-                    .filter(|&i| tr.t[i] >= t_on + OBS_SETTLE_S)
+                    .filter(|&i| tr.t[i] >= t_on + contract().metrics.obs_settle_s)
                     .collect();
                 let bank_err = idx.iter().map(|&i| (thh[i] - th[i]).abs()).sum::<f64>()
                     / idx.len().max(1) as f64;

@@ -1,6 +1,7 @@
 //! Robustness sweep of the closed loop with the real plant (`fmu_plant::TruckPlant`), in Rust
 //! (no FFI, the models through their `fmi2::Model` tables, Jacobi coupling at 0.01 s as the fmpy
-//! harness): the scenarios of python/truckroll/scenarios.py over seeds, speeds, driver pulses and a
+//! harness): the scenarios of the closed-loop contract (contract/closed_loop.json, as
+//! python/truckroll/scenarios.py reads them) over seeds, speeds, driver pulses and a
 //! truck the controller was not tuned for. One line per run: peak |LTR| after the onset, time
 //! with a wheel lifted, mean |LTR|, observer errors, S3's lane error at the end.
 //!
@@ -11,15 +12,15 @@
 //! name=value` overrides a plant parameter in every run; `--trace DIR` writes each run as CSV.
 
 use fmu_plant::TruckPlant;
+use rollover_tools::contract::{contract, scenario as contract_scenario};
 use rollover_tools::cosim::{
-    paper_sensor_noise, run, s1_disturbances, s2_disturbances, s3_disturbances, s3_y_ref,
-    s3_y_ref_fast, Setup, Trace, Value,
+    communication_step, named, paper_qfilters, run, s3_y_ref, s3_y_ref_fast,
+    scenario_plant as contract_plant, Setup, Trace, Value,
 };
 use std::sync::Mutex;
 
 const KMH: f64 = 1.0 / 3.6;
 
-/// S3's lateral reference: minimum-jerk 0 -> 10 m over 0.5-5.5 s (python/truckroll/scenarios.py).
 #[derive(Clone)]
 struct Job {
     set: &'static str,
@@ -45,9 +46,8 @@ fn row_params(
         _ => 2,
     };
     c.push(("controller", Value::Int(kind)));
-    if scenario == "S3" {
-        c.push(("actuation", Value::Int(2)));
-    }
+    // the scenario's controller parameters (contract: `scenarios.NAME.controller`, the actuation)
+    c.extend(named(&contract_scenario(scenario).controller));
     if row.ends_with("_paper") {
         c.extend([
             ("obs_model", Value::Int(0)),
@@ -65,44 +65,20 @@ fn row_params(
             ("mpc_slack_per_point", Value::Bool(false)),
             ("mpc_disturbance", Value::Int(0)),
         ]);
-        let (w, b) = match (scenario, kind) {
-            ("S1", 1) => ((1.5, 0.02), (0.0, 0.01)),
-            ("S1", _) => ((1.1, 0.02), (0.0, 0.01)),
-            ("S2", 1) => ((1.2, 0.02), (1.1, 0.01)),
-            ("S2", _) => ((1.1, 0.02), (1.0, 0.01)),
-            _ => ((1.1, 0.02), (0.0, 0.01)),
-        };
-        c.extend([
-            ("qf_wind_gain", Value::Real(w.0)),
-            ("qf_wind_tau", Value::Real(w.1)),
-            ("qf_bank_gain", Value::Real(b.0)),
-            ("qf_bank_tau", Value::Real(b.1)),
-            ("qf_pb_gain", Value::Real(b.0)),
-            ("qf_pb_tau", Value::Real(b.1)),
-        ]);
+        // the scenario's Q-filters (contract: `scenarios.NAME.paper_qfilters`; none in S3)
+        c.extend(paper_qfilters(scenario, kind));
     } else if kind != 0 {
         c.extend(over.iter().cloned());
     }
     c
 }
 
+/// A scenario's plant parameters (sensor noise and disturbances) and onset, from the contract.
 fn scenario_plant(scenario: &str) -> (Vec<(&'static str, Value)>, f64) {
-    let mut p = paper_sensor_noise();
-    let t_on = match scenario {
-        "S1" => {
-            p.extend(s1_disturbances());
-            2.0
-        }
-        "S2" => {
-            p.extend(s2_disturbances(7));
-            2.0
-        }
-        _ => {
-            p.extend(s3_disturbances());
-            0.0
-        }
-    };
-    (p, t_on)
+    (
+        contract_plant(scenario),
+        contract_scenario(scenario).t_onset_s,
+    )
 }
 
 fn push_jobs(
@@ -125,8 +101,8 @@ fn push_jobs(
             setup: Setup {
                 plant: plant.clone(),
                 ctrl: row_params(row, scenario, over),
-                h: 0.01,
-                t_end: 15.0,
+                h: communication_step(),
+                t_end: contract_scenario(scenario).duration_s,
                 y_ref: if scenario == "S3" { s3_y_ref } else { |_| 0.0 },
             },
             t_on,
@@ -149,7 +125,7 @@ fn figures(tr: &Trace, t_on: f64, y_ref: fn(f64) -> f64) -> Figures {
     let h = if tr.t.len() > 1 {
         tr.t[1] - tr.t[0]
     } else {
-        0.01
+        communication_step()
     };
     let on: Vec<usize> = (0..tr.t.len()).filter(|&i| tr.t[i] >= t_on).collect();
     let peak = on.iter().map(|&i| ltr[i].abs()).fold(0.0, f64::max);
@@ -158,7 +134,7 @@ fn figures(tr: &Trace, t_on: f64, y_ref: fn(f64) -> f64) -> Figures {
     let late: Vec<usize> = on
         .iter()
         .cloned()
-        .filter(|&i| tr.t[i] >= t_on + 2.0)
+        .filter(|&i| tr.t[i] >= t_on + contract().metrics.obs_settle_s)
         .collect();
     let (th, thh) = (tr.plant("bank_angle"), tr.ctrl("bank_angle_est"));
     let bank = late.iter().map(|&i| (thh[i] - th[i]).abs()).sum::<f64>() / late.len().max(1) as f64;
@@ -225,8 +201,8 @@ fn critical(
                     Setup {
                         plant,
                         ctrl: row_params(&row, "S1", over),
-                        h: 0.01,
-                        t_end: 15.0,
+                        h: communication_step(),
+                        t_end: contract_scenario("S1").duration_s,
                         y_ref: |_| 0.0,
                     }
                 };
