@@ -134,7 +134,7 @@ def test_compute_known_values_and_keys():
 def test_compute_s3_extras():
     run = _synthetic_run()
     t = run["time"]
-    run["Y_ref"] = np.array([min_jerk(x, 0.5, 5.0, 10.0) for x in t])
+    run["Y_ref"] = np.array([SCENARIOS["S3"].y_ref(x) for x in t])
     run["Y"] = run["Y_ref"] - 3.0 * (t > 4.0)
     run["cmd_brake_torque_rl"] = np.clip(200 * (t - 1), 0, 900)
     m = metrics.compute(run, SCENARIOS["S3"], "TEST")

@@ -42,7 +42,7 @@ STUDY = Path(__file__).resolve().parent / "baseline" / "crosswind_study.json"
 def _run(plant_fmu, controller_fmu, scenario: str, row: str, y_ref=None, **overrides):
     scen = SCENARIOS[scenario]
     if y_ref is not None:
-        scen = dataclasses.replace(scen, y_ref=y_ref, lane_change_end=3.5)
+        scen = dataclasses.replace(scen, y_ref=y_ref, lane_change_end=fast_lane_change.end)
     if overrides:
         scen = dataclasses.replace(scen, plant_params={**scen.plant_params, **overrides})
     run = cosim.run_closed_loop(plant_fmu, controller_fmu, scen, CONTROLLER_BY_NAME[row], logging_on=False)

@@ -1,22 +1,11 @@
 """Couple the packaged TruckPlant and RolloverController FMUs with fmpy, as a user would.
 
-The coupling is the one of the variable-name contract (the README's interface, "Coupling"):
+The coupling is the closed-loop contract's (contract/closed_loop.json, `coupling`; the README's
+interface, "Coupling"): PLANT_TO_CTRL (the plant's measurements, speed and driver steer to the
+controller), the scenario's Y_ref(t) to ctrl.Y_ref, CTRL_TO_PLANT (the four commands back), and for
+the paper's observer ROAD_RELATIVE_SENSORS (see `plant_to_ctrl_for`).
 
-    plant.roll_rate_meas            -> ctrl.roll_rate_meas
-    plant.roll_angle_meas           -> ctrl.roll_angle_meas
-    plant.yaw_rate_meas             -> ctrl.yaw_rate_meas
-    plant.lateral_acceleration_meas -> ctrl.lateral_acceleration_meas
-    plant.Y                         -> ctrl.Y_meas
-    plant.heading                   -> ctrl.heading_meas
-    plant.longitudinal_velocity     -> ctrl.vx
-    plant.delta_f_driver            -> ctrl.delta_f_driver
-    scenario Y_ref(t)               -> ctrl.Y_ref
-    ctrl.delta_f_cmd                -> plant.delta_f
-    ctrl.delta_r_cmd                -> plant.delta_r
-    ctrl.brake_torque_rl_cmd        -> plant.brake_torque_rl
-    ctrl.brake_torque_rr_cmd        -> plant.brake_torque_rr
-
-Scheme: Jacobi at a fixed communication step dt. At each communication point t_k both FMUs' outputs
+Scheme: Jacobi at a fixed communication step dt (the contract's `communication_step_s` by default). At each communication point t_k both FMUs' outputs
 are read, each FMU's inputs are set from the *other* FMU's outputs at t_k, and both step to t_k + dt.
 So the plant steps over [t_k, t_k+1] with the controller outputs that the controller computed in its
 previous step, i.e. the commands reach the plant one communication step late (10 ms by default).
@@ -55,10 +44,12 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
 from .callbacks import make_callbacks
+from .contract import CONTRACT
 from .paths import default_fmu_dir
 
 __all__ = [
     "CMD_PREFIX",
+    "COMMUNICATION_STEP",
     "CTRL_TO_PLANT",
     "EXTRA_PLANT_INPUTS",
     "PLANT_TO_CTRL",
@@ -77,44 +68,34 @@ __all__ = [
     "unpack",
 ]
 
-#: plant output -> controller input (the README's "Coupling").
-PLANT_TO_CTRL: dict[str, str] = {
-    "roll_rate_meas": "roll_rate_meas",
-    "roll_angle_meas": "roll_angle_meas",
-    "yaw_rate_meas": "yaw_rate_meas",
-    "lateral_acceleration_meas": "lateral_acceleration_meas",
-    "Y": "Y_meas",
-    "heading": "heading_meas",
-    "longitudinal_velocity": "vx",
-    "delta_f_driver": "delta_f_driver",
-}
+#: plant output -> controller input (the contract's `coupling.plant_to_controller`).
+PLANT_TO_CTRL: dict[str, str] = dict(CONTRACT.coupling.plant_to_controller)
 
 #: The plant's road-relative roll rate and kinematic lateral acceleration, coupled instead of the
 #: truck's IMU readings (`roll_rate_meas`: body gyro; `lateral_acceleration_meas`: specific force)
-#: when the controller's observer model assumes those sensors (`obs_model` 0, the paper's, or 1).
-ROAD_RELATIVE_SENSORS: dict[str, str] = {
-    "roll_rate_rel_meas": "roll_rate_meas",
-    "lateral_acceleration_kin_meas": "lateral_acceleration_meas",
-}
+#: when the controller's observer model assumes those sensors (`obs_model` 0, the paper's, or 1: the
+#: contract's `coupling.road_relative_sensors`).
+ROAD_RELATIVE_SENSORS: dict[str, str] = dict(CONTRACT.coupling.road_relative)
+
+#: the obs_model values that take ROAD_RELATIVE_SENSORS
+_ROAD_RELATIVE_OBS_MODELS: tuple[int, ...] = CONTRACT.coupling.road_relative_obs_models
+
+#: controller output -> plant input (the contract's `coupling.controller_to_plant`).
+CTRL_TO_PLANT: dict[str, str] = dict(CONTRACT.coupling.controller_to_plant)
+
+#: the communication step [s] (the contract's `coupling.communication_step_s`, Jacobi)
+COMMUNICATION_STEP: float = CONTRACT.coupling.communication_step_s
 
 
 def plant_to_ctrl_for(controller_params: Mapping[str, object] | None) -> dict[str, str]:
     """The plant -> controller couplings for a controller with these parameters: the truck's sensors,
     or the road-relative ones (ROAD_RELATIVE_SENSORS) when `obs_model` is 0 or 1."""
     obs_model = (controller_params or {}).get("obs_model")
-    if obs_model is None or int(obs_model) == 2:  # type: ignore[call-overload]
+    if obs_model is None or int(obs_model) not in _ROAD_RELATIVE_OBS_MODELS:  # type: ignore[call-overload]
         return dict(PLANT_TO_CTRL)
     legacy = {ctrl_in: out for out, ctrl_in in ROAD_RELATIVE_SENSORS.items()}
     return {legacy.get(i, o): i for o, i in PLANT_TO_CTRL.items()}
 
-
-#: controller output -> plant input (the README's "Coupling").
-CTRL_TO_PLANT: dict[str, str] = {
-    "delta_f_cmd": "delta_f",
-    "delta_r_cmd": "delta_r",
-    "brake_torque_rl_cmd": "brake_torque_rl",
-    "brake_torque_rr_cmd": "brake_torque_rr",
-}
 
 #: plant inputs a scenario may drive directly (added to the plant's built-in profiles).
 EXTRA_PLANT_INPUTS = ("wind_speed", "road_bank")
@@ -465,7 +446,7 @@ def run_closed_loop(
     scenario: object = None,
     controller_cfg: object = None,
     t_end: float = 15.0,
-    dt: float = 0.01,
+    dt: float = COMMUNICATION_STEP,
     plant_params: Mapping[str, object] | None = None,
     log_every: int = 1,
     progress: Callable[[float, float], None] | None = None,

@@ -27,6 +27,10 @@ Definitions (t_on: the scenario's disturbance onset; all windows are closed on t
   end of the run, lane_kept = final_y_err_m <= 1.75 m
   (half a 3.5 m lane): where the truck ends up, not how fast it caught up.
 Every value is finite (floats, ints, bools and the two name strings).
+
+The band, the hold, the observer window, the wind-force floor and the lane's half width and final
+window are the closed-loop contract's `metrics` (contract/closed_loop.json), which the Rust driver's
+metrics (tools/src/cosim.rs) read too.
 """
 
 from __future__ import annotations
@@ -36,10 +40,15 @@ from collections.abc import Mapping
 
 import numpy as np
 
-LTR_BAND = 0.05
-SETTLE_HOLD_S = 1.0
-LANE_HALF_WIDTH_M = 1.75  # half of a 3.5 m lane
-LANE_FINAL_WINDOW_S = 2.0  # "in the lane": |Y - Y_ref| <= half a lane over the last 2 s of the run
+from truckroll.contract import CONTRACT
+
+LTR_BAND: float = CONTRACT.metrics.ltr_band
+SETTLE_HOLD_S: float = CONTRACT.metrics.settle_hold_s
+LANE_HALF_WIDTH_M: float = CONTRACT.metrics.lane_half_width_m  # half of a 3.5 m lane
+#: "in the lane": |Y - Y_ref| <= half a lane over the last 2 s of the run
+LANE_FINAL_WINDOW_S: float = CONTRACT.metrics.lane_final_window_s
+#: floor of the wind-force error's denominator [N]
+WIND_FORCE_FLOOR_N: float = CONTRACT.metrics.wind_force_floor_n
 
 #: the keys metrics.json must hold
 REQUIRED_KEYS = (
@@ -146,7 +155,7 @@ def compute(
     fw_hat = np.asarray(run.get("wind_force_est", np.zeros_like(t)), float)
     th = np.asarray(run["bank_angle"], float)
     th_hat = np.asarray(run.get("bank_angle_est", np.zeros_like(t)), float)
-    fw_den = max(float(np.mean(np.abs(fw[win]))), 1.0)
+    fw_den = max(float(np.mean(np.abs(fw[win]))), WIND_FORCE_FLOOR_N)
     fw_rel = float(np.mean(np.abs(fw_hat[win] - fw[win]))) / fw_den
     bank_err = math.degrees(float(np.mean(np.abs(th_hat[win] - th[win]))))
 

@@ -97,6 +97,7 @@ def _one(job):
     plant, ctrl, scen_name, ctrl_name, t_end, dt = job
     scen = SCENARIOS[scen_name]
     cfg = CONTROLLER_BY_NAME[ctrl_name]
+    t_end = scen.t_end if t_end is None else t_end
     t0 = time.perf_counter()
     try:
         run = cosim.run_closed_loop(plant, ctrl, scen, cfg, t_end=t_end, dt=dt)
@@ -108,12 +109,20 @@ def _one(job):
     return scen_name, ctrl_name, dict(run), m, wall
 
 
+def _lengths(t_end: float | None, scen_names: list[str]) -> str:
+    """The runs' length for the banner: the given one, or the scenarios' (one figure if they agree)."""
+    ends = sorted({SCENARIOS[s].t_end for s in scen_names}) if t_end is None else [t_end]
+    return " / ".join(f"{t:g}" for t in ends) + " s"
+
+
 def main(argv=None) -> int:
     fmu_dir = cosim.default_fmu_dir()
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="results", help="output directory (default: results)")
-    ap.add_argument("--t-end", type=float, default=15.0, help="simulated time per run [s] (default 15)")
-    ap.add_argument("--dt", type=float, default=0.01, help="communication step [s] (default 0.01)")
+    ap.add_argument("--t-end", type=float, default=None,
+                    help="simulated time per run [s] (default: the scenario's duration in the contract, 15 s)")
+    ap.add_argument("--dt", type=float, default=cosim.COMMUNICATION_STEP,
+                    help=f"communication step [s] (default: the contract's, {cosim.COMMUNICATION_STEP:g})")
     ap.add_argument("--scenarios", default="S1,S2,S3", help="comma-separated scenario ids")
     ap.add_argument(
         "--controllers", default=",".join(c.name for c in CONTROLLERS), help="comma-separated controller rows"
@@ -140,7 +149,7 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     jobs = [(args.plant, args.controller, s, c, args.t_end, args.dt) for s in scen_names for c in ctrl_names]
     print(
-        f"{len(jobs)} runs of {args.t_end:g} s at dt = {args.dt:g} s, {args.jobs} process(es); "
+        f"{len(jobs)} runs of {_lengths(args.t_end, scen_names)} at dt = {args.dt:g} s, {args.jobs} process(es); "
         f"plant {args.plant}, controller {args.controller}",
         flush=True,
     )

@@ -30,6 +30,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from truckroll import cosim, metrics
+from truckroll.contract import CONTRACT, Profile
 from truckroll.scenarios import CONTROLLER_BY_NAME, CONTROLLERS, KMH, SCENARIOS
 
 #: The truck the controller was not tuned for: these plant parameters scaled from the plant FMU's
@@ -46,17 +47,13 @@ def other_truck(plant_fmu) -> dict[str, float]:
 SETS = ("S2seeds", "S1speeds", "S3pulses", "S3fast", "truck")
 
 
-def fast_lane_change(t: float) -> float:
-    """S3's 10 m lane change as a raised cosine over 0.5-3.5 s (peak lateral acceleration 5.5 m/s^2,
-    against 2.3 m/s^2 of the 5 s minimum-jerk one): more than the truck can follow on S3's 10 deg
-    bank without lifting, so a controller has to lag the reference."""
-    import math
+#: S3's 10 m lane change as a raised cosine over 0.5-3.5 s (peak lateral acceleration 5.5 m/s^2,
+#: against 2.3 m/s^2 of the 5 s minimum-jerk one): more than the truck can follow on S3's 10 deg
+#: bank without lifting, so a controller has to lag the reference (the contract's
+#: `scenarios.S3.y_ref_variants.fast`).
+fast_lane_change: Profile = CONTRACT.scenarios["S3"].y_ref_variants["fast"]
 
-    if t < 0.5:
-        return 0.0
-    if t > 3.5:
-        return 10.0
-    return 5.0 * (1.0 - math.cos(math.pi * (t - 0.5) / 3.0))
+
 DEFAULT_ROWS = ("OFF", "LQC", "MPC", "LQC_paper", "MPC_paper")
 
 
@@ -82,7 +79,7 @@ def _one(job):
     scen = SCENARIOS[scen_name]
     overrides = dict(overrides)
     if overrides.pop("_y_ref", None) == "fast":
-        scen = dataclasses.replace(scen, y_ref=fast_lane_change, lane_change_end=3.5)
+        scen = dataclasses.replace(scen, y_ref=fast_lane_change, lane_change_end=fast_lane_change.end)
     scen = dataclasses.replace(scen, plant_params={**scen.plant_params, **overrides})
     head = {"set": set_name, "scenario": scen_name, "variant": label, "controller": row}
     try:

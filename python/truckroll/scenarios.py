@@ -22,8 +22,12 @@ S3, ARS + DBC (paper Fig. 9): actuation 2 (rear steer + rear differential brakin
     S3; the controller defaults are used. Limits: Table 3 (the controller's ARS_DBC defaults).
 
 Sensor noise (paper sec. 3.5, the sensor model): mean 0.1 and power spectral density 3.5e-5 on the
-measured roll rate and roll angle, read in degrees (deg/s and deg), sample time 0.01 s; converted here
-to SI (rad), see `SENSOR_NOISE`. Same seed every run.
+measured roll rate and roll angle, read in degrees (deg/s and deg), sample time 0.01 s; in SI (rad),
+see `SENSOR_NOISE`. Same seed every run.
+
+The numbers of the three scenarios (disturbance parameters, sensor noise, Q-filters, lateral
+references, durations and onsets) are the closed-loop contract's (contract/closed_loop.json, read by
+`truckroll.contract`; the Rust driver reads the same file); this module builds `SCENARIOS` from it.
 """
 
 from __future__ import annotations
@@ -32,29 +36,18 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from truckroll.contract import CONTRACT, CONTRACT_PATH, ContractError, ScenarioSpec, min_jerk, raised_cosine
+
+__all__ = ["CONTROLLERS", "CONTROLLER_BY_NAME", "ControllerConfig", "DEG", "KMH", "PAPER_PARAMS", "SCENARIOS",
+           "SENSOR_NOISE", "Scenario", "controllers_for", "min_jerk", "raised_cosine"]
+
 KMH = 1.0 / 3.6
 DEG = math.pi / 180.0
 
 #: Sensor noise of paper sec. 3.5 in SI: mean 0.1 deg (/s), PSD 3.5e-5 deg^2 (/s^2) s, band-limited
-#: white noise with sample time 0.01 s (variance = power / sample time), fixed seed.
-SENSOR_NOISE: dict[str, object] = {
-    "noise_mean_roll_rate": 0.1 * DEG,
-    "noise_mean_roll_angle": 0.1 * DEG,
-    "noise_power_roll_rate": 3.5e-5 * DEG**2,
-    "noise_power_roll_angle": 3.5e-5 * DEG**2,
-    "noise_sample_time": 0.01,
-    "seed": 1,
-}
-
-
-def min_jerk(t: float, t0: float, duration: float, amplitude: float) -> float:
-    """Quintic minimum-jerk transition from 0 (t <= t0) to `amplitude` (t >= t0 + duration)."""
-    s = (t - t0) / duration
-    if s <= 0.0:
-        return 0.0
-    if s >= 1.0:
-        return amplitude
-    return amplitude * s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
+#: white noise with sample time 0.01 s (variance = power / sample time), fixed seed (the contract's
+#: `sensor_noise.paper`, which every scenario uses).
+SENSOR_NOISE: dict[str, object] = dict(CONTRACT.scenarios["S1"].sensor_noise)
 
 
 @dataclass(frozen=True)
@@ -112,17 +105,6 @@ CONTROLLERS: list[ControllerConfig] = [
 CONTROLLER_BY_NAME = {c.name: c for c in CONTROLLERS}
 
 
-def _qf(w_gain, w_tau, b_gain, b_tau, p_gain=None, p_tau=None) -> dict[str, float]:
-    return {
-        "qf_wind_gain": w_gain,
-        "qf_wind_tau": w_tau,
-        "qf_bank_gain": b_gain,
-        "qf_bank_tau": b_tau,
-        "qf_pb_gain": b_gain if p_gain is None else p_gain,
-        "qf_pb_tau": b_tau if p_tau is None else p_tau,
-    }
-
-
 @dataclass(frozen=True)
 class Scenario:
     name: str
@@ -133,6 +115,7 @@ class Scenario:
     t_onset: float  # when the disturbance starts [s] (metrics "after the disturbance starts")
     obs_settle: float  # observer-error window starts at t_onset + obs_settle [s]
     y_ref: Callable[[float], float] = field(default=lambda t: 0.0)
+    t_end: float = 15.0  # the run's length [s] (the contract's duration_s)
     lane_change_end: float | None = None  # S3: when Y_ref reaches its final value [s]
     ltr_push_sign: float | None = None  # sign of the LTR the disturbance causes (None: mixed)
 
@@ -148,79 +131,28 @@ class Scenario:
         return hash(self.name)
 
 
-def _s1() -> Scenario:
-    plant = {"wind_profile": 1, "wind_t0": 2.0, "wind_v0": 220.0 * KMH, **SENSOR_NOISE}
+def _from_contract(spec: ScenarioSpec) -> Scenario:
+    """A scenario of the contract: its disturbances and sensor noise, the paper rows' Q-filters, the
+    actuation, onset, reference and length."""
+    if set(spec.controller) != {"actuation"}:
+        raise ContractError(f"{CONTRACT_PATH}: scenarios.{spec.name}.controller: Scenario takes the actuation "
+                            f"only, the contract sets {sorted(spec.controller)}")
     return Scenario(
-        name="S1",
-        title="S1: step wind 220 km/h at 2 s (Fig. 7)",
-        plant_params=plant,
-        filters={"lqc": _qf(1.5, 0.02, 0.0, 0.01), "mpc": _qf(1.1, 0.02, 0.0, 0.01), "off": _qf(1.1, 0.02, 0.0, 0.01)},
-        actuation=1,
-        t_onset=2.0,
-        obs_settle=2.0,
-        ltr_push_sign=-1.0,
+        name=spec.name,
+        title=spec.title,
+        plant_params={**spec.plant, **spec.sensor_noise},
+        filters={kind: dict(qf) for kind, qf in spec.paper_qfilters.items()},
+        actuation=int(spec.controller["actuation"]),
+        t_onset=spec.t_onset_s,
+        obs_settle=CONTRACT.metrics.obs_settle_s,
+        y_ref=spec.y_ref,
+        t_end=spec.duration_s,
+        lane_change_end=spec.y_ref.end,
+        ltr_push_sign=spec.ltr_push_sign,
     )
 
 
-def _s2() -> Scenario:
-    plant = {
-        "wind_profile": 2,
-        "wind_t0": 2.0,
-        "wind_v0": 165.0 * KMH,
-        "wind_amp": 55.0 * KMH,
-        "wind_freq": 0.25,
-        "bank_profile": 2,
-        "bank_t0": 2.0,
-        "bank_mean": 2.0 * DEG,
-        "bank_std": math.sqrt(2.0) * DEG,
-        "bank_rate": 2.0,
-        "bank_seed": 7,
-        **SENSOR_NOISE,
-    }
-    return Scenario(
-        name="S2",
-        title="S2: sine wind 165 +- 55 km/h at 0.25 Hz on a random bank 2 +- 1.41 deg (Fig. 8)",
-        plant_params=plant,
-        filters={"lqc": _qf(1.2, 0.02, 1.1, 0.01), "mpc": _qf(1.1, 0.02, 1.0, 0.01), "off": _qf(1.1, 0.02, 1.0, 0.01)},
-        actuation=1,
-        t_onset=2.0,
-        obs_settle=2.0,
-        ltr_push_sign=-1.0,
-    )
-
-
-def _s3_yref(t: float) -> float:
-    return min_jerk(t, 0.5, 5.0, 10.0)
-
-
-def _s3() -> Scenario:
-    plant = {
-        "wind_profile": 1,
-        "wind_t0": 0.0,
-        "wind_v0": 36.0 * KMH,
-        "bank_profile": 1,
-        "bank_t0": 0.0,
-        "bank_mean": 10.0 * DEG,
-        "driver_profile": 1,
-        "driver_t0": 2.0,
-        "driver_peak": 10.0 * DEG,
-        "driver_duration": 0.5,
-        **SENSOR_NOISE,
-    }
-    return Scenario(
-        name="S3",
-        title="S3: ARS+DBC lane change 10 m, wind 36 km/h, bank 10 deg, driver pulse 10 deg at 2 s (Fig. 9)",
-        plant_params=plant,
-        filters={},
-        actuation=2,
-        t_onset=0.0,
-        obs_settle=2.0,
-        y_ref=_s3_yref,
-        lane_change_end=5.5,
-    )
-
-
-SCENARIOS: dict[str, Scenario] = {s.name: s for s in (_s1(), _s2(), _s3())}
+SCENARIOS: dict[str, Scenario] = {name: _from_contract(spec) for name, spec in CONTRACT.scenarios.items()}
 
 
 def controllers_for(scenario: Scenario) -> list[ControllerConfig]:
