@@ -8,6 +8,10 @@ parameters the README's example sets (read from its code), over the example's ho
 the peak |LTR| of its CSV after the first step must be what the example prints, to its three
 printed decimals (the runs are deterministic; tests/test_second_importer.py checks that both
 importers agree bit for bit on every output).
+
+The README writes the coupling out for its readers (the "Coupling" paragraph) and the example's step
+and S1 parameters literally, for a user to copy; test_readme_coupling_is_the_contracts checks that
+those copies say what the closed-loop contract (contract/closed_loop.json) says.
 """
 
 from __future__ import annotations
@@ -18,6 +22,8 @@ import math
 import re
 import subprocess
 import sys
+
+from truckroll.contract import CONTRACT
 
 
 def readme_python_blocks(text: str) -> list[str]:
@@ -35,6 +41,46 @@ def readme_setup(code: str) -> dict:
     kw = {k.arg: eval(compile(ast.Expression(k.value), "<README>", "eval"), {}) for k in calls[0].keywords}
     assert {"t_end", "dt", "plant_params", "controller_params"} <= set(kw), kw
     return kw
+
+
+def readme_coupling(text: str) -> tuple[float, dict[str, str], dict[str, str], set[str]]:
+    """(communication step, plant -> controller, controller -> plant, road-relative plant outputs) as
+    the README's "Coupling" paragraph states them."""
+    para = re.search(r"\*\*Coupling\*\* \(communication step (\S+) s\): (.*?)\n\n", text, flags=re.S)
+    assert para, "README.md should hold the **Coupling** paragraph"
+    body = " ".join(para.group(2).split())
+    links, road = body.split(".", 1)[0], body.split(".", 1)[1]
+    p2c: dict[str, str] = {}
+    c2p: dict[str, str] = {}
+    side = p2c  # the clauses from "controller ..." on are the commands back
+    for clause in links.split(";"):
+        lhs, rhs = clause.split("->")
+        if lhs.strip().startswith("controller"):
+            side = c2p
+        outs, ins = re.findall(r"`([^`]+)`", lhs), re.findall(r"`([^`]+)`", rhs)
+        if "same names" in rhs:
+            ins = outs
+        assert len(outs) == len(ins) > 0, clause
+        side.update(zip(outs, ins))
+    m = re.search(r"couple the plant's (.*?) to it instead", road)
+    assert m, "the Coupling paragraph should name the road-relative sensors"
+    return float(para.group(1)), p2c, c2p, set(re.findall(r"`([^`]+)`", m.group(1)))
+
+
+def test_readme_coupling_is_the_contracts(repo_root):
+    """The README's copies of the contract (its Coupling paragraph, the example's step and S1 wind)
+    are the contract's."""
+    text = (repo_root / "README.md").read_text()
+    step, p2c, c2p, road = readme_coupling(text)
+    coupling = CONTRACT.coupling
+    assert step == coupling.communication_step_s
+    assert p2c == coupling.plant_to_controller
+    assert c2p == coupling.controller_to_plant
+    assert road == set(coupling.road_relative)
+    setup = readme_setup(readme_python_blocks(text)[0])
+    assert setup["dt"] == coupling.communication_step_s
+    # the example's "typhoon step of scenario S1" (220 / 3.6 as a user writes it) is the contract's S1
+    assert setup["plant_params"] == CONTRACT.scenarios["S1"].plant
 
 
 def _rust_peak(exe, plant_fmu, controller_fmu, setup: dict, out) -> float:

@@ -1,6 +1,7 @@
 //! The standard coupling of the two FMUs (the README's "Coupling"): the one list that the
 //! reference run ([`crate::reference`]) connects and that the documentation page and its
-//! closed-loop figure show.
+//! closed-loop figure show. It is the closed-loop contract's coupling (contract/closed_loop.json,
+//! which the co-simulation drivers read); tests/contract.rs checks the two agree.
 
 /// Which FMU a variable belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -146,36 +146,61 @@ fn interface_names_causalities_and_types() {
     assert!(p.is_empty(), "{p:#?}");
 }
 
+/// The closed-loop contract of the repository (contract/closed_loop.json): its `coupling` is the
+/// one the co-simulation drivers connect.
+const CLOSED_LOOP: &str = include_str!("../../contract/closed_loop.json");
+
+/// (output, input) pairs of `coupling.KEY` (or `coupling.road_relative_sensors.KEY`).
+fn contract_links(coupling: &serde_json::Value, key: &str) -> Vec<(String, String)> {
+    coupling[key]
+        .as_array()
+        .unwrap_or_else(|| panic!("contract/closed_loop.json: coupling.{key} is no list"))
+        .iter()
+        .map(|p| {
+            (
+                p[0].as_str().unwrap_or_default().to_string(),
+                p[1].as_str().unwrap_or_default().to_string(),
+            )
+        })
+        .collect()
+}
+
 #[test]
 fn coupling_joins_outputs_to_inputs_of_same_type_and_unit() {
     let plant = table("TruckPlant");
     let ctrl = table("RolloverController");
-    let links: [(&ModelDescription, &str, &ModelDescription, &str); 13] = [
-        (&plant, "roll_rate_meas", &ctrl, "roll_rate_meas"),
-        (&plant, "roll_angle_meas", &ctrl, "roll_angle_meas"),
-        (&plant, "yaw_rate_meas", &ctrl, "yaw_rate_meas"),
-        (
-            &plant,
-            "lateral_acceleration_meas",
-            &ctrl,
-            "lateral_acceleration_meas",
-        ),
-        (&plant, "Y", &ctrl, "Y_meas"),
-        (&plant, "heading", &ctrl, "heading_meas"),
-        (&plant, "longitudinal_velocity", &ctrl, "vx"),
-        (&plant, "delta_f_driver", &ctrl, "delta_f_driver"),
-        (&ctrl, "delta_f_cmd", &plant, "delta_f"),
-        (&ctrl, "delta_r_cmd", &plant, "delta_r"),
-        (&ctrl, "brake_torque_rl_cmd", &plant, "brake_torque_rl"),
-        (&ctrl, "brake_torque_rr_cmd", &plant, "brake_torque_rr"),
-        (&plant, "wind_force", &ctrl, "wind_force_est"), // same quantity, for comparison
-    ];
-    // The coupling the reference run connects and the documentation shows is this one.
+    let closed_loop: serde_json::Value = serde_json::from_str(CLOSED_LOOP).unwrap();
+    let coupling = &closed_loop["coupling"];
+    let (p2c, c2p) = (
+        contract_links(coupling, "plant_to_controller"),
+        contract_links(coupling, "controller_to_plant"),
+    );
+    let road = contract_links(&coupling["road_relative_sensors"], "plant_to_controller");
+    assert_eq!(
+        coupling["communication_step_s"].as_f64(),
+        Some(packaging::coupling::COMMUNICATION_STEP)
+    );
+    let mut links: Vec<(&ModelDescription, &str, &ModelDescription, &str)> = Vec::new();
+    links.extend(
+        p2c.iter()
+            .map(|(a, b)| (&plant, a.as_str(), &ctrl, b.as_str())),
+    );
+    links.extend(
+        c2p.iter()
+            .map(|(a, b)| (&ctrl, a.as_str(), &plant, b.as_str())),
+    );
+    let n_links = links.len();
+    links.extend(
+        road.iter()
+            .map(|(a, b)| (&plant, a.as_str(), &ctrl, b.as_str())),
+    );
+    links.push((&plant, "wind_force", &ctrl, "wind_force_est")); // same quantity, for comparison
+                                                                 // The coupling the reference run connects and the documentation shows is the contract's.
     let documented: Vec<(&str, &str, &str)> = packaging::coupling::LINKS
         .iter()
         .map(|l| (l.from.model_identifier(), l.from_var, l.to_var))
         .collect();
-    let contract: Vec<(&str, &str, &str)> = links[..12]
+    let contract: Vec<(&str, &str, &str)> = links[..n_links]
         .iter()
         .map(|(from, a, _, b)| (from.model_identifier, *a, *b))
         .collect();
@@ -193,7 +218,9 @@ fn coupling_joins_outputs_to_inputs_of_same_type_and_unit() {
                 kind(&vb.var_type)
             ));
         }
-        if i < 12 && (va.causality != Causality::Output || vb.causality != Causality::Input) {
+        if i < n_links + road.len()
+            && (va.causality != Causality::Output || vb.causality != Causality::Input)
+        {
             p.push(format!("{a} -> {b}: not output -> input"));
         }
     }

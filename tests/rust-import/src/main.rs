@@ -14,7 +14,8 @@
 //! trip, through this importer's API; each refusal must come back as an error, and the
 //! instance must reset and run again. It is meant to run under valgrind's memcheck.
 //!
-//! `coupled` wires the two FMUs as the README's "Coupling" says and the harness couples them
+//! `coupled` wires the two FMUs as the closed-loop contract's `coupling` says
+//! (contract/closed_loop.json, compiled in; the README's "Coupling") and the harness couples them
 //! (python/truckroll/cosim.py, Jacobi), in this order per communication step `t -> t + h` (the
 //! Python side does exactly the same):
 //!   1. read the plant's and the controller's outputs (at t)
@@ -223,25 +224,51 @@ impl Fmu {
     }
 }
 
-/// Plant output -> controller input, per the README's "Coupling".
-const PLANT_TO_CTRL: [(&str, &str); 8] = [
-    ("roll_rate_meas", "roll_rate_meas"),
-    ("roll_angle_meas", "roll_angle_meas"),
-    ("yaw_rate_meas", "yaw_rate_meas"),
-    ("lateral_acceleration_meas", "lateral_acceleration_meas"),
-    ("Y", "Y_meas"),
-    ("heading", "heading_meas"),
-    ("longitudinal_velocity", "vx"),
-    ("delta_f_driver", "delta_f_driver"),
-];
+/// The closed-loop contract of the repository: its `coupling` is the one the Rust driver
+/// (tools/src/contract.rs) and the fmpy harness (python/truckroll/contract.py) read too.
+const CONTRACT: &str = include_str!("../../../contract/closed_loop.json");
+const CONTRACT_PATH: &str = "contract/closed_loop.json";
 
-/// Controller output -> plant input.
-const CTRL_TO_PLANT: [(&str, &str); 4] = [
-    ("delta_f_cmd", "delta_f"),
-    ("delta_r_cmd", "delta_r"),
-    ("brake_torque_rl_cmd", "brake_torque_rl"),
-    ("brake_torque_rr_cmd", "brake_torque_rr"),
-];
+/// What `coupled` takes from the contract: plant output -> controller input and controller
+/// output -> plant input pairs, the reference input (set to 0) and the default step.
+struct Wiring {
+    plant_to_ctrl: Vec<(String, String)>,
+    ctrl_to_plant: Vec<(String, String)>,
+    reference_input: String,
+    step: f64,
+}
+
+fn wiring() -> Res<Wiring> {
+    let v: serde_json::Value =
+        serde_json::from_str(CONTRACT).map_err(|e| format!("{CONTRACT_PATH}: {e}"))?;
+    let c = &v["coupling"];
+    let links = |key: &str| -> Res<Vec<(String, String)>> {
+        let bad = || format!("{CONTRACT_PATH}: coupling.{key} is no list of [output, input] pairs");
+        let list = c[key].as_array().ok_or_else(bad)?;
+        list.iter()
+            .map(|p| match p.as_array().map(|a| a.as_slice()) {
+                Some([a, b]) => match (a.as_str(), b.as_str()) {
+                    (Some(a), Some(b)) => Ok((a.to_string(), b.to_string())),
+                    _ => Err(bad()),
+                },
+                _ => Err(bad()),
+            })
+            .collect()
+    };
+    Ok(Wiring {
+        plant_to_ctrl: links("plant_to_controller")?,
+        ctrl_to_plant: links("controller_to_plant")?,
+        reference_input: c["reference_input"]
+            .as_str()
+            .ok_or(format!(
+                "{CONTRACT_PATH}: coupling.reference_input is no name"
+            ))?
+            .to_string(),
+        step: c["communication_step_s"].as_f64().ok_or(format!(
+            "{CONTRACT_PATH}: coupling.communication_step_s is no number"
+        ))?,
+    })
+}
 
 struct Args {
     mode: String,
@@ -263,7 +290,7 @@ fn parse_args() -> Res<Args> {
         m => return Err(format!("unknown mode {m}")),
     };
     let mut pos = Vec::new();
-    let (mut stop, mut step) = (3.0, 0.01);
+    let (mut stop, mut step) = (3.0, wiring()?.step);
     let (mut set_plant, mut set_ctrl) = (Vec::new(), Vec::new());
     while let Some(a) = it.next() {
         let mut val = || it.next().ok_or(format!("{a} needs a value"));
@@ -439,13 +466,14 @@ fn run(a: &Args) -> Res<()> {
     let mut wiring_out = Vec::new();
     let mut y_ref = None;
     if let Some(c) = &ctrl {
-        for (p, q) in PLANT_TO_CTRL {
+        let w = wiring()?;
+        for (p, q) in &w.plant_to_ctrl {
             wiring_in.push((plant.var(p)?, c.var(q)?));
         }
-        for (q, p) in CTRL_TO_PLANT {
+        for (q, p) in &w.ctrl_to_plant {
             wiring_out.push((c.var(q)?, plant.var(p)?));
         }
-        y_ref = Some(c.var("Y_ref")?);
+        y_ref = Some(c.var(&w.reference_input)?);
     }
 
     let mut csv = String::from("time");
