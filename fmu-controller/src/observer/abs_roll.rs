@@ -157,13 +157,14 @@ pub fn augmented(
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use crate::linear_model::NU;
     use crate::vehicle::{Vehicle, G};
     use nalgebra::DVector;
 
-    fn opts(tau: f64, bias: bool) -> ObsOptions {
+    /// The absolute-roll options of these tests (also used by the observer's tests of this model).
+    pub(in crate::observer) fn opts(tau: f64, bias: bool) -> ObsOptions {
         ObsOptions {
             gyro_bias: bias,
             abs_roll: true,
@@ -174,7 +175,8 @@ mod tests {
         }
     }
 
-    fn lm() -> LinearModel {
+    /// The default truck's model at 55 km/h.
+    pub(in crate::observer) fn lm() -> LinearModel {
         LinearModel::new(&Vehicle::default_truck(), 55.0 / 3.6).unwrap()
     }
 

@@ -732,26 +732,12 @@ mod tests {
     /// discretization and state update.
     mod abs_roll_model {
         use super::super::abs_roll::augmented;
+        use super::super::abs_roll::tests::{lm, opts};
         use super::super::place::{controllability_rank, eigenvalues};
         use super::super::*;
         use crate::c2d::c2d;
-        use crate::vehicle::{Vehicle, G};
+        use crate::vehicle::G;
         use nalgebra::{Complex, DMatrix, DVector};
-
-        fn opts(tau: f64, bias: bool) -> ObsOptions {
-            ObsOptions {
-                gyro_bias: bias,
-                abs_roll: true,
-                bank_rate_tau: tau,
-                bank_rate_pole: -8.0,
-                bank_accel_pole: -9.0,
-                imu: false,
-            }
-        }
-
-        fn lm() -> LinearModel {
-            LinearModel::new(&Vehicle::default_truck(), 55.0 / 3.6).unwrap()
-        }
 
         #[test]
         fn observable_and_poles_placed() {
