@@ -20,6 +20,11 @@ def test_the_package_is_built_on_the_contract():
     assert list(scenarios.SCENARIOS) == ["S1", "S2", "S3"]
     s3 = scenarios.SCENARIOS["S3"]
     assert s3.lane_change_end == 5.5 and s3.y_ref(3.0) == 5.0 and s3.actuation == 2
+    # the paper rows: the contract's paper configuration on top of the row's own settings
+    for row in ("LQC_paper", "MPC_paper"):
+        params = scenarios.CONTROLLER_BY_NAME[row].params
+        assert {k: params[k] for k in CONTRACT.paper_controller} == CONTRACT.paper_controller
+    assert CONTRACT.paper_controller["mpc_slack_per_point"] is False and CONTRACT.paper_controller["Hc"] == 9
 
 
 def test_types_follow_the_number_syntax():

@@ -113,6 +113,7 @@ class Contract:
     version: int
     coupling: Coupling
     scenarios: dict[str, ScenarioSpec]
+    paper_controller: Params  # the paper rows' controller parameters (where the defaults differ)
     metrics: MetricParams
 
 
@@ -207,6 +208,8 @@ def parse(data: Any) -> Contract:
         version=int(_get(data, "version", "the contract")),
         coupling=_coupling(_get(data, "coupling", "the contract")),
         scenarios={n: _scenario(n, s, noise) for n, s in scenarios.items()},
+        paper_controller=_params(_get(_get(data, "paper_controller", "the contract"), "params", "paper_controller"),
+                                 "paper_controller.params"),
         metrics=_metrics(_get(data, "metrics", "the contract")),
     )
 

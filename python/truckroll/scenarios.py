@@ -71,21 +71,7 @@ class ControllerConfig:
 #: over the horizon (eq. 44), Hc 9, |LTR| <= 1, LQC R 2, Table 3's lane and LTR weights, and without
 #: our safety monitor (which the paper does not have; with it, the paper observer's large innovations
 #: in S2 switch the LQC off for part of the run).
-PAPER_PARAMS: dict[str, object] = {
-    "obs_model": 0,
-    "obs_roll_rate_bias": False,
-    "driver_forecast_tau": 0.0,
-    "Hc": 9,
-    "ltr_limit": 1.0,
-    "lqc_R": 2.0,
-    "ars_weight_y": 0.00221,
-    "ars_lqc_weight_ltr": 0.01505,
-    "monitor": False,
-    "lateral_error_max": 1e6,
-    "ars_lqc_lateral_error_max": 1e6,
-    "ars_lqc_steady_target": False,
-    "mpc_slack_per_point": False,
-}
+PAPER_PARAMS: dict[str, object] = dict(CONTRACT.paper_controller)  # contract: paper_controller.params
 
 #: Rows: OFF = controller 0 (zero command; the observer still runs). LQC and MPC are the controller's
 #: shipped defaults (the truck-IMU Kalman observer, offset-free MPC, no scenario-specific tuning);

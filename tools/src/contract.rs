@@ -30,7 +30,15 @@ pub struct Contract {
     pub coupling: Coupling,
     pub sensor_noise: BTreeMap<String, SensorNoise>,
     pub scenarios: BTreeMap<String, Scenario>,
+    pub paper_controller: PaperController,
     pub metrics: MetricParams,
+}
+
+/// The controller parameters of the paper rows (`LQC_paper`, `MPC_paper`): the paper's
+/// configuration where the controller's defaults differ from it.
+#[derive(Debug, Clone, Deserialize)]
+pub struct PaperController {
+    pub params: Params,
 }
 
 /// Which output feeds which input, and how the two FMUs step.

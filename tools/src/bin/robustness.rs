@@ -49,22 +49,9 @@ fn row_params(
     // the scenario's controller parameters (contract: `scenarios.NAME.controller`, the actuation)
     c.extend(named(&contract_scenario(scenario).controller));
     if row.ends_with("_paper") {
-        c.extend([
-            ("obs_model", Value::Int(0)),
-            ("obs_roll_rate_bias", Value::Bool(false)),
-            ("driver_forecast_tau", Value::Real(0.0)),
-            ("Hc", Value::Int(9)),
-            ("ltr_limit", Value::Real(1.0)),
-            ("lqc_R", Value::Real(2.0)),
-            ("ars_weight_y", Value::Real(0.00221)),
-            ("ars_lqc_weight_ltr", Value::Real(0.01505)),
-            ("monitor", Value::Bool(false)),
-            ("lateral_error_max", Value::Real(1e6)),
-            ("ars_lqc_lateral_error_max", Value::Real(1e6)),
-            ("ars_lqc_steady_target", Value::Bool(false)),
-            ("mpc_slack_per_point", Value::Bool(false)),
-            ("mpc_disturbance", Value::Int(0)),
-        ]);
+        // the paper's configuration (contract: `paper_controller.params`) and its MPC form
+        c.extend(named(&contract().paper_controller.params));
+        c.push(("mpc_disturbance", Value::Int(0)));
         // the scenario's Q-filters (contract: `scenarios.NAME.paper_qfilters`; none in S3)
         c.extend(paper_qfilters(scenario, kind));
     } else if kind != 0 {
