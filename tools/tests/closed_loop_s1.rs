@@ -5,20 +5,17 @@
 //! |LTR| < 1.
 
 use fmu_plant::TruckPlant;
-use rollover_tools::cosim::{metrics, run, Setup, Value};
+use rollover_tools::contract::scenario;
+use rollover_tools::cosim::{communication_step, metrics, run, s1_disturbances, Setup, Value};
 
 fn s1(controller: i32, extra: &[(&'static str, Value)]) -> Setup {
     let mut ctrl = vec![("controller", Value::Int(controller))];
     ctrl.extend_from_slice(extra);
     Setup {
-        plant: vec![
-            ("wind_profile", Value::Int(1)),
-            ("wind_t0", Value::Real(2.0)),
-            ("wind_v0", Value::Real(220.0 / 3.6)),
-        ],
+        plant: s1_disturbances(),
         ctrl,
-        h: 0.01,
-        t_end: 15.0,
+        h: communication_step(),
+        t_end: scenario("S1").duration_s,
         y_ref: |_| 0.0,
     }
 }

@@ -4,25 +4,24 @@
 use fmi2::Model;
 use fmu_controller::RolloverController;
 use fmu_plant::TruckPlant;
-use rollover_tools::cosim::{metrics, run, Coupled, Setup, Value};
+use rollover_tools::cosim::{metrics, run, s1_disturbances, Coupled, Setup, Value};
 
 fn s1(controller: i32, h: f64) -> Setup {
+    let mut plant = s1_disturbances();
+    plant.extend([
+        // the paper's noise (sec. 3.5) read in degrees; read in rad (3.5e-5 rad^2 s, 3.4 deg
+        // per sample) the safety monitor rightly takes the roll sensors for broken
+        (
+            "noise_power_roll_rate",
+            Value::Real(3.5e-5 * (1f64.to_radians()).powi(2)),
+        ),
+        (
+            "noise_power_roll_angle",
+            Value::Real(3.5e-5 * (1f64.to_radians()).powi(2)),
+        ),
+    ]);
     Setup {
-        plant: vec![
-            ("wind_profile", Value::Int(1)),
-            ("wind_t0", Value::Real(2.0)),
-            ("wind_v0", Value::Real(220.0 / 3.6)),
-            // the paper's noise (sec. 3.5) read in degrees; read in rad (3.5e-5 rad^2 s, 3.4 deg
-            // per sample) the safety monitor rightly takes the roll sensors for broken
-            (
-                "noise_power_roll_rate",
-                Value::Real(3.5e-5 * (1f64.to_radians()).powi(2)),
-            ),
-            (
-                "noise_power_roll_angle",
-                Value::Real(3.5e-5 * (1f64.to_radians()).powi(2)),
-            ),
-        ],
+        plant,
         ctrl: vec![("controller", Value::Int(controller))],
         h,
         t_end: 6.0,

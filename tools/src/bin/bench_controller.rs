@@ -7,7 +7,8 @@
 //! Run: cargo run --release -p rollover-tools --bin bench_controller
 
 use fmu_plant::TruckPlant;
-use rollover_tools::cosim::{run, Coupled, Setup, Value};
+use rollover_tools::contract::scenario;
+use rollover_tools::cosim::{communication_step, run, s1_disturbances, Coupled, Setup, Value};
 use std::time::Instant;
 
 fn pct(v: &mut [f64], p: f64) -> f64 {
@@ -66,14 +67,10 @@ fn main() -> Result<(), String> {
     println!("controller do_step wall time, S1 (220 km/h step wind at 2 s), 15 s, h = 0.01 s");
     for (name, ctrl) in cases {
         let setup = Setup {
-            plant: vec![
-                ("wind_profile", Value::Int(1)),
-                ("wind_t0", Value::Real(2.0)),
-                ("wind_v0", Value::Real(220.0 / 3.6)),
-            ],
+            plant: s1_disturbances(),
             ctrl,
-            h: 0.01,
-            t_end: 15.0,
+            h: communication_step(),
+            t_end: scenario("S1").duration_s,
             y_ref: |_| 0.0,
         };
         // one warm-up run (page faults, CPU frequency), then the measured one
@@ -117,13 +114,9 @@ fn main() -> Result<(), String> {
 /// existing backup (what the layer does) and, for comparison, as a fresh `clone`.
 fn backup_clone() -> Result<(), String> {
     let setup = Setup {
-        plant: vec![
-            ("wind_profile", Value::Int(1)),
-            ("wind_t0", Value::Real(2.0)),
-            ("wind_v0", Value::Real(220.0 / 3.6)),
-        ],
+        plant: s1_disturbances(),
         ctrl: vec![("controller", Value::Int(2))],
-        h: 0.01,
+        h: communication_step(),
         t_end: 5.0,
         y_ref: |_| 0.0,
     };
