@@ -130,6 +130,11 @@ KNOWN_OPEN: set[tuple[str, int, str]] = set()
 LIFT_TOLERANCE_S = 0.02
 
 
+def _lifts_longer_than_off(m, off) -> bool:
+    """The controlled run lifts a wheel where OFF does not, or longer than OFF (beyond the tolerance)."""
+    return m["lift_s"] > 0.0 and m["lift_s"] > off["lift_s"] + LIFT_TOLERANCE_S
+
+
 def test_s3_lane_change_to_the_other_side(plant_fmu, controller_fmu):
     base = SCENARIOS["S3"]
     lines, problems = [], []
@@ -140,7 +145,7 @@ def test_s3_lane_change_to_the_other_side(plant_fmu, controller_fmu):
             for row in DEFAULTS:
                 m = _run(plant_fmu, controller_fmu, "S3", row, y_ref=y_ref, **peak)
                 lines.append(f"{label}, pulse {sign:+d}: OFF lift {off['lift_s']:.2f} s, {_msg(m)}")
-                worse = m["lift_s"] > 0.0 and m["lift_s"] > off["lift_s"] + LIFT_TOLERANCE_S
+                worse = _lifts_longer_than_off(m, off)
                 if worse != ((label, sign, row) in KNOWN_OPEN):
                     problems.append(lines[-1] + (" (in KNOWN_OPEN but holds now: remove it)" if not worse else ""))
     print("\n" + "\n".join(lines))
@@ -173,9 +178,9 @@ def test_s3_at_other_speeds_never_lifts_longer_than_no_control(plant_fmu, contro
                     m = _run(plant_fmu, controller_fmu, "S3", row, y_ref=y_ref, **var)
                     lines.append(f"{v:g} km/h, pulse {d} s, lane change {lane}: OFF lift {off['lift_s']:.2f} s "
                                  f"(peak {off['peak_abs_ltr']:.2f}), {_msg(m)}")
-                    worse = m["lift_s"] > 0.0 and m["lift_s"] > off["lift_s"] + LIFT_TOLERANCE_S
+                    worse = _lifts_longer_than_off(m, off)
                     if worse != ((v, d, lane, row) in KNOWN_LONGER_THAN_OFF):
-                        problems.append(lines[-1] + ("" if worse else " (known but holds now: remove it)"))
+                        problems.append(lines[-1] + (" (known but holds now: remove it)" if not worse else ""))
     print("\n" + "\n".join(lines))
     assert not problems, "; ".join(problems)
 
