@@ -8,7 +8,8 @@ solver comparison's agreement check does fail on a wrong solution.
   python -m truckroll.bench_qp_solvers: our rebuilt QP reproduces Mpc::solve exactly; quadprog (active set, exact) and
   Clarabel's Python package agree with our first move within 1e-4 of the input range (the script's
   bound, justified there); Clarabel Python runs the same algorithm and version as ours, so it agrees
-  far tighter (1e-9 of the range, rounding level).
+  far tighter (1e-9 of the range, rounding level). The shipped MPC's certified QPs (no Clarabel
+  call) equal quadprog's optimum within 1e-9 of the range (both exact: rounding level).
 """
 
 from __future__ import annotations
@@ -81,6 +82,14 @@ def test_qp_solvers_agree_on_small_dump(small_dump, tmp_path):
         assert sol["Clarabel (Python)"]["fails"] == 0
         assert sol["Clarabel (Python)"]["max_du0_rel_range"] <= 1e-9, name
         assert sol["Rust Clarabel (update+solve)"]["median_us"] > 0
+        # the shipped MPC's shortcuts: some QPs certified without Clarabel (the quiet samples before
+        # the S1 wind step and the S3 pulse), each equal to quadprog's exact optimum up to rounding;
+        # the others solved by Clarabel, within the same bound as Clarabel itself
+        cert = ps["certified"]
+        assert cert["n"] > 0, name
+        assert cert["max_du0_rel_range"] <= 1e-9, name
+        assert sol["Rust Mpc::solve, shortcuts"]["fails"] == 0
+        assert sol["Rust Mpc::solve, shortcuts"]["max_du0_rel_range"] <= 1e-4, name
 
 
 def test_qp_solvers_flag_a_wrong_solution(small_dump, tmp_path):

@@ -92,6 +92,8 @@ pub struct Settings {
     pub ars_lqc_steady_target: bool,
     /// MPC: one slack per horizon point for the soft LTR limit (else one shared, eq. 42).
     pub mpc_slack_per_point: bool,
+    /// MPC: the certified shortcuts (`mpc::SolverTuning::unconstrained_shortcut`).
+    pub mpc_certified_shortcuts: bool,
     /// Kalman gain for the absolute-roll observer (`obs_gain` 1) and its noise intensities
     /// (wind in kN, the observer's unit).
     pub obs_kalman: bool,

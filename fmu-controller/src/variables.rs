@@ -354,7 +354,7 @@ pub static INTEGERS: &[IntegerRow<RolloverController>] = &[
     int_out!(1005, "solver_status", {outputs.solver_status},
         "MPC status of the last sample: 0 ok/not run, 1 solved, 2 almost solved, -1 failed (fallback used)"),
     int_out!(1006, "solver_iterations", {outputs.solver_iterations},
-        "Interior-point iterations of the last MPC solve"),
+        "Interior-point iterations of the last MPC solve (0: certified without a Clarabel call, see mpc_certified_shortcuts)"),
     int_par!(1007, "obs_model", DEFAULT_OBS_MODEL, [0, 2],
         |m| m.settings.obs_model,
         |m, v| { m.settings.obs_model = v; Ok(()) },
@@ -402,6 +402,8 @@ pub static BOOLEANS: &[BooleanRow<RolloverController>] = &[
         "ARS+DBC LQC regulates towards the steady state that holds the lane under the estimated (slowly filtered) crosswind and bank, with its steady input as feedforward (a target calculation), instead of towards zero; off: the paper's regulation to zero, the integral action alone holds the lane"),
     bool_par!(2005, "mpc_slack_per_point", {settings.mpc_slack_per_point}, true,
         "MPC: one slack of the soft LTR limit per horizon point; off: one slack shared by the whole horizon (paper eq. 42), which an unavoidable violation at the first points leaves inert for the later ones"),
+    bool_par!(2006, "mpc_certified_shortcuts", {settings.mpc_certified_shortcuts}, true,
+        "MPC: where the unconstrained optimum, or the last sample's active constraints changed by at most 8 single-row steps, passes the QP's optimality (KKT) check, use it without calling Clarabel (solver_iterations then reads 0); off: Clarabel solves every sample"),
 ];
 
 /// The whole table.

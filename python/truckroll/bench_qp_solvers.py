@@ -27,6 +27,10 @@ call overhead is measured separately: an empty Python function call, and each so
 1-variable QP (`min 1/2 x^2 s.t. x <= 1`), reported as its own row, so that the ratio of a Python
 solver to ours can be read with and without that fixed cost.
 
+The shipped MPC (`fast` in the dump: shortcuts on, the unconstrained optimum or the last active set
+certified by its KKT conditions instead of a Clarabel call) is a row of its own, with the count of the QPs it
+certified and, on those, its first move against quadprog's (the independent exact solver).
+
 Agreement: max over QPs of |u0_solver - u0_ours| per input (u0 = clamp(z_c + x)[:nu]), absolute and
 divided by the input's range u_max - u_min (the ARS+DBC inputs mix rad and N m). The exact solvers
 (quadprog: active set, exact up to rounding; Clarabel: interior point to 1e-8) must agree within
@@ -172,7 +176,7 @@ class ClarabelPy:
 
 SOLVERS = (Osqp, Quadprog, ClarabelPy)
 #: solvers that solve to the optimum (active set) or to 1e-8 (interior point): they must agree with ours
-EXACT = ("quadprog", "Clarabel (Python)")
+EXACT = ("quadprog", "Clarabel (Python)", "Rust Mpc::solve, shortcuts")
 
 
 class _QuietStdout:
@@ -284,6 +288,13 @@ def bench(probs, repeat: int = 3, limit: int | None = None):
             "_check_du0": max((r["check_du0"] for r in qps), default=0.0),
             "_iters": [r["iterations"] for r in qps],
         }
+        if qps and "fast" in qps[0]:
+            # the shipped MPC (shortcuts: certified optimum without Clarabel where the KKT check passes)
+            entry["Rust Mpc::solve, shortcuts"] = {
+                "t": [min(r["fast"]["t_s"]) * 1e9 for r in qps],
+                "du0": [np.abs(np.asarray(r["fast"]["u0"], float) - np.asarray(r["u0"], float)) for r in qps],
+                "fail": sum(r["fast"]["status"] == "Failed" for r in qps),
+            }
         if qps and "scaled" in qps[0]:
             # qp_trace's experiment: our Clarabel on the same QP with the inputs scaled to their bounds
             # (its first-move difference is recorded as a fraction of the range, max over the inputs)
@@ -295,15 +306,30 @@ def bench(probs, repeat: int = 3, limit: int | None = None):
         for cls in SOLVERS:
             with _QuietStdout():
                 entry[cls.name] = _bench_one(cls, h, P, A, data, qps, repeat)
+        entry["_certified"] = _certified_vs(entry.get("quadprog"), qps, hi - lo)
         res[name] = entry
     return res
+
+
+def _certified_vs(qp_entry, qps, rng):
+    """The shipped MPC's certified first moves (0 iterations: no Clarabel call) against quadprog's, as a
+    fraction of the input range: {"n": certified QPs, "max_du0_rel_range": max over them}."""
+    if qp_entry is None or not qps or "fast" not in qps[0]:
+        return {"n": 0, "max_du0_rel_range": math.nan}
+    worst, n = 0.0, 0
+    for r, u0 in zip(qps, qp_entry["u0"]):
+        if r["fast"]["iterations"] != 0 or u0 is None:
+            continue
+        n += 1
+        worst = max(worst, float(np.max(np.abs(u0 - np.asarray(r["fast"]["u0"], float)) / rng)))
+    return {"n": n, "max_du0_rel_range": worst if n else math.nan}
 
 
 def _bench_one(cls, h, P, A, data, qps, repeat):
     """One solver over one problem's QPs: set up once, then (update +) solve per QP, min of repeats."""
     b0 = data[0][1] if data else np.ones(A.shape[0])
     s = cls(P, A, canonical_q(h), b0, h["tuning"])
-    ts, du, fail = [], [], 0
+    ts, du, u0s, fail = [], [], [], 0
     for (q, b), r in zip(data, qps):
         best = math.inf
         x, ok = None, False
@@ -315,9 +341,12 @@ def _bench_one(cls, h, P, A, data, qps, repeat):
         if not ok or x is None or not np.all(np.isfinite(x)):
             fail += 1
             du.append(None)
+            u0s.append(None)
             continue
-        du.append(np.abs(first_move(h, r["zc"], x) - np.asarray(r["u0"], float)))
-    return {"t": ts, "du0": du, "fail": fail}
+        u0 = first_move(h, r["zc"], x)
+        u0s.append(u0)
+        du.append(np.abs(u0 - np.asarray(r["u0"], float)))
+    return {"t": ts, "du0": du, "u0": u0s, "fail": fail}
 
 
 def summarize(res, oh):
@@ -349,6 +378,7 @@ def summarize(res, oh):
             }
         out[pname] = {
             "solvers": rows,
+            "certified": entry.get("_certified", {"n": 0, "max_du0_rel_range": math.nan}),
             "check_du0": entry["_check_du0"],
             "iterations_median": float(np.median(entry["_iters"])) if entry["_iters"] else math.nan,
             "iterations_max": max(entry["_iters"], default=0),
@@ -376,6 +406,14 @@ def report(summ, oh, file=sys.stdout, tol=1e-4):
             )
             if sname in EXACT and (r["fails"] or not r["max_du0_rel_range"] <= tol):
                 bad.append((pname, sname, r["max_du0_rel_range"], r["fails"]))
+        cert = ps["certified"]
+        if cert["n"] and not cert["max_du0_rel_range"] <= tol:
+            bad.append((pname, "certified vs quadprog", cert["max_du0_rel_range"], 0))
+        print(
+            f"{pname:<8} shipped MPC: {cert['n']} of {ps['solvers'].get('Rust Mpc::solve, shortcuts', {}).get('n', 0)} "
+            f"QPs certified without Clarabel, first move vs quadprog's max {cert['max_du0_rel_range']:.1e} of the range",
+            file=file,
+        )
         print(
             f"{pname:<8} max|du0| per input (abs): "
             + "; ".join(f"{s} {', '.join(f'{v:.1e}' for v in r['max_du0'])}" for s, r in ps["solvers"].items() if not s.startswith("Rust"))

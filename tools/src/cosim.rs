@@ -127,6 +127,8 @@ pub struct Trace {
     pub ctrl_step_s: Vec<f64>,
     /// Solver status per step.
     pub solver_status: Vec<i32>,
+    /// Interior-point iterations of the last MPC solve, per step (0: certified without Clarabel).
+    pub solver_iterations: Vec<i32>,
     pub log: Vec<String>,
 }
 
@@ -380,6 +382,7 @@ pub fn run<P: Model>(s: &Setup) -> Result<Trace, String> {
         .map(|n| Ok((*n, vr(&cmd, n)?.0)))
         .collect::<Result<_, String>>()?;
     let status_vr = vr(&cmd, "solver_status")?.0;
+    let iter_vr = vr(&cmd, "solver_iterations")?.0;
     let mut tr = Trace {
         plant: rec_p.iter().map(|(n, _)| (*n, Vec::new())).collect(),
         ctrl: rec_c.iter().map(|(n, _)| (*n, Vec::new())).collect(),
@@ -398,6 +401,8 @@ pub fn run<P: Model>(s: &Setup) -> Result<Trace, String> {
         }
         tr.solver_status
             .push(c.ctrl.get_integer(status_vr).unwrap_or(0));
+        tr.solver_iterations
+            .push(c.ctrl.get_integer(iter_vr).unwrap_or(0));
     }
     tr.log = c.log.0.into_iter().map(|(_, m)| m).collect();
     Ok(tr)

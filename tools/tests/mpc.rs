@@ -482,3 +482,98 @@ fn mpc_is_send() {
     fn assert_send<T: Send>() {}
     assert_send::<Mpc>();
 }
+
+/// The shortcuts (`SolverTuning::unconstrained_shortcut`: the unconstrained optimum, or the last
+/// active set certified by its KKT conditions, instead of a Clarabel call) give Clarabel's optimum:
+/// along closed loops of the fixture models under a wind step, a sine wind and a bank (constraints
+/// inactive, then held active for many samples, then changing), every certified first move of the
+/// shipped MPC is within 1e-6 of the input range of a Clarabel-every-step reference solved to 1e-10:
+/// that is the reference's accuracy (measured 1e-7 on the ARS+DBC loop, where weakly active rows leave
+/// an interior point furthest off); the certified moves' exactness is checked against an exact solver,
+/// quadprog, to 1e-9 of the range in tests/test_bench_smoke.py. The samples Clarabel solves at the
+/// shipped 1e-8 stay within the 1e-4 of `bench_qp_solvers`. Both
+/// shortcuts are taken (counted: the unconstrained optimum where `Qp::shift_is_optimal` holds for the
+/// step's data, the active-set certificate where it does not and no Clarabel iteration ran), and
+/// Clarabel still solves the samples where the active set changes.
+#[test]
+fn shortcuts_give_clarabels_optimum() {
+    use fmu_controller::mpc::qp::Qp;
+    use fmu_controller::mpc::SolverTuning;
+    let p = TruckParams::default();
+    let reference = SolverTuning {
+        tol: 1e-10,
+        unconstrained_shortcut: false,
+        ..SolverTuning::clarabel_defaults()
+    };
+    let mut ars2 = ars_dbc_settings();
+    ars2.per_point_slack = true;
+    let mut afs_pp = afs_settings();
+    afs_pp.per_point_slack = true;
+    let cases = [
+        ("AFS", afs_model(&p, 0.05), afs_settings()),
+        ("AFS, per-point slack", afs_model(&p, 0.05), afs_pp),
+        ("ARS+DBC", ars_dbc_model(&p, 0.05), ars_dbc_settings()),
+        ("ARS+DBC, per-point slack", ars_dbc_model(&p, 0.05), ars2),
+    ];
+    for (name, m, s) in cases {
+        let nu = m.b.ncols();
+        let ars = nu == 3;
+        let mut fast = Mpc::new(m.clone(), s.clone()).unwrap();
+        let mut slow = Mpc::with_tuning(m.clone(), s.clone(), reference.clone()).unwrap();
+        let qp = Qp::new(&m, &s);
+        let (mut x, mut u) = (DVector::zeros(m.a.nrows()), DVector::zeros(nu));
+        let off = DVector::zeros(nu);
+        let y_ref = DVector::zeros(2);
+        let (mut unconstrained, mut certified, mut clarabel) = (0, 0, 0);
+        // worst first-move difference / range: certified samples, Clarabel samples
+        let (mut worst_cert, mut worst_clarabel): (f64, f64) = (0.0, 0.0);
+        for k in 0..400 {
+            let t = k as f64 * s.ts;
+            let vw = match t {
+                t if t < 1.0 => 0.0,
+                t if t < 8.0 => 200.0 / 3.6,
+                t => (120.0 + 60.0 * (1.5 * t).sin()) / 3.6,
+            };
+            let bank = if t >= 12.0 { 6f64.to_radians() } else { 0.0 };
+            let w = if ars {
+                DVector::from_vec(vec![0.0, p.wind_force(vw), bank])
+            } else {
+                DVector::from_vec(vec![p.wind_force(vw), bank])
+            };
+            let i = input(&x, &w, &u, &y_ref, &off);
+            let (a, b) = (fast.solve(&i), slow.solve(&i));
+            assert_eq!(a.status, SolveStatus::Solved, "{name}, step {k}");
+            let diff = (0..nu)
+                .map(|j| (a.u[j] - b.u[j]).abs() / (s.u_max[j] - s.u_min[j]))
+                .fold(0.0, f64::max);
+            if a.iterations == 0 {
+                worst_cert = worst_cert.max(diff);
+                let u_ref = DVector::from_fn(nu, |j, _| qp.rate_reference(j, u[j], 0.0));
+                let mut qv = vec![0.0; qp.n_u + qp.n_eps];
+                let mut bv = vec![0.0; qp.m()];
+                qp.fill(&x, &w, &y_ref, &u, &u_ref, &off, &mut qv, &mut bv);
+                if qp.shift_is_optimal(&bv) {
+                    unconstrained += 1;
+                } else {
+                    certified += 1;
+                }
+            } else {
+                worst_clarabel = worst_clarabel.max(diff);
+                clarabel += 1;
+            }
+            u = b.u.clone();
+            let (xn, _) = step(&m, &x, &u, &w);
+            x = xn;
+        }
+        println!(
+            "{name}: {unconstrained} unconstrained, {certified} certified, {clarabel} by Clarabel; \
+             max |u_fast - u_ref| / range: shortcuts {worst_cert:.1e}, Clarabel (tol 1e-8) {worst_clarabel:.1e}"
+        );
+        assert!(worst_cert <= 1e-6, "{name}: shortcuts {worst_cert:.2e}");
+        assert!(
+            worst_clarabel <= 1e-4,
+            "{name}: Clarabel {worst_clarabel:.2e}"
+        );
+        assert!(unconstrained > 0 && certified > 0 && clarabel > 0, "{name}");
+    }
+}

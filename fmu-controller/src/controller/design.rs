@@ -9,7 +9,7 @@ use super::Law;
 use crate::drc::{drc_gains, Drc};
 use crate::linear_model::{input, LinearModel};
 use crate::lqc::LqcDesign;
-use crate::mpc::Mpc;
+use crate::mpc::{Mpc, SolverTuning};
 use crate::observer::{ObsOptions, ObserverDesign};
 use crate::qfilter::QFilter;
 use crate::settings::{Actuation, ControllerKind, Settings};
@@ -71,9 +71,13 @@ impl Designs {
                 Law::Servo(ServoLaw::new(ars_servo(&lm, s)?))
             }
             (ControllerKind::Mpc, _) => Law::Mpc(MpcLaw::new(
-                Mpc::new(
+                Mpc::with_tuning(
                     prediction_model(&lm, s.actuation, s.ts, s.driver_forecast_tau),
                     mpc_settings(s),
+                    SolverTuning {
+                        unconstrained_shortcut: s.mpc_certified_shortcuts,
+                        ..SolverTuning::default()
+                    },
                 )?,
                 act,
             )),

@@ -210,10 +210,11 @@ impl Clone for MpcLaw {
         }
     }
 
-    /// The solver copied (sharing its model), the destination's buffers kept.
+    /// The solver copied into the destination's (sharing its model, reusing its active-row
+    /// buffer), the destination's buffers kept.
     fn clone_from(&mut self, source: &Self) {
         let MpcLaw { mpc, scratch: _ } = source;
-        self.mpc = mpc.clone();
+        self.mpc.clone_from(mpc);
     }
 }
 

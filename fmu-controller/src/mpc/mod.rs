@@ -3,6 +3,24 @@
 //! - [`condense`]: output prediction over `Hp` with the input held from `Hc` on.
 //! - [`qp`]: the condensed QP (decision variable: the inputs over `Hc` plus the slacks of the soft LTR limit, one per horizon point or one shared) and its constraints.
 //! - [`solver`]: the Clarabel solver, built once, data updated per step.
+//! - `active_set`: the optimality certificate of the shortcuts below.
+//!
+//! Shortcuts ([`SolverTuning::unconstrained_shortcut`], on by default): most samples of a drive need no
+//! interior-point solve, because the QP's optimum is known and can be proved optimal for less:
+//! 1. the unconstrained optimum `z_c` (the shift of [`qp`]) satisfies every row: then it is the QP's
+//!    optimum exactly (`Qp::shift_is_optimal` gives the KKT argument);
+//! 2. else the rows active at the last solution, changed by at most
+//!    [`SolverTuning::active_set_repairs`] single-row steps (the most violated row in, the most negative
+//!    multiplier out), give a point whose KKT conditions hold to rounding: then it is the optimum
+//!    (unique: `P` is positive definite), see `active_set`;
+//! 3. else Clarabel solves the step, and the rows whose multiplier exceeds their slack become the next
+//!    guess.
+//!
+//! The reported iterations are 0 for a certified step. The active rows are part of the MPC's state (cloned and
+//! serialized), so a restored state continues bit for bit. Measured with `bench_controller` (the FMU's
+//! own loop over S1-S3, shipped defaults), the share of samples certified without Clarabel is 300 of 301
+//! in S1, 301 in S2 (AFS) and 275 in S3 (ARS+DBC); the certified moves agree with quadprog's exact
+//! optimum to 1e-15 of the input range (`bench_qp_solvers`), the Clarabel ones to its 1e-8 tolerance.
 //!
 //! Input convention: `u` (the output of [`Mpc::solve`] and `MpcInput::u_prev`) is the MPC part of the
 //! command; the applied command is `u + u_offset` (the additive DRC of eq. 40, zero in the offset-free
@@ -44,6 +62,7 @@
 //! `u = clamp(u_prev)` into the input bounds (0 replaces a non-finite `u_prev`, 0 a non-finite offset):
 //! never NaN.
 
+mod active_set;
 pub mod condense;
 pub mod qp;
 pub mod solver;
@@ -54,6 +73,7 @@ use std::time::Instant;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
+use active_set::Certificate;
 use qp::{Qp, QpWork, StepData};
 pub use solver::SolverTuning;
 use solver::{canonical_q, ClarabelQp};
@@ -145,6 +165,9 @@ struct Built {
     /// Buffers of the per-step fill and of the result (no heap allocation per solve).
     work: QpWork,
     u_ref: Vec<f64>,
+    /// the active-set certificate (None where it does not apply) and its result buffer
+    cert: Option<Certificate>,
+    d: Vec<f64>,
 }
 
 /// The derived cache: `Clone` gives an empty cache, `Default` too (serde skip).
@@ -167,12 +190,32 @@ struct MpcData {
 
 /// Clone + Serialize: the Clarabel solver is a cache (#[serde(skip)], dropped on clone, rebuilt lazily),
 /// so the controller's FMU state can be saved, restored and serialized; results are identical. The
-/// model and settings are shared (`Arc`): a clone allocates nothing (the FMI layer's step backup).
-#[derive(Clone, Serialize, Deserialize)]
+/// model and settings are shared (`Arc`); the last solution's active rows are state (they decide
+/// whether the next step is certified or solved by Clarabel), kept at their full length so that
+/// `clone_from` into an existing copy allocates nothing (the FMI layer's step backup).
+#[derive(Serialize, Deserialize)]
 pub struct Mpc {
     data: Arc<MpcData>,
+    /// one flag per constraint row: active at the last solution (all false: no guess yet)
+    active: Vec<bool>,
     #[serde(skip)]
     cache: Cache,
+}
+
+impl Clone for Mpc {
+    fn clone(&self) -> Self {
+        Mpc {
+            data: Arc::clone(&self.data),
+            active: self.active.clone(),
+            cache: Cache(None),
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        self.data = Arc::clone(&source.data);
+        self.active.clone_from(&source.active);
+        self.cache = Cache(None);
+    }
 }
 
 impl std::fmt::Debug for Mpc {
@@ -301,9 +344,13 @@ impl Mpc {
                 settings,
                 tuning,
             }),
+            active: Vec::new(),
             cache: Cache(None),
         };
-        mpc.cache.0 = Some(Box::new(mpc.build()?));
+        let built = mpc.build()?;
+        // no guess yet (no row active); allocated here at its full length, so steps never do
+        mpc.active = vec![false; built.qp.m()];
+        mpc.cache.0 = Some(Box::new(built));
         Ok(mpc)
     }
 
@@ -337,11 +384,15 @@ impl Mpc {
         tuning.static_regularization |= !qp.p_definite();
         let solver = ClarabelQp::new(&qp.p, &qp.a, &q0, &b0, &tuning)?;
         let work = QpWork::new(&qp);
+        let cert = Certificate::new(&qp, &q0);
+        let d = vec![0.0; qp.n_u + qp.n_eps];
         Ok(Built {
             qp,
             solver,
             work,
             u_ref: vec![0.0; nu],
+            cert,
+            d,
         })
     }
 
@@ -425,6 +476,8 @@ impl Mpc {
             solver,
             work,
             u_ref,
+            cert,
+            d,
         } = built;
         for (j, r) in u_ref.iter_mut().enumerate() {
             *r = qp.rate_reference(j, input.u_prev[j], input.u_offset[j]);
@@ -442,6 +495,36 @@ impl Mpc {
             qp.fill_with(&data, q, b, work);
         }
         let zc = &work.zc;
+        let active = &mut self.active;
+        if self.data.tuning.unconstrained_shortcut {
+            // module docs, "Shortcuts": the unconstrained optimum, or the last active set, certified
+            let b = solver.data_mut().1;
+            let certified = if qp.shift_is_optimal(b) {
+                d.fill(0.0);
+                active.clear();
+                active.resize(b.len(), false);
+                active[b.len() - qp.n_eps..].fill(true);
+                true
+            } else {
+                cert.as_mut().is_some_and(|c| {
+                    c.try_solve(active, b, d, self.data.tuning.active_set_repairs as usize)
+                })
+            };
+            if certified {
+                for (k, x) in seq.iter_mut().enumerate() {
+                    let j = k % nu;
+                    let (lo, hi) = qp.bounds(j, input.u_offset[j]);
+                    *x = (zc[k] + d[k]).clamp(lo, hi);
+                }
+                let slack = d[qp.n_u..].iter().fold(0.0f64, |a, &e| a.max(e));
+                return SolveReport {
+                    status: SolveStatus::Solved,
+                    iterations: 0,
+                    solve_time_s: t0.elapsed().as_secs_f64(),
+                    slack,
+                };
+            }
+        }
         let raw = match solver.solve() {
             Ok(r) => r,
             Err(_) => return fail(0, self, seq),
@@ -463,6 +546,10 @@ impl Mpc {
             *x = (zc[k] + raw.x[k]).clamp(lo, hi);
         }
         let slack = raw.x[qp.n_u..].iter().fold(0.0f64, |a, &e| a.max(e));
+        // the working set for the next step's certificate: the rows whose multiplier dominates
+        // their slack (the interior point's complementarity split)
+        active.clear();
+        active.extend(raw.z.iter().zip(raw.s).map(|(z, s)| z > s));
         SolveReport {
             status,
             iterations,

@@ -216,6 +216,18 @@ impl Qp {
         self.p_uu_chol.is_some() && self.p[(self.n_u, self.n_u)] > 0.0
     }
 
+    /// Whether `d = 0`, i.e. `z = z_c` (the unconstrained minimizer), is the exact optimum of the
+    /// shifted QP whose right-hand side [`Qp::fill_with`] wrote into `b`: it is when the shift exists
+    /// and `A z_c <= b` holds row by row (`b - A z_c >= 0`). KKT at `d = 0`: the gradient is
+    /// `q_c = [0; rho1 1]`; every slack sits at 0 on its row `-eps <= 0`, whose multiplier `rho1 >= 0`
+    /// cancels it, and every other row gets the multiplier 0 (stationarity, dual feasibility and
+    /// complementarity hold exactly). `P` is positive definite on the inputs, so this is the optimum
+    /// (unique in `u`, and in the slacks too when `rho2 > 0`; with `rho2 = 0` the slacks' cost
+    /// `rho1 eps` is minimized at 0 as well).
+    pub fn shift_is_optimal(&self, b: &[f64]) -> bool {
+        self.p_uu_chol.is_some() && b.iter().all(|&r| r >= 0.0)
+    }
+
     /// Number of constraint rows.
     pub fn m(&self) -> usize {
         self.a.nrows()

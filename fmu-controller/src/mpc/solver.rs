@@ -30,6 +30,15 @@ pub struct SolverTuning {
     pub static_regularization: bool,
     /// Ruiz equilibration of the data (default on)
     pub equilibration: bool,
+    /// Return the unconstrained optimum without calling Clarabel when it already satisfies every
+    /// constraint (it is then the QP's exact optimum, see [`super`]'s "Shortcut"); off: Clarabel
+    /// solves every step (the benchmark's pure-Clarabel variants and the reference)
+    #[serde(default)]
+    pub unconstrained_shortcut: bool,
+    /// With the shortcut: how many changes of the last active set (one row in or out each) the
+    /// certificate may try before Clarabel solves the step
+    #[serde(default)]
+    pub active_set_repairs: u32,
 }
 
 impl Default for SolverTuning {
@@ -41,6 +50,8 @@ impl Default for SolverTuning {
             iterative_refinement: false,
             static_regularization: false,
             equilibration: true,
+            unconstrained_shortcut: true,
+            active_set_repairs: 8,
         }
     }
 }
@@ -54,6 +65,8 @@ impl SolverTuning {
             iterative_refinement: true,
             static_regularization: true,
             equilibration: true,
+            unconstrained_shortcut: false,
+            active_set_repairs: 0,
         }
     }
 
@@ -79,6 +92,9 @@ impl SolverTuning {
 pub(crate) struct RawSolution<'a> {
     pub status: SolverStatus,
     pub x: &'a [f64],
+    /// the constraint slacks `s = b - A x` and their multipliers `z`
+    pub s: &'a [f64],
+    pub z: &'a [f64],
     pub iterations: u32,
 }
 
@@ -168,6 +184,8 @@ impl ClarabelQp {
         Ok(RawSolution {
             status: sol.status,
             x: &sol.x,
+            s: &sol.s,
+            z: &sol.z,
             iterations: sol.iterations,
         })
     }

@@ -1,15 +1,23 @@
-//! The controller's do_step wall time over a 15 s S1 closed loop with the real plant
+//! The controller's do_step wall time over the 15 s closed loops of S1 (and, for the MPC, S2 and S3) with
+//! the real plant
 //! (`fmu_plant::TruckPlant`, 0.01 s communication step), for MPC (offset-free and paper form)
 //! and LQC: median, p99 and max over all steps, split into the steps where the controller
 //! sampled (every Ts = 0.05 s: observer + Q-filters + LQC/MPC) and the others (observer +
-//! Q-filters only), with the MPC's own solve time for comparison; with and without the safety
+//! Q-filters only), with the MPC's own solve time for comparison (all samples, and split into the
+//! samples certified without a Clarabel call and those Clarabel solved, `mpc::active_set`); with and without the safety
 //! monitor (its cost per step is the difference of the observer-only steps).
 //! Run: cargo run --release -p rollover-tools --bin bench_controller
 
 use fmu_plant::TruckPlant;
 use rollover_tools::contract::scenario;
-use rollover_tools::cosim::{communication_step, run, s1_disturbances, Coupled, Setup, Value};
+use rollover_tools::cosim::{
+    communication_step, named, run, s1_disturbances, s3_y_ref, scenario_plant, Coupled, Setup,
+    Value,
+};
 use std::time::Instant;
+
+/// A model's parameters as (name, value) pairs.
+type Params = Vec<(&'static str, Value)>;
 
 fn pct(v: &mut [f64], p: f64) -> f64 {
     if v.is_empty() {
@@ -32,47 +40,51 @@ fn line(name: &str, v: &[f64]) {
 }
 
 fn main() -> Result<(), String> {
-    let cases: [(&str, Vec<(&'static str, Value)>); 5] = [
-        ("MPC offset-free", vec![("controller", Value::Int(2))]),
+    let mpc = || vec![("controller", Value::Int(2))];
+    let lqc = || {
+        vec![
+            ("controller", Value::Int(1)),
+            ("qf_wind_gain", Value::Real(1.5)),
+        ]
+    };
+    let with = |mut c: Params, extra: (&'static str, Value)| {
+        c.push(extra);
+        c
+    };
+    // (title, scenario, controller parameters); S2 and S3 with their scenario's actuation
+    // (contract `scenarios.NAME.controller`: S3 runs ARS+DBC)
+    let cases: Vec<(&str, &str, Params)> = vec![
+        ("MPC offset-free", "S1", mpc()),
         (
             "MPC offset-free, monitor off",
-            vec![
-                ("controller", Value::Int(2)),
-                ("monitor", Value::Bool(false)),
-            ],
+            "S1",
+            with(mpc(), ("monitor", Value::Bool(false))),
         ),
         (
             "MPC paper form",
-            vec![
-                ("controller", Value::Int(2)),
-                ("mpc_disturbance", Value::Int(0)),
-            ],
+            "S1",
+            with(mpc(), ("mpc_disturbance", Value::Int(0))),
         ),
-        (
-            "LQC + DRC",
-            vec![
-                ("controller", Value::Int(1)),
-                ("qf_wind_gain", Value::Real(1.5)),
-            ],
-        ),
+        ("MPC offset-free", "S2", mpc()),
+        ("MPC offset-free, ARS+DBC", "S3", mpc()),
+        ("LQC + DRC", "S1", lqc()),
         (
             "LQC + DRC, monitor off",
-            vec![
-                ("controller", Value::Int(1)),
-                ("qf_wind_gain", Value::Real(1.5)),
-                ("monitor", Value::Bool(false)),
-            ],
+            "S1",
+            with(lqc(), ("monitor", Value::Bool(false))),
         ),
     ];
-    println!("controller do_step wall time, S1 (220 km/h step wind at 2 s), 15 s, h = 0.01 s");
-    for (name, ctrl) in cases {
+    println!("controller do_step wall time, 15 s per scenario, h = 0.01 s");
+    for (name, sc, mut ctrl) in cases {
+        ctrl.extend(named(&scenario(sc).controller));
         let setup = Setup {
-            plant: s1_disturbances(),
+            plant: scenario_plant(sc),
             ctrl,
             h: communication_step(),
-            t_end: scenario("S1").duration_s,
-            y_ref: |_| 0.0,
+            t_end: scenario(sc).duration_s,
+            y_ref: if sc == "S3" { s3_y_ref } else { |_| 0.0 },
         };
+        let name = format!("{sc}, {name}");
         // one warm-up run (page faults, CPU frequency), then the measured one
         run::<TruckPlant>(&setup)?;
         let tr = run::<TruckPlant>(&setup)?;
@@ -93,6 +105,14 @@ fn main() -> Result<(), String> {
             .map(|k| tr.ctrl("solve_time")[k])
             .filter(|x| *x > 0.0)
             .collect();
+        // the solves Clarabel made, and those certified without it (0 iterations)
+        let by_clarabel = |clarabel: bool| -> Vec<f64> {
+            (0..n)
+                .filter(|&k| is_sample(k) && tr.ctrl("solve_time")[k] > 0.0)
+                .filter(|&k| (tr.solver_iterations[k] > 0) == clarabel)
+                .map(|k| tr.ctrl("solve_time")[k])
+                .collect()
+        };
         println!("{name}:");
         line("all steps", &tr.ctrl_step_s);
         line("sample steps (Ts)", &sample);
@@ -102,7 +122,9 @@ fn main() -> Result<(), String> {
             first * 1e6
         );
         if !solve.is_empty() {
-            line("MPC solve (Clarabel)", &solve);
+            line("MPC solve, every sample", &solve);
+            line("  certified (no Clarabel)", &by_clarabel(false));
+            line("  solved by Clarabel", &by_clarabel(true));
         }
     }
     backup_clone()

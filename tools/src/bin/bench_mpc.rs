@@ -166,6 +166,14 @@ fn variants() -> Vec<(&'static str, SolverTuning)> {
         tol: 1e-10,
         ..d.clone()
     };
+    let tuned_no_repair = SolverTuning {
+        active_set_repairs: 0,
+        ..tuned.clone()
+    };
+    let tuned_every = SolverTuning {
+        unconstrained_shortcut: false,
+        ..tuned.clone()
+    };
     vec![
         ("tuned (default, tol 1e-8)", tuned),
         ("reference (defaults, tol 1e-10)", reference),
@@ -177,6 +185,8 @@ fn variants() -> Vec<(&'static str, SolverTuning)> {
         ("tuned, tol 1e-5", tuned_1e5),
         ("tuned, tol 1e-7", tuned_1e7),
         ("tuned, tol 1e-6", tuned_1e6),
+        ("tuned, shortcuts without repairs", tuned_no_repair),
+        ("tuned, Clarabel every step", tuned_every),
     ]
 }
 
@@ -248,7 +258,11 @@ fn bench(
     };
     let nz = settings.hc * nu + n_eps;
     let m = 4 * settings.hc * nu + 2 * settings.hp * settings.soft_limits.len() + n_eps;
-    println!("== {title}: n = {nz}, m = {m}, {steps} solves, {slack_steps} with slack > 0");
+    let shortcut = stats[0].iters.iter().filter(|&&i| i == 0).count();
+    println!(
+        "== {title}: n = {nz}, m = {m}, {steps} solves, {slack_steps} with slack > 0, \
+         {shortcut} where no constraint binds the unconstrained optimum (no Clarabel call)"
+    );
     println!("setup (condense + Clarabel setup): median {setup_med:.1} us; first Mpc::new {new_us:.1} us");
     for (s, (name, _)) in stats.iter_mut().zip(&vars) {
         println!("{}", s.line(name));

@@ -20,9 +20,14 @@
 //! `t_clarabel_s`, the update + solve of the rebuilt QP only (like for like with the Python solvers,
 //! which get the same pre-built data).
 //!
+//! The MPC of the dump calls Clarabel every step (`SolverTuning::unconstrained_shortcut` off); the
+//! shipped MPC (shortcuts on: the unconstrained optimum or the last active set, certified by its KKT
+//! conditions, `fmu-controller/src/mpc/active_set.rs`) solves the same QPs beside it, once each:
+//! `fast` in the dump, with its first move, iterations (0: certified, no Clarabel call) and time.
+//!
 //! Lines: `{"kind":"problem", name, n, m, cones, P, A, nu, hc, tuning}` (dense row-major `P`, full
 //! symmetric, and `A`), then per sample `{"kind":"qp", problem, k, t, q, b, zc, x, u0, status,
-//! iterations, t_mpc_s, t_clarabel_s, check_du0, scaled}` where `x` is our `d` and `u0` the MPC's
+//! iterations, t_mpc_s, t_clarabel_s, check_du0, scaled, fast}` where `x` is our `d` and `u0` the MPC's
 //! first move; `scaled` is an experiment for the MPC's owner (see [`scaling`]): the same QP with every
 //! input variable scaled to its bound, its times, iterations and first-move difference from ours.
 //!
@@ -222,8 +227,14 @@ fn run_case(c: &Case, args: &Args, out: &mut dyn Write) -> Result<usize, String>
     let lm = LinearModel::new(&s.vehicle, vx)?;
     let model = prediction_model(&lm, s.actuation, s.ts, s.driver_forecast_tau);
     let ms = mpc_settings(&s);
-    let tuning = SolverTuning::default();
+    // the dump is of the QPs Clarabel solves: this MPC calls it every step (no shortcut); the shipped
+    // one (`fast`, shortcuts on) solves the same QPs beside it
+    let tuning = SolverTuning {
+        unconstrained_shortcut: false,
+        ..SolverTuning::default()
+    };
     let mut mpc = Mpc::with_tuning(model.clone(), ms.clone(), tuning.clone())?;
+    let mut fast = Mpc::new(model.clone(), ms.clone())?;
     let qp = Qp::new(&model, &ms);
     let eps = (qp.q_eps, qp.n_eps);
     let mut own = solver_for(&qp.p, &qp.a, eps, qp.p_definite(), &tuning)?;
@@ -294,6 +305,13 @@ fn run_case(c: &Case, args: &Args, out: &mut dyn Write) -> Result<usize, String>
                 res = Some(r);
             }
             let res = res.ok_or("no solve")?;
+            // the shipped MPC, once (its next step depends on this one's active set)
+            let t0 = Instant::now();
+            let f = fast.solve(&input);
+            let fast_line = json!({
+                "u0": f.u.as_slice(), "iterations": f.iterations, "status": format!("{:?}", f.status),
+                "t_s": [t0.elapsed().as_secs_f64()],
+            });
             let (q, b, zc) = fill(&qp, &x0, &w, &y_ref, &u, &off);
             let mut times = Vec::with_capacity(args.repeat);
             let mut iters = 0;
@@ -347,6 +365,7 @@ fn run_case(c: &Case, args: &Args, out: &mut dyn Write) -> Result<usize, String>
                 "iterations": res.iterations, "own_iterations": iters,
                 "t_mpc_s": t_mpc, "t_mpc_internal_s": res.solve_time_s,
                 "t_clarabel_s": times, "check_du0": check, "scaled": scaled,
+                "fast": fast_line,
             });
             writeln!(out, "{line}").map_err(|e| e.to_string())?;
             count += 1;
