@@ -69,7 +69,7 @@
 //! on the left/right split), so it takes 2-12 passes (at most 20).
 
 use crate::loads::{axle_lateral_moment_s, tyre_roll_stiffness_eff};
-use crate::loads::{vertical_loads_with, LoadInputs, Loads, Trig};
+use crate::loads::{LoadFrame, LoadInputs, Loads, Pass, Trig};
 use crate::params::{Params, G};
 use crate::profiles;
 use crate::road::{self, Banks, RoadHistory};
@@ -365,9 +365,10 @@ pub fn evaluate(
         tyre_roll,
         ..Default::default()
     };
-    let trig = Trig::of(&q0);
+    let trig = Trig::with_phi((sphi, cphi), theta_axle);
     let (sin_theta, sin_phi_abs) = (theta.sin(), (phi - theta).sin());
-    let mut loads = vertical_loads_with(p, &q0, &trig);
+    let frame = LoadFrame::new(p, &q0, &trig);
+    let mut loads = frame.loads(p, &Pass::default());
     let mut acc = Vector4::zeros();
     let mut fxw = [0.0; 4];
     let mut fy_last = [0.0; 2];
@@ -412,21 +413,15 @@ pub fn evaluate(
                 + (p.i_xx + msh * p.h) * ddth,
         );
         acc = chol_solve4(&chol, &rhs);
-        let new = vertical_loads_with(
+        let new = frame.loads(
             p,
-            &LoadInputs {
-                phi,
-                p: pr,
+            &Pass {
                 p_dot: acc[3],
                 a_y: acc[1] + r * vx,
                 fy_front: fy_axle[0],
                 fy_rear: fy_axle[1],
                 fx_total: fx_sum,
-                theta: theta_axle,
-                susp: susp_rel,
-                tyre_roll,
             },
-            &trig,
         );
         let change = new
             .fz

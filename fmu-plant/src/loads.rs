@@ -142,10 +142,15 @@ pub struct Trig {
 impl Trig {
     /// The trigonometric values for q's roll angle and banks.
     pub fn of(q: &LoadInputs) -> Trig {
+        Trig::with_phi(q.phi.sin_cos(), q.theta)
+    }
+
+    /// The values for a roll angle whose (sin, cos) is known and the banks `theta`.
+    pub fn with_phi(phi: (f64, f64), theta: [f64; 2]) -> Trig {
         Trig {
-            phi: q.phi.sin_cos(),
-            sin_theta: q.theta.map(f64::sin),
-            cos_theta: q.theta.map(f64::cos),
+            phi,
+            sin_theta: theta.map(f64::sin),
+            cos_theta: theta.map(f64::cos),
         }
     }
 }
@@ -157,52 +162,120 @@ pub fn vertical_loads(p: &Params, q: &LoadInputs) -> Loads {
 
 /// [`vertical_loads`] with the roll and bank trigonometry precomputed ([`Trig::of`]).
 pub fn vertical_loads_with(p: &Params, q: &LoadInputs, trig: &Trig) -> Loads {
-    let m = p.m();
-    let l = p.wheelbase();
-    let (sphi, cphi) = trig.phi;
-    let a_sz = -p.h * (cphi * q.p * q.p + sphi * q.p_dot);
-    let w = |cos_theta: f64| m * G * cos_theta + p.m_s * a_sz;
-    let h_cg = (p.m_s * (p.r + p.h * cphi) + p.m_u() * p.h_u) / m;
-    let f_axle = [
-        w(trig.cos_theta[0]) * p.l_r / l - h_cg * q.fx_total / l,
-        w(trig.cos_theta[1]) * p.l_f / l + h_cg * q.fx_total / l,
-    ];
-    let d = match q.tyre_roll {
-        Some(phi_a) => [
-            2.0 / p.t_w * p.k_tf * phi_a[0],
-            2.0 / p.t_w * p.k_tr * phi_a[1],
-        ],
-        None => {
-            let delta = |k: f64, b: f64, fy: f64, mu: f64, (phi, pr): (f64, f64), sin_th: f64| {
-                let gs = G * sin_th;
-                2.0 / p.t_w * (k * phi + b * pr + p.r * fy - (p.r - p.h_u) * mu * (q.a_y - gs))
-            };
-            [
-                delta(
-                    p.k_f,
-                    p.b_f,
-                    q.fy_front,
-                    p.m_uf,
-                    q.susp[0],
-                    trig.sin_theta[0],
-                ),
-                delta(
-                    p.k_r,
-                    p.b_r,
-                    q.fy_rear,
-                    p.m_ur,
-                    q.susp[1],
-                    trig.sin_theta[1],
-                ),
-            ]
+    LoadFrame::new(p, q, trig).loads(p, &Pass::of(q))
+}
+
+/// What changes from one pass of the dynamics' load fixed point to the next (the rest of
+/// [`LoadInputs`] is fixed over an evaluation and lives in a [`LoadFrame`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Pass {
+    pub p_dot: f64,
+    pub a_y: f64,
+    pub fy_front: f64,
+    pub fy_rear: f64,
+    pub fx_total: f64,
+}
+
+impl Pass {
+    /// The per-pass part of `q`.
+    pub fn of(q: &LoadInputs) -> Pass {
+        Pass {
+            p_dot: q.p_dot,
+            a_y: q.a_y,
+            fy_front: q.fy_front,
+            fy_rear: q.fy_rear,
+            fx_total: q.fx_total,
         }
-    };
-    let fz = [
-        0.5 * (f_axle[0] - d[0]),
-        0.5 * (f_axle[0] + d[0]),
-        0.5 * (f_axle[1] - d[1]),
-        0.5 * (f_axle[1] + d[1]),
-    ];
-    let ltr = (d[0] + d[1]) / (f_axle[0] + f_axle[1]);
-    Loads { fz, ltr }
+    }
+}
+
+/// The parts of the load balance that stay fixed while the load fixed point iterates (the roll
+/// angle and rate, the banks, the suspension deflections, the tyre roll), each computed with the
+/// same operations in the same order as the whole balance, so [`LoadFrame::loads`] gives the same
+/// bits as evaluating it from scratch each pass; a pass then costs a few multiplications.
+#[derive(Debug, Clone, Copy)]
+pub struct LoadFrame {
+    l: f64,
+    sphi: f64,
+    /// cos(phi) p^2 of the sprung CG's vertical acceleration
+    c_pp: f64,
+    /// m g cos(theta_j)
+    mg_cos: [f64; 2],
+    h_cg: f64,
+    /// the left/right load difference of each axle with compliant tyres (fixed by the state
+    /// phi_aj); None: rigid, from the balance each pass
+    d_tyre: Option<[f64; 2]>,
+    susp: [(f64, f64); 2],
+    sin_theta: [f64; 2],
+}
+
+impl LoadFrame {
+    /// The fixed part of the balance for `q`'s angles, rates and tyre roll.
+    pub fn new(p: &Params, q: &LoadInputs, trig: &Trig) -> LoadFrame {
+        let m = p.m();
+        let (sphi, cphi) = trig.phi;
+        LoadFrame {
+            l: p.wheelbase(),
+            sphi,
+            c_pp: cphi * q.p * q.p,
+            mg_cos: [m * G * trig.cos_theta[0], m * G * trig.cos_theta[1]],
+            h_cg: (p.m_s * (p.r + p.h * cphi) + p.m_u() * p.h_u) / m,
+            d_tyre: q.tyre_roll.map(|phi_a| {
+                [
+                    2.0 / p.t_w * p.k_tf * phi_a[0],
+                    2.0 / p.t_w * p.k_tr * phi_a[1],
+                ]
+            }),
+            susp: q.susp,
+            sin_theta: trig.sin_theta,
+        }
+    }
+
+    /// The loads of one pass.
+    pub fn loads(&self, p: &Params, q: &Pass) -> Loads {
+        let l = self.l;
+        let a_sz = -p.h * (self.c_pp + self.sphi * q.p_dot);
+        let w = |mg_cos: f64| mg_cos + p.m_s * a_sz;
+        let f_axle = [
+            w(self.mg_cos[0]) * p.l_r / l - self.h_cg * q.fx_total / l,
+            w(self.mg_cos[1]) * p.l_f / l + self.h_cg * q.fx_total / l,
+        ];
+        let d = match self.d_tyre {
+            Some(d) => d,
+            None => {
+                let delta =
+                    |k: f64, b: f64, fy: f64, mu: f64, (phi, pr): (f64, f64), sin_th: f64| {
+                        let gs = G * sin_th;
+                        2.0 / p.t_w
+                            * (k * phi + b * pr + p.r * fy - (p.r - p.h_u) * mu * (q.a_y - gs))
+                    };
+                [
+                    delta(
+                        p.k_f,
+                        p.b_f,
+                        q.fy_front,
+                        p.m_uf,
+                        self.susp[0],
+                        self.sin_theta[0],
+                    ),
+                    delta(
+                        p.k_r,
+                        p.b_r,
+                        q.fy_rear,
+                        p.m_ur,
+                        self.susp[1],
+                        self.sin_theta[1],
+                    ),
+                ]
+            }
+        };
+        let fz = [
+            0.5 * (f_axle[0] - d[0]),
+            0.5 * (f_axle[0] + d[0]),
+            0.5 * (f_axle[1] - d[1]),
+            0.5 * (f_axle[1] + d[1]),
+        ];
+        let ltr = (d[0] + d[1]) / (f_axle[0] + f_axle[1]);
+        Loads { fz, ltr }
+    }
 }
