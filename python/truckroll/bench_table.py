@@ -6,9 +6,10 @@ Rows, in order:
    - `fmu-plant bench_plant`: plant real-time factor, 15 s S1 at the default 1 ms internal step and a
      0.01 s communication step (median over its runs; p99/max columns: its best/worst run);
    - `rollover-tools bench_controller` (if present): controller do_step on the sample steps (observer +
-     Q-filters + MPC/LQC) in a Rust closed loop with the plant, MPC (AFS) and LQC, and the MPC solve;
-   - `rollover-tools bench_mpc`: the tuned Clarabel QP solve at the AFS and the controller's ARS+DBC size
-     on its fixture loop.
+     Q-filters + MPC/LQC) in a Rust closed loop with the plant, MPC (S1, S2 AFS; S3 ARS+DBC) and LQC, and
+     the MPC solve: every sample, the samples certified without Clarabel, those Clarabel solved;
+   - `rollover-tools bench_mpc`: the shipped MPC step (certified shortcuts, else Clarabel) and Clarabel
+     every step, at the AFS and the ARS+DBC sizes on its fixture loop.
 2. Through fmpy, the packaged FMUs in one process (truckroll.soak `run_coupled`: the harness coupling
    with each fmi2DoStep timed): controller doStep on the sample steps for MPC front steer (S1), MPC
    ARS+DBC (S3) and LQC (S1); the reported MPC solve_time; plant doStep and its real-time factor.
@@ -83,10 +84,15 @@ def parse_bench_controller(out: str) -> list[Row]:
         m = line_re.match(line)
         if m and block:
             label = m.group(1)
-            if label.startswith("sample steps") or label.startswith("MPC solve"):
-                what = "do_step, sample steps" if label.startswith("sample") else "MPC solve (Clarabel)"
+            what = {
+                "sample steps (Ts)": "do_step, sample steps",
+                "MPC solve, every sample": "MPC solve, every sample",
+                "certified (no Clarabel)": "MPC solve, certified (no Clarabel call)",
+                "solved by Clarabel": "MPC solve by Clarabel",
+            }.get(label)
+            if what is not None:
                 rows.append(
-                    (f"controller {block} (Rust cosim, S1)", what, float(m.group(3)), float(m.group(4)), float(m.group(5)), "us")
+                    (f"controller {block} (Rust cosim)", what, float(m.group(3)), float(m.group(4)), float(m.group(5)), "us")
                 )
     if not rows:
         raise RuntimeError(f"bench_controller output not understood:\n{out}")
@@ -103,12 +109,12 @@ def parse_bench_mpc(out: str) -> list[Row]:
         if m:
             title, dims = m.group(1), f"n {m.group(2)}, m {m.group(3)}"
             continue
-        m = re.match(rf"^tuned \(default.*?median\s+{_NUM} us\s+p99\s+{_NUM} us\s+max\s+{_NUM} us.*?iter median\s+{_NUM}", line)
+        m = re.match(rf"^tuned( \(default|, Clarabel every step).*?median\s+{_NUM} us\s+p99\s+{_NUM} us\s+max\s+{_NUM} us.*?iter median\s+{_NUM}", line)
         if m and title:
+            what = "shipped (shortcuts, else Clarabel)" if m.group(1).startswith(" (") else "Clarabel every step"
             rows.append(
-                (f"MPC QP {title} (Rust fixture loop)", f"Clarabel solve ({dims}, {float(m.group(4)):.0f} it)", float(m.group(1)), float(m.group(2)), float(m.group(3)), "us")
+                (f"MPC QP {title} (Rust fixture loop)", f"{what} ({dims}, {float(m.group(5)):.0f} it median)", float(m.group(2)), float(m.group(3)), float(m.group(4)), "us")
             )
-            title = None
     if not rows:
         raise RuntimeError(f"bench_mpc output not understood:\n{out}")
     return rows
