@@ -40,6 +40,10 @@
 //! | equilibration off | +25-40 % (2-3 more iterations) | +25 % |
 //! | setup (condense + Clarabel), a rebuild after a clone | 50-60 us | 135-190 us |
 //!
+//! (Measured before the shortcuts below. The certificate's fixed matrices add about 90-100 us to a
+//! build: `bench_mpc` on 2026-12-21, per-point slack, AFS 88 -> 181 us, ARS+DBC 2 inputs 241 -> 337 us.
+//! The controller builds at initialization and after a gain-scheduling redesign or a restored state.)
+//!
 //! The controller's ARS+DBC form (rear steer plus one signed brake differential, n 19, m 113) takes
 //! 327-350 us median (12 iterations, 27 us each), 298 us at tol 1e-6; setup 100-106 us.
 //!
