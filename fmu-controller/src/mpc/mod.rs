@@ -388,7 +388,12 @@ impl Mpc {
         tuning.static_regularization |= !qp.p_definite();
         let solver = ClarabelQp::new(&qp.p, &qp.a, &q0, &b0, &tuning)?;
         let work = QpWork::new(&qp);
-        let cert = Certificate::new(&qp, &q0);
+        // the certificate's fixed matrices only where the shortcuts are on
+        let cert = if tuning.unconstrained_shortcut {
+            Certificate::new(&qp, &q0)
+        } else {
+            None
+        };
         let d = vec![0.0; qp.n_u + qp.n_eps];
         Ok(Built {
             qp,
