@@ -403,7 +403,7 @@ pub static BOOLEANS: &[BooleanRow<RolloverController>] = &[
     bool_par!(2005, "mpc_slack_per_point", {settings.mpc_slack_per_point}, true,
         "MPC: one slack of the soft LTR limit per horizon point; off: one slack shared by the whole horizon (paper eq. 42), which an unavoidable violation at the first points leaves inert for the later ones"),
     bool_par!(2006, "mpc_certified_shortcuts", {settings.mpc_certified_shortcuts}, true,
-        "MPC: where the unconstrained optimum, or the last sample's active constraints changed by at most 8 single-row steps, passes the QP's optimality (KKT) check, use it without calling Clarabel (solver_iterations then reads 0); off: Clarabel solves every sample"),
+        "MPC: where the unconstrained optimum, or the last sample's active constraints repaired by a few single-row changes, passes the QP's optimality (KKT) check, use that exact optimum without calling Clarabel (solver_iterations then reads 0); off: Clarabel solves every sample"),
 ];
 
 /// The whole table.

@@ -30,9 +30,10 @@ pub struct SolverTuning {
     pub static_regularization: bool,
     /// Ruiz equilibration of the data (default on)
     pub equilibration: bool,
-    /// Return the unconstrained optimum without calling Clarabel when it already satisfies every
-    /// constraint (it is then the QP's exact optimum, see [`super`]'s "Shortcut"); off: Clarabel
-    /// solves every step (the benchmark's pure-Clarabel variants and the reference)
+    /// The certified shortcuts (see [`super`]'s "Shortcuts"): the unconstrained optimum where it
+    /// satisfies every row, else the last active set (with repairs) where it passes the KKT check,
+    /// each the QP's exact optimum, without a Clarabel call; off: Clarabel solves every step (the
+    /// benchmark's pure-Clarabel variants and the reference)
     #[serde(default)]
     pub unconstrained_shortcut: bool,
     /// With the shortcut: how many changes of the last active set (one row in or out each) the
