@@ -520,12 +520,7 @@ impl Mpc {
                 })
             };
             if certified {
-                for (k, x) in seq.iter_mut().enumerate() {
-                    let j = k % nu;
-                    let (lo, hi) = qp.bounds(j, input.u_offset[j]);
-                    *x = (zc[k] + d[k]).clamp(lo, hi);
-                }
-                let slack = d[qp.n_u..].iter().fold(0.0f64, |a, &e| a.max(e));
+                let slack = qp.solution_into(zc, d, input.u_offset.as_slice(), seq);
                 return SolveReport {
                     status: SolveStatus::Solved,
                     iterations: 0,
@@ -548,13 +543,8 @@ impl Mpc {
         if status == SolveStatus::Failed || raw.x.iter().any(|v| !v.is_finite()) {
             return fail(iterations, self, seq);
         }
-        // clamp the (interior-point, tolerance-level) solution onto the hard input bounds
-        for (k, x) in seq.iter_mut().enumerate() {
-            let j = k % nu;
-            let (lo, hi) = qp.bounds(j, input.u_offset[j]);
-            *x = (zc[k] + raw.x[k]).clamp(lo, hi);
-        }
-        let slack = raw.x[qp.n_u..].iter().fold(0.0f64, |a, &e| a.max(e));
+        // the (interior-point, tolerance-level) solution clamped onto the hard input bounds
+        let slack = qp.solution_into(zc, raw.x, input.u_offset.as_slice(), seq);
         // the working set for the next step's certificate: the rows whose multiplier dominates
         // their slack (the interior point's complementarity split)
         active.clear();

@@ -238,6 +238,17 @@ impl Qp {
         (self.u_min[j] - u_off, self.u_max[j] - u_off)
     }
 
+    /// The input sequence `z_c + d` of a solution `d` of the shifted QP, clamped onto the input bounds
+    /// (`u_off` the per-input offset), into `seq` (`n_u` values); returns the largest slack of `d`.
+    pub fn solution_into(&self, zc: &[f64], d: &[f64], u_off: &[f64], seq: &mut [f64]) -> f64 {
+        for (k, x) in seq.iter_mut().enumerate().take(self.n_u) {
+            let j = k % self.nu;
+            let (lo, hi) = self.bounds(j, u_off[j]);
+            *x = (zc[k] + d[k]).clamp(lo, hi);
+        }
+        d[self.n_u..].iter().fold(0.0f64, |a, &e| a.max(e))
+    }
+
     /// The reference of the first move: `u_prev`, pulled into `[lo - du, hi + du]` so that a first move
     /// within the rate limit can always reach the input bounds (else the QP would be infeasible).
     pub fn rate_reference(&self, j: usize, u_prev: f64, u_off: f64) -> f64 {
